@@ -1,0 +1,469 @@
+"""The 3-SPS-1S spherical wrist (paper section 3).
+
+Three SPS legs join base points A_i (radius r_b, z = 0) to platform points B_i (radius
+r_p in the platform frame); a passive central leg holds the platform's centre at
+P = (0, 0, h) through a spherical joint. The pose is x = (omega, phi, psi) in rad with
+R = Rx(omega) Ry(phi) Rz(psi) (Eq. 2); the actuators are the leg lengths d_i in m
+(Eq. 1: d_i = |P + R b_i - A_i|).
+
+Dynamics. Each leg is a rigid body turning about its base joint with moment of inertia
+J_i (kg m^2) about axes normal to it, so its kinetic energy is (J_i / d_i^2) |v_perp|^2 / 2
+with v the velocity of B_i. The platform (with the laser unit) has inertia I_p about P.
+Together T = w^T M(R) w / 2 with
+
+    M = R I_p R^T + sum_i (J_i / d_i^2) b_i*^T (I - s_i s_i^T) b_i*,
+
+which is the paper's T_1 - V_1 (Eq. 4, 8). Two models are offered:
+
+``lagrange`` (default)
+    Lagrange's equations in Euler-angle coordinates, M_x = E^T M E, with the full
+    Coriolis terms from dM_x/dx: energy is conserved exactly by the continuous model.
+``paper``
+    Eq. 3 as printed, M w' = J^T tau - T_2 + V_2 (Eq. 5, 7, 9), which keeps only the
+    centripetal term of the leg tips and drops the terms from d_i, s_i and R changing.
+
+Gravity acts on an optional centre-of-mass offset of the platform; the legs' weight is
+not modelled.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from functools import cached_property
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from lt.robots.base import ParallelRobot, as_finite_array
+from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
+from lt.rotations import (
+    euler_rate_derivatives_one,
+    euler_rate_one,
+    rot_derivatives_one,
+    rot_one,
+    rotation_matrix,
+    skew_one,
+)
+
+__all__ = ["SPS3Params", "SPS3", "SingularityResult"]
+
+
+def _vec(value, n, name):
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have {n} entries, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return tuple(float(v) for v in arr)
+
+
+def _positive(params, names):
+    for name in names:
+        value = getattr(params, name)
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be positive, got {value}")
+
+
+def check_inertia(value, name) -> tuple:
+    """A symmetric positive definite 3x3 inertia as a nested tuple (kg m^2)."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape == (3,):
+        arr = np.diag(arr)
+    if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite 3x3 matrix (or its diagonal), got {arr.shape}")
+    if not np.allclose(arr, arr.T, atol=1e-12):
+        raise ValueError(f"{name} must be symmetric, got {arr.tolist()}")
+    if np.linalg.eigvalsh(arr).min() <= 0:
+        raise ValueError(f"{name} must be positive definite, eigenvalues {np.linalg.eigvalsh(arr)}")
+    return tuple(tuple(float(v) for v in row) for row in arr)
+
+
+@dataclass(frozen=True)
+class SPS3Params:
+    """Parameters of the 3-SPS-1S wrist (SI units; angles named *_deg are in degrees).
+
+    The defaults are those of ``conf/robot/3sps.yaml``, where each is explained.
+    """
+
+    r_b: float = 0.20
+    r_p: float = 0.10
+    h: float = 0.25
+    base_angles_deg: tuple = (90.0, 210.0, 330.0)
+    platform_angles_deg: tuple = (90.0, 210.0, 330.0)
+    d_min: float = 0.20
+    d_max: float = 0.44
+    leg_diameter: float = 0.02
+    central_leg_diameter: float = 0.03
+    base_cone_deg: float = 55.0
+    platform_cone_deg: float = 55.0
+    center_cone_deg: float = 70.0
+    euler_lower: tuple = (-1.5, -1.4, -np.pi)
+    euler_upper: tuple = (1.5, 1.4, np.pi)
+    max_condition: float = 100.0
+    platform_inertia: tuple = ((0.012, 0.0, 0.0), (0.0, 0.012, 0.0), (0.0, 0.0, 0.020))
+    platform_mass: float = 2.5
+    com_offset: tuple = (0.0, 0.0, 0.0)
+    gravity: tuple = (0.0, 0.0, -9.81)
+    leg_inertia: tuple = (0.015, 0.015, 0.015)
+    force_limit: float = 200.0
+    dynamics: Literal["lagrange", "paper"] = "lagrange"
+    home_pose: tuple = (0.0, 0.0, 0.0)
+    name: str = field(default="3sps", compare=False)
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        for name in ("r_b", "r_p", "h", "d_min", "d_max", "leg_diameter", "central_leg_diameter",
+                     "max_condition", "platform_mass", "force_limit"):
+            try:
+                set_(self, name, float(getattr(self, name)))
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{name} must be a number, got {getattr(self, name)!r}") from exc
+        _positive(self, ("r_b", "r_p", "h", "d_min", "d_max", "leg_diameter", "central_leg_diameter",
+                         "force_limit"))
+        if self.platform_mass < 0:
+            raise ValueError(f"platform_mass must be >= 0, got {self.platform_mass}")
+        if self.d_min >= self.d_max:
+            raise ValueError(f"d_min must be below d_max, got d_min={self.d_min}, d_max={self.d_max}")
+        if self.max_condition <= 1:
+            raise ValueError(f"max_condition must exceed 1, got {self.max_condition}")
+        for name in ("base_angles_deg", "platform_angles_deg", "euler_lower", "euler_upper",
+                     "com_offset", "gravity", "home_pose"):
+            set_(self, name, _vec(getattr(self, name), 3, name))
+        for name in ("base_cone_deg", "platform_cone_deg", "center_cone_deg"):
+            value = float(getattr(self, name))
+            if not 0 < value <= 180:
+                raise ValueError(f"{name} must be in (0, 180] degrees, got {value}")
+            set_(self, name, value)
+        if np.any(np.asarray(self.euler_lower) >= np.asarray(self.euler_upper)):
+            raise ValueError(f"euler_lower must be below euler_upper: {self.euler_lower} .. {self.euler_upper}")
+        leg = np.broadcast_to(np.asarray(self.leg_inertia, dtype=float), (3,))
+        if not np.all(np.isfinite(leg)) or np.any(leg < 0):
+            raise ValueError(f"leg_inertia must be >= 0 (kg m^2), got {self.leg_inertia}")
+        set_(self, "leg_inertia", tuple(float(v) for v in leg))
+        set_(self, "platform_inertia", check_inertia(self.platform_inertia, "platform_inertia"))
+        if self.dynamics not in ("lagrange", "paper"):
+            raise ValueError(f"dynamics must be 'lagrange' or 'paper', got {self.dynamics!r}")
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
+
+
+# ---------------------------------------------------------------------------------------
+# Compiled kernels. geom = (A (3, 3) base joints, Bp (3, 3) platform joints in the
+# platform frame, P (3,) centre); mass = (I_p, J_legs, m * e, g, paper flag).
+
+
+@njit(cache=True)
+def _ik(X, geom):
+    A, Bp, P = geom
+    Q = np.empty((X.shape[0], 3))
+    for n in range(X.shape[0]):
+        R = rot_one(X[n])
+        for i in range(3):
+            v = P + R @ Bp[i] - A[i]
+            Q[n, i] = np.sqrt(v @ v)
+    return Q
+
+
+@njit(cache=True)
+def _ik_and_jacobian(x, geom):
+    A, Bp, P = geom
+    R = rot_one(x)
+    dR = rot_derivatives_one(x)
+    q = np.empty(3)
+    J = np.empty((3, 3))
+    for i in range(3):
+        v = P + R @ Bp[i] - A[i]
+        q[i] = np.sqrt(v @ v)
+        s = v / q[i]
+        for k in range(3):
+            J[i, k] = s @ (dR[k] @ Bp[i])
+    return q, J
+
+
+@njit(cache=True)
+def _system(x, q, geom):
+    qx, J = _ik_and_jacobian(x, geom)
+    return qx - q, J
+
+
+@njit(cache=True)
+def _jacobian(X, geom):
+    out = np.empty((X.shape[0], 3, 3))
+    for n in range(X.shape[0]):
+        out[n] = _ik_and_jacobian(X[n], geom)[1]
+    return out
+
+
+@njit(cache=True)
+def _outer(a, b):
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i] * b[j]
+    return out
+
+
+@njit(cache=True)
+def _dynamics(x, xd, geom, mass):
+    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring)."""
+    A, Bp, P = geom
+    Ib, Jl, me, g, paper = mass
+    R = rot_one(x)
+    dR = rot_derivatives_one(x)
+    E = euler_rate_one(x)
+    dE = euler_rate_derivatives_one(x)
+    eye = np.eye(3)
+    M = R @ Ib @ R.T
+    Iw = M.copy()
+    dM = np.zeros((3, 3, 3))
+    for k in range(3):
+        dM[k] = dR[k] @ Ib @ R.T + R @ Ib @ dR[k].T
+    w = E @ xd
+    leg_tip = np.zeros(3)
+    J = np.empty((3, 3))
+    for i in range(3):
+        b = R @ Bp[i]
+        v = P + b - A[i]
+        d = np.sqrt(v @ v)
+        s = v / d
+        Pi = eye - _outer(s, s)
+        S = skew_one(b)
+        c = Jl[i] / (d * d)
+        M += c * (S.T @ Pi @ S)
+        for k in range(3):
+            db = dR[k] @ Bp[i]
+            J[i, k] = s @ db
+            dd = s @ db
+            ds = Pi @ db / d
+            dP = -(_outer(ds, s) + _outer(s, ds))
+            dS = skew_one(db)
+            dc = -2.0 * Jl[i] * dd / (d * d * d)
+            dM[k] += dc * (S.T @ Pi @ S) + c * (dS.T @ Pi @ S + S.T @ dP @ S + S.T @ Pi @ dS)
+        leg_tip += c * (S @ Pi @ np.cross(w, np.cross(w, b)))
+    Mx = E.T @ M @ E
+    h = np.zeros(3)
+    if paper > 0.5:
+        Ed = np.zeros((3, 3))
+        for k in range(3):
+            Ed += dE[k] * xd[k]
+        torque_g = np.cross(R @ me, g)
+        h = E.T @ (np.cross(w, Iw @ w) + leg_tip - torque_g + M @ (Ed @ xd))
+    else:
+        dMx = np.empty((3, 3, 3))
+        for k in range(3):
+            dMx[k] = dE[k].T @ M @ E + E.T @ dM[k] @ E + E.T @ M @ dE[k]
+        for k in range(3):
+            h += (dMx[k] @ xd) * xd[k]
+        for j in range(3):
+            h[j] -= 0.5 * (xd @ (dMx[j] @ xd))
+            h[j] -= g @ (dR[j] @ me)
+    return Mx, h, J
+
+
+@njit(cache=True)
+def _potential(X, mass):
+    Ib, Jl, me, g, paper = mass
+    out = np.empty(X.shape[0])
+    for n in range(X.shape[0]):
+        out[n] = -(g @ (rot_one(X[n]) @ me))
+    return out
+
+
+@dataclass(frozen=True)
+class SingularityResult:
+    """Poses of a grid and their normalised Jacobian determinant.
+
+    ``measure`` is |det J_w| divided by the product of its row norms: 0 at a
+    singularity, 1 when the legs' screw axes are mutually orthogonal. ``poses[singular]``
+    are the grid points where it falls below ``tolerance``.
+    """
+
+    poses: np.ndarray
+    measure: np.ndarray
+    tolerance: float
+
+    @property
+    def singular(self) -> np.ndarray:
+        return self.measure < self.tolerance
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.poses[self.singular]
+
+
+class SPS3(ParallelRobot):
+    """The 3-SPS-1S laser-tracker wrist; build it with ``lt.robots.make("3sps")``."""
+
+    kind = "3sps"
+    pose_names = ("omega", "phi", "psi")
+    actuator_names = ("d1", "d2", "d3")
+    kinematic_fields = ("r_b", "r_p", "h", "base_angles_deg", "platform_angles_deg", "d_min", "d_max",
+                        "leg_diameter", "central_leg_diameter", "base_cone_deg", "platform_cone_deg",
+                        "center_cone_deg", "euler_lower", "euler_upper", "max_condition")
+
+    _ik_kernel = staticmethod(_ik)
+    _system_kernel = staticmethod(_system)
+    _jacobian_kernel = staticmethod(_jacobian)
+    _dynamics_kernel = staticmethod(_dynamics)
+
+    # -- geometry -----------------------------------------------------------------------
+    @cached_property
+    def base_joints(self) -> np.ndarray:
+        """A_i in the base frame, shape (3, 3), m."""
+        a = np.radians(self.params.base_angles_deg)
+        return np.stack([self.params.r_b * np.cos(a), self.params.r_b * np.sin(a), np.zeros(3)], -1)
+
+    @cached_property
+    def platform_joints(self) -> np.ndarray:
+        """B_i in the platform frame (origin at P), shape (3, 3), m."""
+        a = np.radians(self.params.platform_angles_deg)
+        return np.stack([self.params.r_p * np.cos(a), self.params.r_p * np.sin(a), np.zeros(3)], -1)
+
+    @cached_property
+    def center(self) -> np.ndarray:
+        """P, the central spherical joint, in the base frame (m)."""
+        return np.array([0.0, 0.0, self.params.h])
+
+    @cached_property
+    def geom(self) -> tuple:
+        return (self.base_joints, self.platform_joints, self.center)
+
+    @cached_property
+    def mass(self) -> tuple:
+        p = self.params
+        return (
+            np.array(p.platform_inertia),
+            np.array(p.leg_inertia),
+            p.platform_mass * np.array(p.com_offset),
+            np.array(p.gravity),
+            1.0 if p.dynamics == "paper" else 0.0,
+        )
+
+    @property
+    def force_limit(self) -> np.ndarray:
+        """Largest |tau| each actuator can give, N."""
+        return np.full(3, self.params.force_limit)
+
+    # -- kinematics helpers -------------------------------------------------------------
+    def leg_vectors(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Platform joints B_i in the base frame and legs B_i - A_i, each (..., 3, 3)."""
+        R = rotation_matrix(x)
+        B = self.center + np.einsum("...jk,ik->...ij", R, self.platform_joints)
+        return B, B - self.base_joints
+
+    def angular_jacobian(self, x) -> np.ndarray:
+        """J_w with qdot = J_w @ w (w the angular velocity, base frame); rows b_i x s_i."""
+        x = as_finite_array(x, 3, "x")
+        B, legs = self.leg_vectors(x)
+        s = legs / np.linalg.norm(legs, axis=-1, keepdims=True)
+        return np.cross(B - self.center, s)
+
+    # -- workspace (section 3.1) ------------------------------------------------------
+    def workspace_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """The Euler-angle box the workspace scan covers: the Euler-angle limits (rad)."""
+        return np.array(self.params.euler_lower), np.array(self.params.euler_upper)
+
+    def check_leg_lengths(self, x) -> np.ndarray:
+        """Check 1: every leg length within [d_min, d_max]."""
+        q = self._ik_kernel(np.ascontiguousarray(x), self.geom)
+        return np.all((q >= self.params.d_min) & (q <= self.params.d_max), axis=1)
+
+    def check_collisions(self, x) -> np.ndarray:
+        """Check 2: legs keep a leg diameter apart, and clear the central leg O-P."""
+        B, _ = self.leg_vectors(x)
+        A = self.base_joints
+        p = self.params
+        ok = np.ones(x.shape[0], dtype=bool)
+        for i, j in ((0, 1), (1, 2), (0, 2)):
+            ok &= segment_distance(A[i], B[:, i], A[j], B[:, j]) > p.leg_diameter
+        clearance = 0.5 * (p.leg_diameter + p.central_leg_diameter)
+        for i in range(3):
+            ok &= segment_distance(A[i], B[:, i], np.zeros(3), self.center) > clearance
+        return ok
+
+    def check_euler_limits(self, x) -> np.ndarray:
+        """Check 3: every Euler angle inside [euler_lower, euler_upper]."""
+        lo, hi = self.workspace_box()
+        return np.all((x >= lo) & (x <= hi), axis=1)
+
+    def check_joint_cones(self, x) -> np.ndarray:
+        """Check 4: each spherical joint stays inside its cone.
+
+        Base joints: the leg's angle from the base normal is at most base_cone_deg.
+        Platform joints: its angle from the platform normal R e_z, platform_cone_deg.
+        Central joint: the platform normal's angle from e_z, center_cone_deg.
+        """
+        R = rotation_matrix(x)
+        _, legs = self.leg_vectors(x)
+        u = legs / np.linalg.norm(legs, axis=-1, keepdims=True)
+        n = R[..., :, 2]
+        p = self.params
+        ok = np.all(u[..., 2] >= np.cos(np.radians(p.base_cone_deg)), axis=1)
+        ok &= np.all(np.einsum("nij,nj->ni", u, n) >= np.cos(np.radians(p.platform_cone_deg)), axis=1)
+        ok &= n[:, 2] >= np.cos(np.radians(p.center_cone_deg))
+        return ok
+
+    def check_singularity_distance(self, x) -> np.ndarray:
+        """Check 5: cond(J_w) at most max_condition (far enough from a singularity).
+
+        J_w maps the angular velocity to leg rates, so this measures the mechanism,
+        not the Euler-angle representation (whose singularity is phi = +-pi/2).
+        """
+        sv = np.linalg.svd(self.angular_jacobian(x), compute_uv=False)
+        with np.errstate(divide="ignore"):
+            cond = sv[:, 0] / sv[:, -1]
+        return cond <= self.params.max_condition
+
+    def workspace_checks(self) -> dict:
+        """The five named workspace checks, each mapping poses (n, 3) to a pass mask (n,)."""
+        return {
+            "leg_lengths": self.check_leg_lengths,
+            "collisions": self.check_collisions,
+            "euler_limits": self.check_euler_limits,
+            "joint_cones": self.check_joint_cones,
+            "singularity_distance": self.check_singularity_distance,
+        }
+
+    def workspace(self, n: int = 41, lower=None, upper=None) -> WorkspaceResult:
+        """Scan an n x n x n grid of Euler angles; volume in rad^3.
+
+        The box defaults to the Euler-angle limits; a larger box shows what those
+        limits cut off.
+        """
+        lo, hi = self.workspace_box()
+        lo = lo if lower is None else as_finite_array(lower, 3, "lower")
+        hi = hi if upper is None else as_finite_array(upper, 3, "upper")
+        poses, cell = grid(lo, hi, n)
+        return scan(poses, self.workspace_checks(), cell, "rad^3")
+
+    def singularities(self, n: int = 41, tolerance: float = 1e-3, lower=None, upper=None) -> SingularityResult:
+        """Grid poses where the normalised |det J_w| falls below ``tolerance``.
+
+        Use an odd ``n`` so that the grid contains phi = psi = 0.
+        """
+        if not 0 < tolerance < 1:
+            raise ValueError(f"tolerance must be in (0, 1), got {tolerance}")
+        lo, hi = self.workspace_box()
+        lo = lo if lower is None else as_finite_array(lower, 3, "lower")
+        hi = hi if upper is None else as_finite_array(upper, 3, "upper")
+        poses, _ = grid(lo, hi, n)
+        Jw = self.angular_jacobian(poses)
+        norms = np.prod(np.linalg.norm(Jw, axis=-1), axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            measure = np.where(norms > 0, np.abs(np.linalg.det(Jw)) / norms, 0.0)
+        return SingularityResult(poses, measure, float(tolerance))
+
+    # -- energy -------------------------------------------------------------------------
+    def kinetic_energy(self, x, xdot) -> np.ndarray:
+        """xdot^T M_x xdot / 2 in J, shape (...)."""
+        M = self.mass_matrix(x)
+        xd = as_finite_array(xdot, 3, "xdot")
+        return 0.5 * np.einsum("...i,...ij,...j", xd, M, xd)
+
+    def potential_energy(self, x) -> np.ndarray:
+        """Gravity potential of the platform's centre-of-mass offset in J (0 at P)."""
+        X, lead = self._flat(x, 3, "x")
+        return _potential(X, self.mass).reshape(lead)

@@ -1,0 +1,171 @@
+"""Rotations in the paper's Euler convention and their derivatives.
+
+The orientation x = (omega, phi, psi), in rad, gives R = Rx(omega) @ Ry(phi) @ Rz(psi)
+(paper Eq. 2, with the printed (2, 2) typo corrected). Euler-angle rates are not the
+angular velocity: in the base frame w = E(x) @ xdot with
+E = [e_x, Rx(omega) e_y, Rx(omega) Ry(phi) e_z]; det E = cos(phi).
+
+The single-pose functions are compiled with numba so that the robot kernels can call
+them; the public batch functions accept any leading shape.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "rotation_matrix",
+    "euler_rate_matrix",
+    "skew",
+    "rot_one",
+    "rot_derivatives_one",
+    "euler_rate_one",
+    "euler_rate_derivatives_one",
+]
+
+
+@njit(cache=True)
+def rot_one(x):
+    """R(x) for one Euler triple x of shape (3,); Eq. 2."""
+    ca, sa = np.cos(x[0]), np.sin(x[0])
+    cb, sb = np.cos(x[1]), np.sin(x[1])
+    cc, sc = np.cos(x[2]), np.sin(x[2])
+    R = np.empty((3, 3))
+    R[0, 0] = cb * cc
+    R[0, 1] = -cb * sc
+    R[0, 2] = sb
+    R[1, 0] = ca * sc + sa * sb * cc
+    R[1, 1] = ca * cc - sa * sb * sc
+    R[1, 2] = -sa * cb
+    R[2, 0] = sa * sc - ca * sb * cc
+    R[2, 1] = sa * cc + ca * sb * sc
+    R[2, 2] = ca * cb
+    return R
+
+
+@njit(cache=True)
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+@njit(cache=True)
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+@njit(cache=True)
+def _rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@njit(cache=True)
+def _drx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[0.0, 0.0, 0.0], [0.0, -s, -c], [0.0, c, -s]])
+
+
+@njit(cache=True)
+def _dry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[-s, 0.0, c], [0.0, 0.0, 0.0], [-c, 0.0, -s]])
+
+
+@njit(cache=True)
+def _drz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[-s, -c, 0.0], [c, -s, 0.0], [0.0, 0.0, 0.0]])
+
+
+@njit(cache=True)
+def rot_derivatives_one(x):
+    """dR/dx_k for one Euler triple; shape (3, 3, 3), first axis k."""
+    rx, ry, rz = _rx(x[0]), _ry(x[1]), _rz(x[2])
+    out = np.empty((3, 3, 3))
+    out[0] = _drx(x[0]) @ ry @ rz
+    out[1] = rx @ _dry(x[1]) @ rz
+    out[2] = rx @ ry @ _drz(x[2])
+    return out
+
+
+@njit(cache=True)
+def euler_rate_one(x):
+    """E(x), shape (3, 3), with w = E @ xdot in the base frame."""
+    ca, sa = np.cos(x[0]), np.sin(x[0])
+    cb, sb = np.cos(x[1]), np.sin(x[1])
+    return np.array([[1.0, 0.0, sb], [0.0, ca, -sa * cb], [0.0, sa, ca * cb]])
+
+
+@njit(cache=True)
+def euler_rate_derivatives_one(x):
+    """dE/dx_k, shape (3, 3, 3), first axis k (E does not depend on psi)."""
+    ca, sa = np.cos(x[0]), np.sin(x[0])
+    cb, sb = np.cos(x[1]), np.sin(x[1])
+    out = np.zeros((3, 3, 3))
+    out[0, 1, 1] = -sa
+    out[0, 1, 2] = -ca * cb
+    out[0, 2, 1] = ca
+    out[0, 2, 2] = -sa * cb
+    out[1, 0, 2] = cb
+    out[1, 1, 2] = sa * sb
+    out[1, 2, 2] = -ca * sb
+    return out
+
+
+@njit(cache=True)
+def skew_one(v):
+    """The matrix v* with v* @ a = v x a (paper Eq. 13, signs corrected)."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+@njit(cache=True)
+def _rotation_batch(X):
+    out = np.empty((X.shape[0], 3, 3))
+    for n in range(X.shape[0]):
+        out[n] = rot_one(X[n])
+    return out
+
+
+@njit(cache=True)
+def _euler_rate_batch(X):
+    out = np.empty((X.shape[0], 3, 3))
+    for n in range(X.shape[0]):
+        out[n] = euler_rate_one(X[n])
+    return out
+
+
+def _batch(kernel, angles):
+    a = np.asarray(angles, dtype=float)
+    if a.shape[-1:] != (3,):
+        raise ValueError(f"Euler angles must have shape (..., 3), got {a.shape}")
+    flat = np.ascontiguousarray(a.reshape(-1, 3))
+    return kernel(flat).reshape(a.shape[:-1] + (3, 3))
+
+
+def rotation_matrix(angles):
+    """R = Rx(omega) Ry(phi) Rz(psi) (Eq. 2) for angles of shape (..., 3) in rad."""
+    return _batch(_rotation_batch, angles)
+
+
+def euler_rate_matrix(angles):
+    """E(x) of shape (..., 3, 3) with w = E @ xdot (rad/s) for angles (..., 3)."""
+    return _batch(_euler_rate_batch, angles)
+
+
+def skew(v):
+    """Skew matrices of shape (..., 3, 3) with skew(v) @ a = cross(v, a)."""
+    v = np.asarray(v, dtype=float)
+    if v.shape[-1:] != (3,):
+        raise ValueError(f"vectors must have shape (..., 3), got {v.shape}")
+    z = np.zeros(v.shape[:-1])
+    return np.stack(
+        [
+            np.stack([z, -v[..., 2], v[..., 1]], -1),
+            np.stack([v[..., 2], z, -v[..., 0]], -1),
+            np.stack([-v[..., 1], v[..., 0], z], -1),
+        ],
+        -2,
+    )
