@@ -22,7 +22,61 @@ __all__ = [
     "rot_derivatives_one",
     "euler_rate_one",
     "euler_rate_derivatives_one",
+    "mm",
+    "mtm",
+    "mv",
+    "dot",
 ]
+
+
+@njit(cache=True, inline="always")
+def dot(a, b):
+    """a . b for small vectors, as a loop (see ``mm``)."""
+    acc = 0.0
+    for i in range(a.shape[0]):
+        acc += a[i] * b[i]
+    return acc
+
+
+@njit(cache=True, inline="always")
+def mm(A, B):
+    """A @ B for small matrices, as loops: numba's ``@`` goes through BLAS, whose call
+    overhead dominates at 3x3 and 6x6."""
+    n, k, m = A.shape[0], A.shape[1], B.shape[1]
+    out = np.zeros((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for l in range(k):
+                acc += A[i, l] * B[l, j]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True, inline="always")
+def mtm(A, B):
+    """A.T @ B for small matrices."""
+    n, k, m = A.shape[1], A.shape[0], B.shape[1]
+    out = np.zeros((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for l in range(k):
+                acc += A[l, i] * B[l, j]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True, inline="always")
+def mv(A, v):
+    """A @ v for a small matrix and vector."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for l in range(A.shape[1]):
+            acc += A[i, l] * v[l]
+        out[i] = acc
+    return out
 
 
 @njit(cache=True)
@@ -85,9 +139,9 @@ def rot_derivatives_one(x):
     """dR/dx_k for one Euler triple; shape (3, 3, 3), first axis k."""
     rx, ry, rz = _rx(x[0]), _ry(x[1]), _rz(x[2])
     out = np.empty((3, 3, 3))
-    out[0] = _drx(x[0]) @ ry @ rz
-    out[1] = rx @ _dry(x[1]) @ rz
-    out[2] = rx @ ry @ _drz(x[2])
+    out[0] = mm(mm(_drx(x[0]), ry), rz)
+    out[1] = mm(mm(rx, _dry(x[1])), rz)
+    out[2] = mm(mm(rx, ry), _drz(x[2]))
     return out
 
 

@@ -26,6 +26,7 @@ from numba import njit
 
 from lt.robots import fk as _fk
 from lt.robots.workspace import WorkspaceResult
+from lt.rotations import mv
 
 __all__ = ["Robot", "ParallelRobot", "as_finite_array", "canonical_pose"]
 
@@ -98,7 +99,7 @@ def _forward_dynamics_batch(dynamics, geom, mass, X, Xd, Tau):
     out = np.empty_like(X)
     for n in range(X.shape[0]):
         M, h, J = dynamics(X[n], Xd[n], geom, mass)
-        out[n] = np.linalg.solve(M, J.T @ Tau[n] - h)
+        out[n] = np.linalg.solve(M, mv(J.T, Tau[n]) - h)
     return out
 
 
@@ -107,7 +108,7 @@ def _inverse_dynamics_batch(dynamics, geom, mass, X, Xd, Xdd, n_act):
     out = np.empty((X.shape[0], n_act))
     for n in range(X.shape[0]):
         M, h, J = dynamics(X[n], Xd[n], geom, mass)
-        out[n] = np.linalg.solve(J.T, M @ Xdd[n] + h)
+        out[n] = np.linalg.solve(J.T, mv(M, Xdd[n]) + h)
     return out
 
 

@@ -38,7 +38,11 @@ from numba import njit
 from lt.robots.base import ParallelRobot, as_finite_array
 from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
 from lt.rotations import (
+    dot,
     euler_rate_derivatives_one,
+    mm,
+    mtm,
+    mv,
     euler_rate_one,
     rot_derivatives_one,
     rot_one,
@@ -162,8 +166,11 @@ def _ik(X, geom):
     for n in range(X.shape[0]):
         R = rot_one(X[n])
         for i in range(3):
-            v = P + R @ Bp[i] - A[i]
-            Q[n, i] = np.sqrt(v @ v)
+            acc = 0.0
+            for r in range(3):
+                v = P[r] + R[r, 0] * Bp[i, 0] + R[r, 1] * Bp[i, 1] + R[r, 2] * Bp[i, 2] - A[i, r]
+                acc += v * v
+            Q[n, i] = np.sqrt(acc)
     return Q
 
 
@@ -175,11 +182,11 @@ def _ik_and_jacobian(x, geom):
     q = np.empty(3)
     J = np.empty((3, 3))
     for i in range(3):
-        v = P + R @ Bp[i] - A[i]
-        q[i] = np.sqrt(v @ v)
+        v = P + mv(R, Bp[i]) - A[i]
+        q[i] = np.sqrt(dot(v, v))
         s = v / q[i]
         for k in range(3):
-            J[i, k] = s @ (dR[k] @ Bp[i])
+            J[i, k] = dot(s, mv(dR[k], Bp[i]))
     return q, J
 
 
@@ -207,6 +214,12 @@ def _outer(a, b):
 
 
 @njit(cache=True)
+def _sandwich(S, Pi, T):
+    """S^T Pi T for 3x3 matrices."""
+    return mtm(S, mm(Pi, T))
+
+
+@njit(cache=True)
 def _dynamics(x, xd, geom, mass):
     """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring)."""
     A, Bp, P = geom
@@ -216,50 +229,57 @@ def _dynamics(x, xd, geom, mass):
     E = euler_rate_one(x)
     dE = euler_rate_derivatives_one(x)
     eye = np.eye(3)
-    M = R @ Ib @ R.T
+    IbRt = mm(Ib, R.T)
+    M = mm(R, IbRt)
     Iw = M.copy()
     dM = np.zeros((3, 3, 3))
     for k in range(3):
-        dM[k] = dR[k] @ Ib @ R.T + R @ Ib @ dR[k].T
-    w = E @ xd
+        t = mm(dR[k], IbRt)
+        dM[k] = t + t.T
+    w = mv(E, xd)
     leg_tip = np.zeros(3)
     J = np.empty((3, 3))
     for i in range(3):
-        b = R @ Bp[i]
+        b = mv(R, Bp[i])
         v = P + b - A[i]
-        d = np.sqrt(v @ v)
+        d = np.sqrt(dot(v, v))
         s = v / d
         Pi = eye - _outer(s, s)
         S = skew_one(b)
         c = Jl[i] / (d * d)
-        M += c * (S.T @ Pi @ S)
+        PiS = mm(Pi, S)
+        StPiS = mtm(S, PiS)
+        M += c * StPiS
         for k in range(3):
-            db = dR[k] @ Bp[i]
-            J[i, k] = s @ db
-            dd = s @ db
-            ds = Pi @ db / d
+            db = mv(dR[k], Bp[i])
+            dd = dot(s, db)
+            J[i, k] = dd
+            ds = mv(Pi, db) / d
             dP = -(_outer(ds, s) + _outer(s, ds))
             dS = skew_one(db)
             dc = -2.0 * Jl[i] * dd / (d * d * d)
-            dM[k] += dc * (S.T @ Pi @ S) + c * (dS.T @ Pi @ S + S.T @ dP @ S + S.T @ Pi @ dS)
-        leg_tip += c * (S @ Pi @ np.cross(w, np.cross(w, b)))
-    Mx = E.T @ M @ E
+            t = mtm(dS, PiS)
+            dM[k] += dc * StPiS + c * (t + t.T + _sandwich(S, dP, S))
+        leg_tip += c * mv(S, mv(Pi, np.cross(w, np.cross(w, b))))
+    ME = mm(M, E)
+    Mx = mtm(E, ME)
     h = np.zeros(3)
     if paper > 0.5:
         Ed = np.zeros((3, 3))
         for k in range(3):
             Ed += dE[k] * xd[k]
-        torque_g = np.cross(R @ me, g)
-        h = E.T @ (np.cross(w, Iw @ w) + leg_tip - torque_g + M @ (Ed @ xd))
+        torque_g = np.cross(mv(R, me), g)
+        h = mv(E.T, np.cross(w, mv(Iw, w)) + leg_tip - torque_g + mv(M, mv(Ed, xd)))
     else:
         dMx = np.empty((3, 3, 3))
         for k in range(3):
-            dMx[k] = dE[k].T @ M @ E + E.T @ dM[k] @ E + E.T @ M @ dE[k]
+            t = mtm(dE[k], ME)
+            dMx[k] = t + t.T + _sandwich(E, dM[k], E)
         for k in range(3):
-            h += (dMx[k] @ xd) * xd[k]
+            h += mv(dMx[k], xd) * xd[k]
         for j in range(3):
-            h[j] -= 0.5 * (xd @ (dMx[j] @ xd))
-            h[j] -= g @ (dR[j] @ me)
+            h[j] -= 0.5 * dot(xd, mv(dMx[j], xd))
+            h[j] -= dot(g, mv(dR[j], me))
     return Mx, h, J
 
 
@@ -268,7 +288,7 @@ def _potential(X, mass):
     Ib, Jl, me, g, paper = mass
     out = np.empty(X.shape[0])
     for n in range(X.shape[0]):
-        out[n] = -(g @ (rot_one(X[n]) @ me))
+        out[n] = -dot(g, mv(rot_one(X[n]), me))
     return out
 
 

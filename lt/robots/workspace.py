@@ -118,13 +118,17 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     f = np.einsum("...i,...i", d2, r)
     c = np.einsum("...i,...i", d1, r)
     b = np.einsum("...i,...i", d1, d2)
+    eps = 1e-300
     denom = a * e - b * b
-    tiny = 1e-14 * np.maximum(a * e, 1e-300)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(denom > tiny, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
-        t = (b * s + f) / e
-        # Where t leaves [0, 1], clamp it and recompute the best s for that end.
+        # Ericson, Real-Time Collision Detection, 5.1.9, with the degenerate cases
+        # (a point instead of a segment) folded in by safe divisions.
+        s = np.where(denom > 1e-14 * np.maximum(a * e, eps), np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = np.where(e > eps, (b * s + f) / np.maximum(e, eps), 0.0)
         t_c = np.clip(t, 0.0, 1.0)
-        s = np.where(t != t_c, np.clip((b * t_c - c) / a, 0.0, 1.0), s)
+        s = np.where((t != t_c) | (e <= eps), np.clip((b * t_c - c) / np.maximum(a, eps), 0.0, 1.0), s)
+        s = np.where(a <= eps, 0.0, s)
+        t_c = np.where(a <= eps, np.clip(f / np.maximum(e, eps), 0.0, 1.0), t_c)
+        t_c = np.where((a <= eps) & (e <= eps), 0.0, t_c)
     diff = (np.asarray(p0) + s[..., None] * d1) - (np.asarray(q0) + t_c[..., None] * d2)
     return np.sqrt(np.einsum("...i,...i", diff, diff))

@@ -1,0 +1,855 @@
+"""Exact, compiled Mamdani inference for the F-PD and F-SMC controllers.
+
+The rule bases of the paper (section 5.4.2, Tables 1 and 2, and section 5.5.2) are data
+in ``conf/ctrl/rules/*.yaml``; :meth:`RuleBase.from_yaml` reads and validates one, and
+:attr:`RuleBase.compiled` turns it, once, into the arrays the compiled kernel works on.
+
+Inference for one input vector ``x`` on the normalised universe [-1, 1]:
+
+1. ``x`` is clipped to [-1, 1]: inputs beyond the universe saturate, as in a scaled
+   fuzzy controller whose input gains map the useful range onto the universe.
+2. The membership degree of each input in each of its sets is computed analytically
+   from the corners of its triangle or trapezoid.
+3. A rule's strength is the minimum of its antecedents' degrees (AND = min).
+4. The cut of an output set is the largest strength of the rules that conclude it.
+5. The output fuzzy set is ``max_t min(cut_t, mu_t(y))`` (min implication, max
+   aggregation).
+6. The crisp output is its centroid.
+
+Step 6 is computed the way ``skfuzzy.control`` computes it, so that the two agree to
+rounding: the output sets are sampled on ``resolution`` equally spaced points of
+[-1, 1] (:attr:`RuleBase.universe`); the points where each output set's edge crosses its
+cut are added to that grid; the aggregated set is evaluated on these knots and
+integrated exactly as a piecewise linear function. The added knots are not a detail:
+leaving them out shifts the centroid by up to about 1e-4. Every breakpoint must lie on
+the grid (checked at load time) and is put into it exactly, so the analytic membership
+degrees of step 2 are what scikit-fuzzy's interpolation of the sampled membership
+functions gives on the same grid.
+
+When no rule fires (every cut is zero, so the output set is empty) the output is 0, the
+neutral value of the normalised universe: the fuzzy channel then asks for no action,
+which is also what it asks for at zero error, and a simulation loop keeps running on a
+finite number instead of failing (scikit-fuzzy raises here). With the shipped rule bases
+this cannot happen: neighbouring sets overlap so that the degrees of every input sum to
+one, and every cell of the rule table holds a rule, so some rule fires with strength at
+least 1/2 everywhere. A NaN input gives a NaN output.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple
+
+import numpy as np
+import yaml
+from numba import njit
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "MembershipFunction",
+    "FuzzyVariable",
+    "RuleBase",
+    "CompiledRuleBase",
+    "load_rule_base",
+    "evaluate",
+    "evaluate_one",
+    "firing_strengths",
+    "plot_rule_base",
+]
+
+MFShape = Literal["triangle", "trapezoid"]
+_N_PARAMS: dict[str, int] = {"triangle": 3, "trapezoid": 4}
+UNIVERSE = (-1.0, 1.0)
+"""The normalised universe shared by every input and output."""
+# A breakpoint closer than this (in grid steps) to a grid point counts as on it; the
+# slack absorbs decimal literals such as 0.3 that are not exact binary fractions.
+_GRID_TOLERANCE = 1e-6
+
+
+# ---------------------------------------------------------------------------------------
+# Parameter objects
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MembershipFunction:
+    """A triangle or trapezoid on the normalised universe.
+
+    Parameters
+    ----------
+    label : str
+        Linguistic label, e.g. ``"NB"``.
+    shape : {"triangle", "trapezoid"}
+        ``triangle`` takes the corners (a, b, c) with the peak at b; ``trapezoid`` takes
+        (a, b, c, d) and is 1 on [b, c]. A trapezoid with a == b == -1 (or c == d == 1)
+        is a shoulder that stays at 1 out to the universe edge.
+    params : tuple of float
+        The corners, dimensionless, non-decreasing, inside [-1, 1], with a < last.
+    """
+
+    label: str
+    shape: MFShape
+    params: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.label, str) or not self.label:
+            raise ValueError(
+                f"label {self.label!r} must be a non-empty string "
+                "(quote it in YAML if it reads as a boolean or a number)"
+            )
+        where = f"membership function {self.label!r}"
+        if self.shape not in _N_PARAMS:
+            raise ValueError(
+                f"{where}: unknown shape {self.shape!r}; known shapes: {sorted(_N_PARAMS)}"
+            )
+        params = self.params
+        if isinstance(params, (str, bytes)) or not isinstance(params, Sequence):
+            raise ValueError(f"{where}: params must be a list of numbers, got {params!r}")
+        if len(params) != _N_PARAMS[self.shape]:
+            raise ValueError(
+                f"{where}: a {self.shape} takes {_N_PARAMS[self.shape]} params, "
+                f"got {len(params)}: {list(params)}"
+            )
+        if not all(isinstance(p, (int, float)) and not isinstance(p, bool) for p in params):
+            raise ValueError(f"{where}: params must be numbers, got {list(params)}")
+        values = tuple(float(p) for p in params)
+        if not all(math.isfinite(p) for p in values):
+            raise ValueError(f"{where}: params must be finite, got {list(values)}")
+        if any(q < p for p, q in zip(values, values[1:])):
+            raise ValueError(
+                f"{where}: params must be non-decreasing (monotone), got {list(values)}"
+            )
+        if values[0] >= values[-1]:
+            raise ValueError(f"{where}: params {list(values)} have zero width")
+        if values[0] < UNIVERSE[0] or values[-1] > UNIVERSE[1]:
+            raise ValueError(f"{where}: params {list(values)} leave the universe {UNIVERSE}")
+        object.__setattr__(self, "params", values)
+
+    @property
+    def corners(self) -> tuple[float, float, float, float]:
+        """The trapezoid corners (a, b, c, d); a triangle has b == c."""
+        p = self.params
+        return (p[0], p[1], p[1], p[2]) if self.shape == "triangle" else (p[0], p[1], p[2], p[3])
+
+    def degree(self, x) -> np.ndarray:
+        """Membership degree of ``x`` (array-like, any shape, dimensionless), same shape."""
+        a, b, c, d = self.corners
+        x = np.asarray(x, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rising = np.where(b > a, (x - a) / (b - a if b > a else 1.0), 1.0)
+            falling = np.where(d > c, (d - x) / (d - c if d > c else 1.0), 1.0)
+        return np.clip(np.minimum(rising, falling), 0.0, 1.0) * ((x >= a) & (x <= d))
+
+
+@dataclass(frozen=True)
+class FuzzyVariable:
+    """A linguistic variable: its labels in order and one membership function per label.
+
+    Parameters
+    ----------
+    name : str
+        Variable name, e.g. ``"e"``.
+    labels : tuple of str
+        The labels in order (the order of the rule table's rows or columns).
+    mfs : tuple of MembershipFunction
+        One per label, in the order of ``labels``.
+    description : str
+        Free text (what the variable is, before normalisation).
+    """
+
+    name: str
+    labels: tuple[str, ...]
+    mfs: tuple[MembershipFunction, ...]
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"variable name {self.name!r} must be a non-empty string")
+        where = f"variable {self.name!r}"
+        if len(self.labels) == 0:
+            raise ValueError(f"{where}: labels must not be empty")
+        for label in self.labels:
+            if not isinstance(label, str) or not label:
+                raise ValueError(
+                    f"{where}: label {label!r} must be a non-empty string "
+                    "(quote it in YAML if it reads as a boolean or a number)"
+                )
+        if len(set(self.labels)) != len(self.labels):
+            raise ValueError(f"{where}: labels {list(self.labels)} repeat a label")
+        mf_labels = tuple(mf.label for mf in self.mfs)
+        if mf_labels != tuple(self.labels):
+            raise ValueError(
+                f"{where}: membership functions {list(mf_labels)} do not match "
+                f"the labels {list(self.labels)}"
+            )
+
+    def index(self, label: str) -> int:
+        """Position of ``label`` in :attr:`labels`; ValueError naming it if unknown."""
+        if label not in self.labels:
+            raise ValueError(
+                f"unknown label {label!r} for variable {self.name!r}; "
+                f"known labels: {list(self.labels)}"
+            )
+        return self.labels.index(label)
+
+
+class CompiledRuleBase(NamedTuple):
+    """The arrays the compiled kernels work on (read-only; build with ``RuleBase.compiled``).
+
+    Attributes
+    ----------
+    input_corners : ndarray of shape (n_inputs, max_sets, 4)
+        Trapezoid corners (a, b, c, d) of every input set; unused slots are NaN.
+    input_n_sets : ndarray of int64, shape (n_inputs,)
+    rule_sets : ndarray of int64, shape (n_rules, n_inputs)
+        The antecedent set of each input, per rule; rules in C order of the table.
+    rule_output : ndarray of int64, shape (n_rules,)
+        The consequent output set, per rule.
+    universe : ndarray of shape (resolution,)
+        The output grid on [-1, 1] (``RuleBase.universe``).
+    output_samples : ndarray of shape (n_out, resolution)
+        The output membership functions sampled on ``universe``.
+    output_corners : ndarray of shape (n_out, 4)
+    output_support : ndarray of int64, shape (n_out, 2)
+        First and last grid index of a range that contains each output set's support.
+    """
+
+    input_corners: np.ndarray
+    input_n_sets: np.ndarray
+    rule_sets: np.ndarray
+    rule_output: np.ndarray
+    universe: np.ndarray
+    output_samples: np.ndarray
+    output_corners: np.ndarray
+    output_support: np.ndarray
+
+
+@dataclass(frozen=True)
+class RuleBase:
+    """A Mamdani rule base: inputs, output, the complete rule table and the grid.
+
+    Build one with :meth:`from_yaml` or :meth:`from_dict`. The constructor only
+    validates; :attr:`compiled` builds the kernel arrays on first use.
+
+    Parameters
+    ----------
+    name : str
+    inputs : tuple of FuzzyVariable
+        The antecedent variables, in the order of the columns of ``evaluate``'s input.
+    output : FuzzyVariable
+    rules : tuple of str
+        The consequent label of every cell of the rule table, in C order: the first
+        input's label varies slowest (for F-PD: row e, then column de).
+    resolution : int
+        Number of points of the output grid on [-1, 1] used for the centroid.
+    description : str
+    """
+
+    name: str
+    inputs: tuple[FuzzyVariable, ...]
+    output: FuzzyVariable
+    rules: tuple[str, ...]
+    resolution: int = 201
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        where = f"rule base {self.name!r}"
+        if len(self.inputs) == 0:
+            raise ValueError(f"{where}: inputs must not be empty")
+        names = [v.name for v in self.inputs] + [self.output.name]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{where}: variable names {names} repeat a name")
+        if (
+            not isinstance(self.resolution, (int, np.integer))
+            or isinstance(self.resolution, bool)
+            or self.resolution < 3
+        ):
+            raise ValueError(f"{where}: resolution must be an integer >= 3, got {self.resolution!r}")
+        if len(self.rules) != math.prod(self.table_shape):
+            raise ValueError(
+                f"{where}: rules has {len(self.rules)} entries, the table needs "
+                f"{math.prod(self.table_shape)} (shape {self.table_shape})"
+            )
+        for label in self.rules:
+            if label not in self.output.labels:
+                raise ValueError(
+                    f"{where}: rules: unknown label {label!r} for output "
+                    f"{self.output.name!r}; known labels: {list(self.output.labels)}"
+                )
+        step = (UNIVERSE[1] - UNIVERSE[0]) / (self.resolution - 1)
+        for var in (*self.inputs, self.output):
+            for mf in var.mfs:
+                for p in mf.params:
+                    k = (p - UNIVERSE[0]) / step
+                    if abs(k - round(k)) > _GRID_TOLERANCE:
+                        raise ValueError(
+                            f"{where}: variable {var.name!r}, membership function "
+                            f"{mf.label!r}: breakpoint {p} is not on the {self.resolution}-point "
+                            f"grid of {list(UNIVERSE)} (step {step:g}); move it or change "
+                            "resolution"
+                        )
+
+    # ------------------------------------------------------------------ construction
+
+    @classmethod
+    def from_dict(cls, spec: Mapping[str, Any]) -> RuleBase:
+        """Build a rule base from the mapping a YAML rule file holds.
+
+        Parameters
+        ----------
+        spec : mapping
+            Keys ``name``, ``resolution``, ``inputs`` (list of variables), ``output``
+            (one variable), ``rules`` and optionally ``description``. A variable has
+            ``name``, ``labels`` (in order), ``mfs`` (label -> ``{shape, params}``) and
+            optionally ``description``. ``rules`` nests one level per input: a mapping
+            keyed by that input's labels, or a list in label order; the leaves are
+            output labels. OmegaConf containers are accepted.
+
+        Raises
+        ------
+        ValueError
+            Naming the key or label, for a missing or unknown key, an unknown label, a
+            missing rule table entry, a wrong table shape or bad MF parameters.
+        """
+        spec = _require_mapping(spec, "rule base")
+        name = spec.get("name", "<unnamed>")
+        where = f"rule base {name!r}"
+        _check_keys(
+            spec, where, required={"name", "resolution", "inputs", "output", "rules"},
+            optional={"description"},
+        )
+        inputs_spec = spec["inputs"]
+        if isinstance(inputs_spec, (str, bytes, Mapping)) or not isinstance(inputs_spec, Sequence):
+            raise ValueError(f"{where}: 'inputs' must be a list of variables")
+        inputs = tuple(
+            _variable_from_dict(v, f"{where}: inputs[{i}]") for i, v in enumerate(inputs_spec)
+        )
+        output = _variable_from_dict(spec["output"], f"{where}: output")
+        rules = tuple(_flatten_table(spec["rules"], inputs, 0, f"{where}: rules"))
+        return cls(
+            name=str(name),
+            inputs=inputs,
+            output=output,
+            rules=rules,
+            resolution=spec["resolution"],
+            description=str(spec.get("description", "")),
+        )
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> RuleBase:
+        """Read a rule base from a YAML file (see :meth:`from_dict` for the layout)."""
+        with open(path, encoding="utf-8") as stream:
+            spec = yaml.safe_load(stream)
+        return cls.from_dict(_require_mapping(spec, f"rule file {str(path)!r}"))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The YAML layout of this rule base (plain lists and dicts); inverse of from_dict."""
+
+        def variable(v: FuzzyVariable) -> dict[str, Any]:
+            return {
+                "name": v.name,
+                "description": v.description,
+                "labels": list(v.labels),
+                "mfs": {mf.label: {"shape": mf.shape, "params": list(mf.params)} for mf in v.mfs},
+            }
+
+        def nest(flat: Sequence[str], depth: int) -> Any:
+            labels = self.inputs[depth].labels
+            if depth == len(self.inputs) - 1:
+                return dict(zip(labels, flat))
+            size = len(flat) // len(labels)
+            return {
+                label: nest(flat[k * size : (k + 1) * size], depth + 1)
+                for k, label in enumerate(labels)
+            }
+
+        return {
+            "name": self.name,
+            "description": self.description,
+            "resolution": int(self.resolution),
+            "inputs": [variable(v) for v in self.inputs],
+            "output": variable(self.output),
+            "rules": nest(self.rules, 0),
+        }
+
+    # ------------------------------------------------------------------ queries
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.inputs)
+
+    @property
+    def table_shape(self) -> tuple[int, ...]:
+        """Number of labels of each input: the shape of the rule table."""
+        return tuple(len(v.labels) for v in self.inputs)
+
+    @property
+    def universe(self) -> np.ndarray:
+        """The grid on [-1, 1], shape (resolution,), shared by every variable.
+
+        ``np.linspace(-1, 1, resolution)`` with each membership-function breakpoint put
+        in exactly: linspace's points differ from decimal breakpoints such as 0.3 by
+        rounding, and a sampled MF would then read about 1e-16 instead of 0 at its
+        support's edge. Such a spurious degree makes scikit-fuzzy fire a rule at 1e-16
+        and move its knots, which shifts the centroid by up to about 1e-5.
+        """
+        grid = np.linspace(UNIVERSE[0], UNIVERSE[1], int(self.resolution))
+        step = (UNIVERSE[1] - UNIVERSE[0]) / (self.resolution - 1)
+        for var in (*self.inputs, self.output):
+            for mf in var.mfs:
+                for p in mf.params:
+                    grid[round((p - UNIVERSE[0]) / step)] = p
+        return grid
+
+    def consequent(self, *labels: str) -> str:
+        """The output label of the rule whose antecedents are ``labels`` (one per input)."""
+        if len(labels) != self.n_inputs:
+            raise ValueError(f"expected {self.n_inputs} labels, one per input, got {len(labels)}")
+        index = np.ravel_multi_index(
+            tuple(v.index(label) for v, label in zip(self.inputs, labels)), self.table_shape
+        )
+        return self.rules[int(index)]
+
+    @cached_property
+    def compiled(self) -> CompiledRuleBase:
+        """The kernel arrays, built on first access and then reused."""
+        n_sets = np.array(self.table_shape, dtype=np.int64)
+        input_corners = np.full((self.n_inputs, int(n_sets.max()), 4), np.nan)
+        for i, var in enumerate(self.inputs):
+            for k, mf in enumerate(var.mfs):
+                input_corners[i, k] = mf.corners
+        rule_sets = np.array(list(np.ndindex(*self.table_shape)), dtype=np.int64).reshape(
+            -1, self.n_inputs
+        )
+        rule_output = np.array([self.output.index(r) for r in self.rules], dtype=np.int64)
+        universe = self.universe
+        output_samples = np.array([mf.degree(universe) for mf in self.output.mfs])
+        output_corners = np.array([mf.corners for mf in self.output.mfs])
+        step = universe[1] - universe[0]
+        last = universe.size - 1
+        # One grid cell of margin on each side, so that rounding in the corners can
+        # never put a crossing point outside the walked range.
+        output_support = np.array(
+            [
+                [
+                    max(0, int(np.floor((a - UNIVERSE[0]) / step + 0.5)) - 1),
+                    min(last, int(np.floor((d - UNIVERSE[0]) / step + 0.5)) + 1),
+                ]
+                for a, _, _, d in output_corners
+            ],
+            dtype=np.int64,
+        )
+        arrays = CompiledRuleBase(
+            input_corners=input_corners,
+            input_n_sets=n_sets,
+            rule_sets=rule_sets,
+            rule_output=rule_output,
+            universe=universe,
+            output_samples=output_samples,
+            output_corners=output_corners,
+            output_support=output_support,
+        )
+        for array in arrays:
+            array.flags.writeable = False
+        return arrays
+
+    # ------------------------------------------------------------------ inference
+
+    def evaluate(self, inputs) -> np.ndarray:
+        """Crisp outputs for a batch of inputs; see :func:`evaluate`."""
+        return evaluate(self.compiled, inputs)
+
+    def firing_strengths(self, inputs) -> np.ndarray:
+        """Rule strengths for a batch of inputs; see :func:`firing_strengths`."""
+        return firing_strengths(self.compiled, inputs)
+
+
+def load_rule_base(path: str | Path) -> RuleBase:
+    """Read and validate a rule base from a YAML file; same as :meth:`RuleBase.from_yaml`."""
+    return RuleBase.from_yaml(path)
+
+
+# ---------------------------------------------------------------------------------------
+# Parsing helpers
+# ---------------------------------------------------------------------------------------
+
+
+def _require_mapping(node: Any, where: str) -> Mapping[str, Any]:
+    if not isinstance(node, Mapping):
+        raise ValueError(f"{where}: expected a mapping, got {type(node).__name__}")
+    return node
+
+
+def _check_keys(node: Mapping, where: str, required: set[str], optional: set[str]) -> None:
+    missing = sorted(required - set(node))
+    if missing:
+        raise ValueError(f"{where}: missing key(s) {missing}")
+    unknown = sorted(set(node) - required - optional, key=str)
+    if unknown:
+        raise ValueError(
+            f"{where}: unknown key(s) {unknown}; allowed: {sorted(required | optional)}"
+        )
+
+
+def _variable_from_dict(node: Any, where: str) -> FuzzyVariable:
+    node = _require_mapping(node, where)
+    _check_keys(node, where, required={"name", "labels", "mfs"}, optional={"description"})
+    where = f"{where} ({node['name']!r})"
+    labels = node["labels"]
+    if isinstance(labels, (str, bytes)) or not isinstance(labels, Sequence):
+        raise ValueError(f"{where}: 'labels' must be a list, got {labels!r}")
+    labels = tuple(labels)
+    for label in labels:
+        if not isinstance(label, str) or not label:
+            raise ValueError(
+                f"{where}: label {label!r} must be a non-empty string "
+                "(quote it in YAML if it reads as a boolean or a number)"
+            )
+    mfs_node = _require_mapping(node["mfs"], f"{where}: mfs")
+    for label in mfs_node:
+        if label not in labels:
+            raise ValueError(
+                f"{where}: mfs: unknown label {label!r}; known labels: {list(labels)}"
+            )
+    mfs = []
+    for label in labels:
+        if label not in mfs_node:
+            raise ValueError(f"{where}: mfs: missing membership function for label {label!r}")
+        mf_node = _require_mapping(mfs_node[label], f"{where}: mfs[{label!r}]")
+        _check_keys(mf_node, f"{where}: mfs[{label!r}]", required={"shape", "params"}, optional=set())
+        params = mf_node["params"]
+        try:
+            mfs.append(MembershipFunction(label=label, shape=mf_node["shape"], params=params))
+        except ValueError as error:
+            raise ValueError(f"{where}: {error}") from None
+    try:
+        return FuzzyVariable(
+            name=node["name"], labels=labels, mfs=tuple(mfs),
+            description=str(node.get("description", "")),
+        )
+    except ValueError as error:
+        raise ValueError(f"{where}: {error}") from None
+
+
+def _flatten_table(node: Any, inputs: tuple[FuzzyVariable, ...], depth: int, where: str) -> list[str]:
+    """The rule table as a flat list of output labels, C order, checking its shape."""
+    var = inputs[depth]
+    if isinstance(node, Mapping):
+        for key in node:
+            if key not in var.labels:
+                raise ValueError(
+                    f"{where}: unknown label {key!r} for input {var.name!r}; "
+                    f"known labels: {list(var.labels)}"
+                )
+        missing = [label for label in var.labels if label not in node]
+        if missing:
+            raise ValueError(
+                f"{where}: missing entry for {var.name}={missing[0]!r} "
+                f"(missing: {missing}); every cell of the table needs a rule"
+            )
+        children = [node[label] for label in var.labels]
+    elif isinstance(node, Sequence) and not isinstance(node, (str, bytes)):
+        if len(node) != len(var.labels):
+            raise ValueError(
+                f"{where}: wrong table shape: expected {len(var.labels)} entries, one per "
+                f"label of input {var.name!r} {list(var.labels)}, got {len(node)}"
+            )
+        children = list(node)
+    else:
+        raise ValueError(
+            f"{where}: wrong table shape: expected a mapping or list over the labels of "
+            f"input {var.name!r}, got {node!r}"
+        )
+    flat: list[str] = []
+    for label, child in zip(var.labels, children):
+        cell = f"{where}[{var.name}={label}]"
+        if depth + 1 < len(inputs):
+            flat.extend(_flatten_table(child, inputs, depth + 1, cell))
+        elif child is None:
+            raise ValueError(f"{cell}: missing entry (no consequent given)")
+        elif not isinstance(child, str):
+            raise ValueError(
+                f"{cell}: wrong table shape: expected an output label, got {child!r}"
+            )
+        else:
+            flat.append(child)
+    return flat
+
+
+# ---------------------------------------------------------------------------------------
+# Compiled kernels: one implementation, called per point from Python batches and from
+# numba simulation loops alike.
+# ---------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _degree(x, a, b, c, d):
+    """Trapezoid membership of a scalar x; the strict tests let a == b or c == d be shoulders."""
+    if x < a or x > d:
+        return 0.0
+    if x < b:
+        return (x - a) / (b - a)
+    if x <= c:
+        return 1.0
+    return (d - x) / (d - c)
+
+
+@njit(cache=True)
+def _strengths_one(rb, x, strengths):
+    """Fill ``strengths`` (n_rules,) for one input ``x`` (n_inputs,); False if x has a NaN."""
+    n_inputs = x.shape[0]
+    degrees = np.empty((n_inputs, rb.input_corners.shape[1]))
+    for i in range(n_inputs):
+        xi = x[i]
+        if xi != xi:
+            return False
+        # Saturation: the universe is [-1, 1] and inputs beyond it count as its edge.
+        xi = min(max(xi, -1.0), 1.0)
+        for k in range(rb.input_n_sets[i]):
+            p = rb.input_corners[i, k]
+            degrees[i, k] = _degree(xi, p[0], p[1], p[2], p[3])
+    for r in range(rb.rule_sets.shape[0]):
+        w = 1.0
+        for i in range(n_inputs):
+            w = min(w, degrees[i, rb.rule_sets[r, i]])
+        strengths[r] = w
+    return True
+
+
+@njit(cache=True)
+def _centroid(rb, cuts):
+    """Centroid of max_t min(cut_t, mu_t) on scikit-fuzzy's knots; 0 when it is empty."""
+    u = rb.universe
+    samples = rb.output_samples
+    corners = rb.output_corners
+    n_out = cuts.shape[0]
+    active = np.empty(n_out, dtype=np.int64)
+    knots = np.empty(2 * n_out)
+    n_active = 0
+    n_knots = 0
+    lo = u.shape[0]
+    hi = -1
+    for t in range(n_out):
+        cut = cuts[t]
+        if cut > 0.0:
+            active[n_active] = t
+            n_active += 1
+            lo = min(lo, rb.output_support[t, 0])
+            hi = max(hi, rb.output_support[t, 1])
+            # Where the set's edges cross its cut: scikit-fuzzy adds these to the grid.
+            # At cut == 1 they are corners, which lie on the grid already.
+            if cut < 1.0:
+                a, b, c, d = corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3]
+                if b > a:
+                    knots[n_knots] = a + cut * (b - a)
+                    n_knots += 1
+                if d > c:
+                    knots[n_knots] = d - cut * (d - c)
+                    n_knots += 1
+    if n_active == 0:
+        return 0.0
+    for i in range(1, n_knots):
+        key = knots[i]
+        j = i - 1
+        while j >= 0 and knots[j] > key:
+            knots[j + 1] = knots[j]
+            j -= 1
+        knots[j + 1] = key
+
+    x1 = u[lo]
+    y1 = 0.0
+    for q in range(n_active):
+        t = active[q]
+        y1 = max(y1, min(samples[t, lo], cuts[t]))
+    area = 0.0
+    moment = 0.0
+    k = 0
+    for j in range(lo + 1, hi + 1):
+        xg = u[j]
+        while k < n_knots and knots[k] < xg:
+            x2 = knots[k]
+            s = (x2 - u[j - 1]) / (xg - u[j - 1])
+            y2 = 0.0
+            for q in range(n_active):
+                t = active[q]
+                v = samples[t, j - 1] + s * (samples[t, j] - samples[t, j - 1])
+                y2 = max(y2, min(v, cuts[t]))
+            h = x2 - x1
+            area += 0.5 * h * (y1 + y2)
+            moment += h * (x1 * (2.0 * y1 + y2) + x2 * (y1 + 2.0 * y2)) / 6.0
+            x1 = x2
+            y1 = y2
+            k += 1
+        y2 = 0.0
+        for q in range(n_active):
+            t = active[q]
+            y2 = max(y2, min(samples[t, j], cuts[t]))
+        h = xg - x1
+        area += 0.5 * h * (y1 + y2)
+        moment += h * (x1 * (2.0 * y1 + y2) + xg * (y1 + 2.0 * y2)) / 6.0
+        x1 = xg
+        y1 = y2
+    if area <= 0.0:
+        return 0.0
+    return moment / area
+
+
+@njit(cache=True)
+def evaluate_one(rb, x):
+    """Crisp output for one input vector; the compiled single-point kernel.
+
+    Callable from other numba functions (a simulation loop) as well as from Python.
+
+    Parameters
+    ----------
+    rb : CompiledRuleBase
+        ``RuleBase.compiled``.
+    x : ndarray of float64, shape (n_inputs,)
+        Normalised inputs, clipped to [-1, 1] here. The length is not checked.
+
+    Returns
+    -------
+    float
+        The centroid on [-1, 1]; 0 when no rule fires; NaN if ``x`` holds a NaN.
+    """
+    strengths = np.empty(rb.rule_sets.shape[0])
+    if not _strengths_one(rb, x, strengths):
+        return np.nan
+    cuts = np.zeros(rb.output_samples.shape[0])
+    for r in range(strengths.shape[0]):
+        t = rb.rule_output[r]
+        cuts[t] = max(cuts[t], strengths[r])
+    return _centroid(rb, cuts)
+
+
+@njit(cache=True)
+def _evaluate_many(rb, inputs, out):
+    for n in range(inputs.shape[0]):
+        out[n] = evaluate_one(rb, inputs[n])
+
+
+@njit(cache=True)
+def _strengths_many(rb, inputs, out):
+    for n in range(inputs.shape[0]):
+        if not _strengths_one(rb, inputs[n], out[n]):
+            out[n, :] = np.nan
+
+
+def _as_batch(rb: CompiledRuleBase, inputs) -> np.ndarray:
+    batch = np.ascontiguousarray(inputs, dtype=np.float64)
+    n_inputs = rb.input_n_sets.shape[0]
+    if batch.ndim != 2 or batch.shape[1] != n_inputs:
+        raise ValueError(
+            f"inputs must have shape (n, {n_inputs}), got {batch.shape}"
+        )
+    return batch
+
+
+def evaluate(rb: CompiledRuleBase, inputs) -> np.ndarray:
+    """Crisp outputs of the rule base for a batch of inputs.
+
+    Min for AND, min implication, max aggregation, centroid on scikit-fuzzy's knots
+    (module docstring); :func:`evaluate_one` applied to every row.
+
+    Parameters
+    ----------
+    rb : CompiledRuleBase
+        ``RuleBase.compiled``.
+    inputs : array-like of shape (n, n_inputs)
+        Normalised inputs, dimensionless. Values beyond [-1, 1] saturate: they are
+        clipped to the universe, as in a scaled fuzzy controller.
+
+    Returns
+    -------
+    ndarray of shape (n,)
+        Normalised outputs in [-1, 1]; 0 where no rule fires, NaN where a row has a NaN.
+    """
+    batch = _as_batch(rb, inputs)
+    out = np.empty(batch.shape[0])
+    _evaluate_many(rb, batch, out)
+    return out
+
+
+def firing_strengths(rb: CompiledRuleBase, inputs) -> np.ndarray:
+    """Strength of every rule for a batch of inputs.
+
+    Parameters
+    ----------
+    rb : CompiledRuleBase
+    inputs : array-like of shape (n, n_inputs)
+        Normalised inputs; clipped to [-1, 1] as in :func:`evaluate`.
+
+    Returns
+    -------
+    ndarray of shape (n, n_rules)
+        Rule strengths in [0, 1], rules in C order of the table (``RuleBase.rules``).
+        All zero in a row means no rule fires there; NaN rows for NaN inputs.
+    """
+    batch = _as_batch(rb, inputs)
+    out = np.empty((batch.shape[0], rb.rule_sets.shape[0]))
+    _strengths_many(rb, batch, out)
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Report figure
+# ---------------------------------------------------------------------------------------
+
+
+def plot_rule_base(rule_base: RuleBase, points: int = 101) -> Figure:
+    """Draw the control surface (two inputs) or curve (one input) of a rule base.
+
+    Parameters
+    ----------
+    rule_base : RuleBase
+        One or two inputs.
+    points : int
+        Samples per input axis on [-1, 1].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure bound to the Agg canvas (no pyplot state, nothing shown); a filled
+        contour map with a colour bar for two inputs, a curve for one.
+    """
+    # Imported here: the controllers and the simulation never need matplotlib.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    if rule_base.n_inputs not in (1, 2):
+        raise ValueError(
+            f"can draw rule bases with 1 or 2 inputs, {rule_base.name!r} has {rule_base.n_inputs}"
+        )
+    if points < 2:
+        raise ValueError(f"points must be at least 2, got {points}")
+    grid = np.linspace(UNIVERSE[0], UNIVERSE[1], points)
+    fig = Figure(figsize=(5.5, 4.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    out_name = rule_base.output.name
+    if rule_base.n_inputs == 1:
+        ax.plot(grid, rule_base.evaluate(grid[:, None]), color="C0")
+        ax.axhline(0.0, color="0.7", linewidth=0.8)
+        ax.axvline(0.0, color="0.7", linewidth=0.8)
+        ax.set_xlabel(f"{rule_base.inputs[0].name} (normalised)")
+        ax.set_ylabel(f"{out_name} (normalised)")
+        ax.set_xlim(*UNIVERSE)
+        ax.grid(True, alpha=0.3)
+    else:
+        first, second = np.meshgrid(grid, grid, indexing="ij")
+        surface = rule_base.evaluate(np.column_stack([first.ravel(), second.ravel()]))
+        surface = surface.reshape(first.shape)
+        filled = ax.contourf(second, first, surface, levels=21, cmap="RdBu_r")
+        ax.contour(second, first, surface, levels=filled.levels[::4], colors="k", linewidths=0.5)
+        fig.colorbar(filled, ax=ax, label=f"{out_name} (normalised)")
+        ax.set_xlabel(f"{rule_base.inputs[1].name} (normalised)")
+        ax.set_ylabel(f"{rule_base.inputs[0].name} (normalised)")
+        ax.set_aspect("equal")
+    ax.set_title(rule_base.description or rule_base.name)
+    return fig

@@ -1,0 +1,70 @@
+"""Tasks for the laser tracker: the welding arm that carries the SMR, the beam-pointing
+geometry, the tracker's measurement model, reference generators and the floor
+disturbance (paper sections 2 and 6.4.1).
+
+Submodules are imported on demand; this package runs nothing at import time beyond
+binding these names.
+"""
+
+from lt.tasks.disturbance import Disturbance, disturbance_from_config
+from lt.tasks.measurement import (
+    TrackerNoise,
+    cartesian_from_spherical,
+    measure,
+    noise_from_config,
+    spherical_from_cartesian,
+)
+from lt.tasks.pointing import (
+    beam_direction,
+    beam_origin,
+    miss_distance,
+    miss_distance_pose,
+    pointing_angles,
+    pointing_angles_path,
+    pointing_rates,
+)
+from lt.tasks.references import (
+    EULER_NAMES,
+    POSE6_NAMES,
+    TASKS,
+    Reference,
+    make_reference,
+    task_from_config,
+)
+from lt.tasks.serial_arm import (
+    ArmConfig,
+    ArmDrift,
+    ArmTrajectory,
+    arm_from_config,
+    simulate_arm,
+    smr_trajectory,
+)
+
+__all__ = [
+    "ArmConfig",
+    "ArmDrift",
+    "ArmTrajectory",
+    "Disturbance",
+    "EULER_NAMES",
+    "POSE6_NAMES",
+    "Reference",
+    "TASKS",
+    "TrackerNoise",
+    "arm_from_config",
+    "beam_direction",
+    "beam_origin",
+    "cartesian_from_spherical",
+    "disturbance_from_config",
+    "make_reference",
+    "measure",
+    "miss_distance",
+    "miss_distance_pose",
+    "noise_from_config",
+    "pointing_angles",
+    "pointing_angles_path",
+    "pointing_rates",
+    "simulate_arm",
+    "smr_trajectory",
+    "spherical_from_cartesian",
+    "task_from_config",
+]

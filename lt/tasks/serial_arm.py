@@ -1,0 +1,823 @@
+"""The serial welding arm that carries the SMR (paper section 2).
+
+The paper's six-axis welding robot moves as three degrees of freedom: a base that yaws
+from side to side and, with three joints locked, a planar two-link arm whose end
+effector makes an up-down sinusoid r(t) = 0.5 sin(2 pi 0.5 t). The two-link arm has the
+standard rigid-body dynamics
+
+    M(q) qdd + C(q, qd) qd + g(q) = tau,
+
+    M = [[p1 + p2 + 2 p3 cos q2, p2 + p3 cos q2], [p2 + p3 cos q2, p2]],
+    C = [[-p3 sin q2 qd2, -p3 sin q2 (qd1 + qd2)], [p3 sin q2 qd1, 0]],
+    g = [p4 g cos q1 + p5 g cos(q1 + q2), p5 g cos(q1 + q2)],
+
+with the standard two-link benchmark parametrisation p = [2.9, 0.76, 0.87, 3.04, 0.87]
+(kg m^2 for p1..p3, kg m for p4, p5) and g = 9.8 m/s^2. Angles are measured from the
+horizontal, q2 relative to link 1, so the potential energy is
+V = g (p4 sin q1 + p5 sin(q1 + q2)). det M = p1 p2 - p3^2 cos^2 q2 > 0 and
+Mdot - 2C = p3 sin q2 (2 qd1 + qd2) [[0, 1], [-1, 0]] is skew, as the tests check.
+p3 / p5 = m2 l1 lc2 / (m2 lc2) = l1 = 1.0 m, which is why link 1 defaults to 1.0 m.
+
+The base yaw is kinematic (prescribed): it sweeps the arm's plane but does not enter
+the planar dynamics (the yaw drive is taken as stiff and the yaw-rate coupling into the
+planar joints, of order p * yaw_rate^2, is neglected). The arm's controller is not here:
+``simulate_arm`` takes any callable ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau``; the
+built-in ``demo_computed_torque_controller`` exists only for tests and demos.
+
+A decalibrated arm (``ArmDrift``) keeps its nominal dynamics and joint reference (what
+its controller believes), while the SMR position uses the drifted joint offsets and
+link lengths: the difference is what the laser tracker is there to find.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from lt.tasks.disturbance import Disturbance, to_plain_dict
+
+__all__ = [
+    "P_BENCHMARK",
+    "GRAVITY",
+    "JOINT_NAMES",
+    "ArmDrift",
+    "ArmConfig",
+    "ArmTrajectory",
+    "Controller",
+    "arm_from_config",
+    "mass_matrix",
+    "coriolis",
+    "gravity_torque",
+    "forward_dynamics",
+    "inverse_dynamics",
+    "kinetic_energy",
+    "potential_energy",
+    "energy",
+    "planar_position",
+    "end_effector_position",
+    "end_effector_motion",
+    "yaw_trajectory",
+    "joint_reference",
+    "demo_computed_torque_controller",
+    "simulate_arm",
+    "cache_dir",
+    "trajectory_key",
+    "smr_trajectory",
+]
+
+#: Standard two-link benchmark parametrisation (kg m^2, kg m^2, kg m^2, kg m, kg m).
+P_BENCHMARK = (2.9, 0.76, 0.87, 3.04, 0.87)
+#: Gravity of the benchmark, m/s^2.
+GRAVITY = 9.8
+#: Names of the two dynamic joints (for per-axis disturbance weights).
+JOINT_NAMES = ("q1", "q2")
+#: ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau``; arrays of shape (2,), tau in N m.
+Controller = Callable[
+    [float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray
+]
+_CACHE_FORMAT = 1
+
+
+def _finite_tuple(value, n: int, key: str) -> tuple[float, ...]:
+    a = np.asarray(value, dtype=float).reshape(-1)
+    if a.shape != (n,):
+        raise ValueError(f"{key} must have {n} entries, got {np.shape(value)}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{key} must be finite, got {value!r}")
+    return tuple(float(v) for v in a)
+
+
+def _finite(value, key: str) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{key} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class ArmDrift:
+    """Decalibration of the arm: what the true SMR position uses, not the controller.
+
+    Parameters
+    ----------
+    joint_offsets : tuple of 3 float
+        Offsets (yaw, q1, q2) in rad added to the measured joint angles.
+    link_length_errors : tuple of 2 float
+        Errors in m added to the nominal link lengths.
+    """
+
+    joint_offsets: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    link_length_errors: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self):
+        object.__setattr__(
+            self, "joint_offsets", _finite_tuple(self.joint_offsets, 3, "drift.joint_offsets")
+        )
+        object.__setattr__(
+            self,
+            "link_length_errors",
+            _finite_tuple(self.link_length_errors, 2, "drift.link_length_errors"),
+        )
+
+
+@dataclass(frozen=True)
+class ArmConfig:
+    """The welding arm: dynamics, kinematics, prescribed motion and simulation settings.
+
+    Parameters
+    ----------
+    p : tuple of 5 float
+        Dynamic parameters (p1..p5), see the module docstring. M must be positive definite.
+    gravity : float
+        g in m/s^2, >= 0.
+    link_lengths : tuple of 2 float
+        l1, l2 in m, > 0 (end-effector kinematics only).
+    shoulder_height : float
+        Height of the shoulder joint above the arm base, m.
+    yaw_amplitude, yaw_frequency, yaw_offset : float
+        Base yaw theta(t) = offset + amplitude sin(2 pi f t), in rad, Hz, rad.
+    reading : {"height", "shoulder"}
+        How r(t) is read. ``"height"`` (default): the end effector's height above the
+        shoulder is ``height + r(t)`` (m) at a fixed horizontal reach ``reach``, which is
+        the paper's "up-down sinusoid motion for its end effector"; the joint reference
+        follows by inverse kinematics. ``"shoulder"``: q1_d = joint_mean[0] + r(t) (rad),
+        q2_d = joint_mean[1].
+    amplitude, frequency : float
+        r(t) = amplitude sin(2 pi frequency t); paper 0.5 (m or rad) and 0.5 Hz.
+    reach, height : float
+        Mean horizontal reach from the shoulder and mean height above it, m ("height").
+    elbow : {"up", "down"}
+        Inverse-kinematics branch ("height"). "up" puts the elbow above the wrist line.
+    joint_mean : tuple of 2 float
+        Mean joint angles in rad ("shoulder").
+    dt : float
+        Fixed RK4 step and controller period in s (zero-order hold on tau).
+    initial_joint_error : tuple of 2 float
+        q(0) - q_d(0) in rad; qd(0) = qd_d(0).
+    kp, kd : float
+        Gains of the demo computed-torque controller, 1/s^2 and 1/s.
+    drift : ArmDrift
+        Decalibration of the true kinematics.
+    """
+
+    p: tuple[float, ...] = P_BENCHMARK
+    gravity: float = GRAVITY
+    link_lengths: tuple[float, float] = (1.0, 0.8)
+    shoulder_height: float = 0.8
+    yaw_amplitude: float = 0.1
+    yaw_frequency: float = 0.1
+    yaw_offset: float = 0.0
+    reading: Literal["height", "shoulder"] = "height"
+    amplitude: float = 0.5
+    frequency: float = 0.5
+    reach: float = 1.2
+    height: float = 0.0
+    elbow: Literal["up", "down"] = "up"
+    joint_mean: tuple[float, float] = (0.3, -0.6)
+    dt: float = 1e-3
+    initial_joint_error: tuple[float, float] = (0.0, 0.0)
+    kp: float = 100.0
+    kd: float = 20.0
+    drift: ArmDrift = field(default_factory=ArmDrift)
+
+    def __post_init__(self):
+        p = _finite_tuple(self.p, 5, "arm.p")
+        object.__setattr__(self, "p", p)
+        # M is positive definite for every q2 iff p2 > 0, p1 p2 > p3^2 (det) and the
+        # (1,1) entry's minimum p1 + p2 - 2|p3| > 0.
+        if not (p[1] > 0 and p[0] * p[1] > p[2] ** 2 and p[0] + p[1] - 2 * abs(p[2]) > 0):
+            raise ValueError(f"arm.p gives a mass matrix that is not positive definite: {p}")
+        for key in ("gravity", "shoulder_height", "yaw_amplitude", "yaw_frequency",
+                    "yaw_offset", "amplitude", "frequency", "reach", "height", "dt",
+                    "kp", "kd"):
+            object.__setattr__(self, key, _finite(getattr(self, key), f"arm.{key}"))
+        for key in ("gravity", "yaw_frequency", "frequency", "kp", "kd"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"arm.{key} must be >= 0, got {getattr(self, key)}")
+        if self.dt <= 0:
+            raise ValueError(f"arm.dt must be > 0 s, got {self.dt}")
+        ll = _finite_tuple(self.link_lengths, 2, "arm.link_lengths")
+        if min(ll) <= 0:
+            raise ValueError(f"arm.link_lengths must be > 0 m, got {ll}")
+        object.__setattr__(self, "link_lengths", ll)
+        object.__setattr__(self, "joint_mean", _finite_tuple(self.joint_mean, 2, "arm.joint_mean"))
+        object.__setattr__(
+            self,
+            "initial_joint_error",
+            _finite_tuple(self.initial_joint_error, 2, "arm.initial_joint_error"),
+        )
+        if self.reading not in ("height", "shoulder"):
+            raise ValueError(f"arm.reading must be 'height' or 'shoulder', got {self.reading!r}")
+        if self.elbow not in ("up", "down"):
+            raise ValueError(f"arm.elbow must be 'up' or 'down', got {self.elbow!r}")
+        if isinstance(self.drift, dict):
+            object.__setattr__(self, "drift", ArmDrift(**self.drift))
+        if not isinstance(self.drift, ArmDrift):
+            raise ValueError(f"arm.drift must be an ArmDrift or a mapping, got {self.drift!r}")
+        true_ll = np.add(ll, self.drift.link_length_errors)
+        if np.any(true_ll <= 0):
+            raise ValueError(f"drift.link_length_errors make a link length <= 0: {true_ll}")
+        if self.reading == "height":
+            if self.reach < 0:
+                raise ValueError(f"arm.reach must be >= 0 m, got {self.reach}")
+            # The wrist must stay strictly inside the annulus |l1 - l2| < d < l1 + l2,
+            # away from the straight-arm singularity (det J = l1 l2 sin q2 = 0).
+            z_far = abs(self.height) + abs(self.amplitude)
+            z_near = max(0.0, abs(self.height) - abs(self.amplitude))
+            d_far = math.hypot(self.reach, z_far)
+            d_near = math.hypot(self.reach, z_near)
+            if d_far >= 0.999 * (ll[0] + ll[1]):
+                raise ValueError(
+                    f"arm.reach/arm.height/arm.amplitude take the wrist to {d_far:.3f} m, "
+                    f"beyond the reach l1 + l2 = {ll[0] + ll[1]:.3f} m"
+                )
+            if d_near <= 1.001 * abs(ll[0] - ll[1]):
+                raise ValueError(
+                    f"arm.reach/arm.height/arm.amplitude bring the wrist to {d_near:.3f} m, "
+                    f"inside the inner limit |l1 - l2| = {abs(ll[0] - ll[1]):.3f} m"
+                )
+
+    def to_dict(self) -> dict:
+        """Plain-dict form (for hashes and records)."""
+        d = asdict(self)
+        d["drift"] = asdict(self.drift)
+        return d
+
+
+def arm_from_config(cfg=None) -> ArmConfig:
+    """An ``ArmConfig`` from a dict or OmegaConf node (``conf/arm/*.yaml``); None: defaults.
+
+    Unknown keys raise ValueError naming the key.
+    """
+    if cfg is None:
+        return ArmConfig()
+    if isinstance(cfg, ArmConfig):
+        return cfg
+    d = to_plain_dict(cfg, "arm")
+    d.pop("name", None)
+    d.pop("source", None)
+    known = set(ArmConfig.__dataclass_fields__)
+    for key in d:
+        if key not in known:
+            raise ValueError(f"arm.{key} is not a known key (known: {sorted(known)})")
+    drift = d.get("drift")
+    if drift is not None and not isinstance(drift, ArmDrift):
+        drift = dict(drift)
+        for key in drift:
+            if key not in ArmDrift.__dataclass_fields__:
+                raise ValueError(f"arm.drift.{key} is not a known key")
+        d["drift"] = ArmDrift(**drift)
+    elif drift is None:
+        d.pop("drift", None)
+    return ArmConfig(**d)
+
+
+# --------------------------------------------------------------------------- dynamics
+
+
+def _q(q) -> np.ndarray:
+    q = np.asarray(q, dtype=float)
+    if q.shape[-1:] != (2,):
+        raise ValueError(f"joint arrays must have shape (..., 2), got {q.shape}")
+    return q
+
+
+def mass_matrix(q, p: Sequence[float] = P_BENCHMARK) -> np.ndarray:
+    """M(q) of shape (..., 2, 2) in kg m^2 for joint angles q of shape (..., 2) in rad."""
+    q = _q(q)
+    c2 = np.cos(q[..., 1])
+    m11 = p[0] + p[1] + 2.0 * p[2] * c2
+    m12 = p[1] + p[2] * c2
+    m22 = np.full_like(c2, p[1])
+    return np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
+
+
+def coriolis(q, qd, p: Sequence[float] = P_BENCHMARK) -> np.ndarray:
+    """C(q, qd) of shape (..., 2, 2) in kg m^2/s, with Mdot - 2C skew-symmetric."""
+    q, qd = _q(q), _q(qd)
+    h = p[2] * np.sin(q[..., 1])
+    z = np.zeros_like(h)
+    c11 = -h * qd[..., 1]
+    c12 = -h * (qd[..., 0] + qd[..., 1])
+    c21 = h * qd[..., 0]
+    return np.stack([np.stack([c11, c12], -1), np.stack([c21, z], -1)], -2)
+
+
+def gravity_torque(q, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY) -> np.ndarray:
+    """g(q) of shape (..., 2) in N m (the gradient of ``potential_energy``)."""
+    q = _q(q)
+    c12 = np.cos(q[..., 0] + q[..., 1])
+    return np.stack([p[3] * g * np.cos(q[..., 0]) + p[4] * g * c12, p[4] * g * c12], -1)
+
+
+def inverse_dynamics(q, qd, qdd, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY):
+    """tau = M qdd + C qd + g, shape (..., 2) in N m, for q, qd, qdd of shape (..., 2)."""
+    M, C = mass_matrix(q, p), coriolis(q, qd, p)
+    return (
+        np.einsum("...ij,...j->...i", M, _q(qdd))
+        + np.einsum("...ij,...j->...i", C, _q(qd))
+        + gravity_torque(q, p, g)
+    )
+
+
+def forward_dynamics(q, qd, tau, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY):
+    """qdd = M^-1 (tau - C qd - g), shape (..., 2) in rad/s^2; tau in N m."""
+    M, C = mass_matrix(q, p), coriolis(q, qd, p)
+    b = _q(tau) - np.einsum("...ij,...j->...i", C, _q(qd)) - gravity_torque(q, p, g)
+    return np.linalg.solve(M, b[..., None])[..., 0]
+
+
+def kinetic_energy(q, qd, p: Sequence[float] = P_BENCHMARK) -> np.ndarray:
+    """T = qd^T M qd / 2, shape (...,), in J."""
+    return 0.5 * np.einsum("...i,...ij,...j->...", _q(qd), mass_matrix(q, p), _q(qd))
+
+
+def potential_energy(q, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY) -> np.ndarray:
+    """V = g (p4 sin q1 + p5 sin(q1 + q2)), shape (...,), in J (zero with both links level)."""
+    q = _q(q)
+    return g * (p[3] * np.sin(q[..., 0]) + p[4] * np.sin(q[..., 0] + q[..., 1]))
+
+
+def energy(q, qd, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY) -> np.ndarray:
+    """Total energy T + V, shape (...,), in J."""
+    return kinetic_energy(q, qd, p) + potential_energy(q, p, g)
+
+
+def _accel(q1, q2, w1, w2, t1, t2, p, g):
+    """Scalar forward dynamics for the integrator (no array overhead)."""
+    c2, s2 = math.cos(q2), math.sin(q2)
+    m11 = p[0] + p[1] + 2.0 * p[2] * c2
+    m12 = p[1] + p[2] * c2
+    m22 = p[1]
+    h = p[2] * s2
+    c12 = math.cos(q1 + q2)
+    b1 = t1 + h * w2 * w1 + h * (w1 + w2) * w2 - p[3] * g * math.cos(q1) - p[4] * g * c12
+    b2 = t2 - h * w1 * w1 - p[4] * g * c12
+    det = m11 * m22 - m12 * m12
+    return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
+
+
+# ------------------------------------------------------------------------- kinematics
+
+
+def planar_position(q, link_lengths: Sequence[float] = (1.0, 0.8)) -> np.ndarray:
+    """(reach, height) of the wrist from the shoulder, shape (..., 2), in m."""
+    q = _q(q)
+    l1, l2 = link_lengths
+    a, b = q[..., 0], q[..., 0] + q[..., 1]
+    return np.stack([l1 * np.cos(a) + l2 * np.cos(b), l1 * np.sin(a) + l2 * np.sin(b)], -1)
+
+
+def end_effector_position(
+    yaw, q, link_lengths: Sequence[float] = (1.0, 0.8), shoulder_height: float = 0.8
+) -> np.ndarray:
+    """SMR position in the arm base frame, shape (..., 3), in m.
+
+    Parameters
+    ----------
+    yaw : array-like of shape (...,)
+        Base yaw in rad, about the base z axis (z up).
+    q : array-like of shape (..., 2)
+        Shoulder and elbow angles in rad (q1 from the horizontal, q2 relative to link 1).
+    link_lengths : (l1, l2) in m
+    shoulder_height : float
+        Shoulder above the base origin, m.
+    """
+    rz = planar_position(q, link_lengths)
+    yaw = np.asarray(yaw, dtype=float)
+    return np.stack(
+        [rz[..., 0] * np.cos(yaw), rz[..., 0] * np.sin(yaw), shoulder_height + rz[..., 1]], -1
+    )
+
+
+def end_effector_motion(
+    yaw, yaw_rate, yaw_acc, q, qd, qdd,
+    link_lengths: Sequence[float] = (1.0, 0.8), shoulder_height: float = 0.8,
+):
+    """SMR position, velocity and acceleration by the exact chain rule.
+
+    Parameters
+    ----------
+    yaw, yaw_rate, yaw_acc : array-like of shape (n,)
+        Base yaw (rad) and its first two time derivatives (rad/s, rad/s^2).
+    q, qd, qdd : array-like of shape (n, 2)
+        Joint angles (rad), rates (rad/s) and accelerations (rad/s^2).
+
+    Returns
+    -------
+    position, velocity, acceleration : ndarray of shape (n, 3)
+        In m, m/s and m/s^2, arm base frame.
+    """
+    q, qd, qdd = _q(q), _q(qd), _q(qdd)
+    l1, l2 = link_lengths
+    a, b = q[..., 0], q[..., 0] + q[..., 1]
+    ad, bd = qd[..., 0], qd[..., 0] + qd[..., 1]
+    add, bdd = qdd[..., 0], qdd[..., 0] + qdd[..., 1]
+    ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+    rho = l1 * ca + l2 * cb
+    z = l1 * sa + l2 * sb
+    rho_d = -l1 * sa * ad - l2 * sb * bd
+    z_d = l1 * ca * ad + l2 * cb * bd
+    rho_dd = -l1 * (ca * ad**2 + sa * add) - l2 * (cb * bd**2 + sb * bdd)
+    z_dd = l1 * (ca * add - sa * ad**2) + l2 * (cb * bdd - sb * bd**2)
+    th, thd, thdd = (np.asarray(v, dtype=float) for v in (yaw, yaw_rate, yaw_acc))
+    ct, st = np.cos(th), np.sin(th)
+    pos = np.stack([rho * ct, rho * st, shoulder_height + z], -1)
+    vel = np.stack([rho_d * ct - rho * st * thd, rho_d * st + rho * ct * thd, z_d], -1)
+    acc = np.stack(
+        [
+            rho_dd * ct - 2 * rho_d * st * thd - rho * (ct * thd**2 + st * thdd),
+            rho_dd * st + 2 * rho_d * ct * thd - rho * (st * thd**2 - ct * thdd),
+            z_dd,
+        ],
+        -1,
+    )
+    return pos, vel, acc
+
+
+def yaw_trajectory(t, cfg: ArmConfig):
+    """Prescribed base yaw theta(t) and its two derivatives, each shape like t (rad, /s, /s^2)."""
+    t = np.asarray(t, dtype=float)
+    w = 2.0 * np.pi * cfg.yaw_frequency
+    s, c = np.sin(w * t), np.cos(w * t)
+    return cfg.yaw_offset + cfg.yaw_amplitude * s, cfg.yaw_amplitude * w * c, -cfg.yaw_amplitude * w**2 * s
+
+
+def joint_reference(t, cfg: ArmConfig):
+    """Joint reference for r(t) = A sin(2 pi f t) (paper section 2), exactly differentiated.
+
+    Parameters
+    ----------
+    t : array-like of shape (n,)
+        Time in s.
+    cfg : ArmConfig
+        ``cfg.reading`` picks the reading of r(t); see ``ArmConfig``.
+
+    Returns
+    -------
+    q_d, qd_d, qdd_d : ndarray of shape (n, 2)
+        Reference joint angles (rad), rates (rad/s) and accelerations (rad/s^2), from the
+        nominal kinematics (what the arm's controller believes).
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    w = 2.0 * np.pi * cfg.frequency
+    r = cfg.amplitude * np.sin(w * t)
+    rd = cfg.amplitude * w * np.cos(w * t)
+    rdd = -(w**2) * r
+    if cfg.reading == "shoulder":
+        q_d = np.stack([cfg.joint_mean[0] + r, np.full_like(r, cfg.joint_mean[1])], -1)
+        z = np.zeros_like(r)
+        return q_d, np.stack([rd, z], -1), np.stack([rdd, z], -1)
+    l1, l2 = cfg.link_lengths
+    rho = np.full_like(r, cfg.reach)
+    z = cfg.height + r
+    c2 = (rho**2 + z**2 - l1**2 - l2**2) / (2.0 * l1 * l2)
+    q2 = np.arccos(np.clip(c2, -1.0, 1.0))
+    if cfg.elbow == "up":
+        q2 = -q2
+    s2 = np.sin(q2)
+    q1 = np.arctan2(z, rho) - np.arctan2(l2 * s2, l1 + l2 * c2)
+    q12 = q1 + q2
+    # Task-space Jacobian of (reach, height) and its velocity product Jdot qd.
+    j11, j12 = -l1 * np.sin(q1) - l2 * np.sin(q12), -l2 * np.sin(q12)
+    j21, j22 = l1 * np.cos(q1) + l2 * np.cos(q12), l2 * np.cos(q12)
+    det = j11 * j22 - j12 * j21
+
+    def solve(b1, b2):
+        return (j22 * b1 - j12 * b2) / det, (j11 * b2 - j21 * b1) / det
+
+    qd1, qd2 = solve(np.zeros_like(rd), rd)
+    qd12 = qd1 + qd2
+    jdq1 = -l1 * np.cos(q1) * qd1**2 - l2 * np.cos(q12) * qd12**2
+    jdq2 = -l1 * np.sin(q1) * qd1**2 - l2 * np.sin(q12) * qd12**2
+    qdd1, qdd2 = solve(-jdq1, rdd - jdq2)
+    return np.stack([q1, q2], -1), np.stack([qd1, qd2], -1), np.stack([qdd1, qdd2], -1)
+
+
+# ------------------------------------------------------------------------- simulation
+
+
+def demo_computed_torque_controller(cfg: ArmConfig) -> Controller:
+    """A computed-torque controller on the nominal model, for tests and demos only.
+
+    tau = M(q) (qdd_d + kd (qd_d - qd) + kp (q_d - q)) + C(q, qd) qd + g(q), with the
+    gains ``cfg.kp`` (1/s^2) and ``cfg.kd`` (1/s). The project's arm controller is the
+    fuzzy sliding-mode controller of the controllers package, passed in by the caller.
+    """
+    p, g, kp, kd = cfg.p, cfg.gravity, cfg.kp, cfg.kd
+
+    def ctrl(t, q, qd, q_d, qd_d, qdd_d):
+        v = qdd_d + kd * (qd_d - qd) + kp * (q_d - q)
+        return inverse_dynamics(q, qd, v, p, g)
+
+    ctrl.controller_id = f"demo_computed_torque(kp={kp!r},kd={kd!r})"
+    return ctrl
+
+
+@dataclass(frozen=True, eq=False)
+class ArmTrajectory:
+    """A simulated arm run; every array has n rows whatever the status.
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Sample times, s (multiples of ``dt``).
+    position, velocity, acceleration : ndarray (n, 3)
+        True (drifted) SMR motion in the arm base frame: m, m/s, m/s^2.
+    nominal_position : ndarray (n, 3)
+        SMR position from the nominal kinematics (what the arm believes), m.
+    yaw : ndarray (n,)
+        Base yaw, rad.
+    q, qd, qdd : ndarray (n, 2)
+        Joint states: rad, rad/s, rad/s^2.
+    q_d : ndarray (n, 2)
+        Joint reference, rad.
+    tau : ndarray (n, 2)
+        Controller torque held over [t_k, t_k+1), N m.
+    status : {"ok", "diverged"}
+    message : str
+        Empty when ok; after a divergence the remaining rows are NaN.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    nominal_position: np.ndarray
+    yaw: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    q_d: np.ndarray
+    tau: np.ndarray
+    status: str = "ok"
+    message: str = ""
+
+    _COLUMNS = {
+        "position": ("x", "y", "z"),
+        "velocity": ("vx", "vy", "vz"),
+        "acceleration": ("ax", "ay", "az"),
+        "nominal_position": ("x_nominal", "y_nominal", "z_nominal"),
+        "q": ("q1", "q2"),
+        "qd": ("qd1", "qd2"),
+        "qdd": ("qdd1", "qdd2"),
+        "q_d": ("q1_d", "q2_d"),
+        "tau": ("tau1", "tau2"),
+    }
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Flat columns (t, yaw, x, y, z, vx, ...) for a table."""
+        out = {"t": self.t, "yaw": self.yaw}
+        for attr, names in self._COLUMNS.items():
+            arr = getattr(self, attr)
+            for i, name in enumerate(names):
+                out[name] = arr[:, i]
+        return out
+
+    @classmethod
+    def from_columns(cls, cols, status: str = "ok", message: str = "") -> ArmTrajectory:
+        kw = {"t": np.asarray(cols["t"], float), "yaw": np.asarray(cols["yaw"], float)}
+        for attr, names in cls._COLUMNS.items():
+            kw[attr] = np.stack([np.asarray(cols[n], float) for n in names], -1)
+        return cls(**kw, status=status, message=message)
+
+
+def simulate_arm(
+    cfg: ArmConfig,
+    duration: float,
+    controller: Controller | None = None,
+    disturbance: Disturbance | Callable[[float], np.ndarray] | None = None,
+    q0=None,
+    qd0=None,
+    max_joint_rate: float = 1e3,
+) -> ArmTrajectory:
+    """Simulate the arm with fixed-step RK4 and a sampled controller.
+
+    At each t_k = k dt the controller is called once with the state and the reference;
+    its torque is held over the step (zero-order hold). The floor disturbance, a physical
+    force, is evaluated at every RK4 stage.
+
+    Parameters
+    ----------
+    cfg : ArmConfig
+    duration : float
+        Simulated time in s, > 0; n = round(duration / dt) + 1 samples.
+    controller : Controller, optional
+        ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau`` (N m). Default: the demo
+        computed-torque controller.
+    disturbance : Disturbance or callable t -> (2,), optional
+        Additive joint torque (N m); a ``Disturbance`` is evaluated on axes ("q1", "q2").
+    q0, qd0 : array-like of shape (2,), optional
+        Initial state; default q_d(0) + ``cfg.initial_joint_error`` and qd_d(0).
+    max_joint_rate : float
+        |qd| above this (rad/s) marks the run as diverged.
+
+    Returns
+    -------
+    ArmTrajectory
+    """
+    duration = float(duration)
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be > 0 s, got {duration}")
+    dt = cfg.dt
+    n = int(round(duration / dt)) + 1
+    t = np.arange(n) * dt
+    q_d, qd_d, qdd_d = joint_reference(t, cfg)
+    ctrl = controller if controller is not None else demo_computed_torque_controller(cfg)
+    if isinstance(disturbance, Disturbance):
+        disturbance = disturbance.as_callable(JOINT_NAMES)
+    dist = disturbance if disturbance is not None else (lambda _t: (0.0, 0.0))
+    p, g = cfg.p, cfg.gravity
+
+    q = np.full((n, 2), np.nan)
+    qd = np.full((n, 2), np.nan)
+    qdd = np.full((n, 2), np.nan)
+    tau = np.full((n, 2), np.nan)
+    x = np.array(q_d[0] + cfg.initial_joint_error if q0 is None else q0, dtype=float)
+    v = np.array(qd_d[0] if qd0 is None else qd0, dtype=float)
+    q1, q2, w1, w2 = float(x[0]), float(x[1]), float(v[0]), float(v[1])
+    status, message = "ok", ""
+
+    def f(tt, a1, a2, b1, b2, u1, u2):
+        d = dist(tt)
+        return _accel(a1, a2, b1, b2, u1 + d[0], u2 + d[1], p, g)
+
+    for k in range(n):
+        tk = float(t[k])
+        if not all(math.isfinite(s) for s in (q1, q2, w1, w2)) or max(abs(w1), abs(w2)) > max_joint_rate:
+            status, message = "diverged", f"joint state left bounds at t = {tk:.6g} s"
+            break
+        qk, vk = np.array([q1, q2]), np.array([w1, w2])
+        u = np.asarray(ctrl(tk, qk, vk, q_d[k], qd_d[k], qdd_d[k]), dtype=float).reshape(-1)
+        if u.shape != (2,) or not np.all(np.isfinite(u)):
+            status, message = "diverged", f"controller returned {u!r} at t = {tk:.6g} s"
+            break
+        u1, u2 = float(u[0]), float(u[1])
+        q[k], qd[k], tau[k] = qk, vk, u
+        a1, a2 = f(tk, q1, q2, w1, w2, u1, u2)
+        qdd[k] = (a1, a2)
+        if k == n - 1:
+            break
+        h = dt
+        k1 = (w1, w2, a1, a2)
+        s = f(tk + h / 2, q1 + h / 2 * k1[0], q2 + h / 2 * k1[1], w1 + h / 2 * k1[2], w2 + h / 2 * k1[3], u1, u2)
+        k2 = (w1 + h / 2 * k1[2], w2 + h / 2 * k1[3], s[0], s[1])
+        s = f(tk + h / 2, q1 + h / 2 * k2[0], q2 + h / 2 * k2[1], w1 + h / 2 * k2[2], w2 + h / 2 * k2[3], u1, u2)
+        k3 = (w1 + h / 2 * k2[2], w2 + h / 2 * k2[3], s[0], s[1])
+        s = f(tk + h, q1 + h * k3[0], q2 + h * k3[1], w1 + h * k3[2], w2 + h * k3[3], u1, u2)
+        k4 = (w1 + h * k3[2], w2 + h * k3[3], s[0], s[1])
+        q1 += h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        q2 += h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        w1 += h / 6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+        w2 += h / 6 * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3])
+
+    yaw, yaw_d, yaw_dd = yaw_trajectory(t, cfg)
+    dr = cfg.drift
+    true_ll = tuple(np.add(cfg.link_lengths, dr.link_length_errors))
+    offs = np.asarray(dr.joint_offsets[1:])
+    pos, vel, acc = end_effector_motion(
+        yaw + dr.joint_offsets[0], yaw_d, yaw_dd, q + offs, qd, qdd, true_ll, cfg.shoulder_height
+    )
+    nominal = end_effector_position(yaw, q, cfg.link_lengths, cfg.shoulder_height)
+    return ArmTrajectory(
+        t=t, position=pos, velocity=vel, acceleration=acc, nominal_position=nominal,
+        yaw=yaw, q=q, qd=qd, qdd=qdd, q_d=q_d, tau=tau, status=status, message=message,
+    )
+
+
+# ----------------------------------------------------------------------------- cache
+
+
+def cache_dir() -> Path:
+    """Cache root: ``$LT_CACHE_DIR``, else ``~/.cache/lt``."""
+    root = os.environ.get("LT_CACHE_DIR")
+    return Path(root) if root else Path.home() / ".cache" / "lt"
+
+
+def trajectory_key(
+    cfg: ArmConfig, duration: float, disturbance: Disturbance | None, controller_id: str
+) -> str:
+    """Content hash (hex, 20 chars) of everything the SMR trajectory depends on."""
+    payload = {
+        "format": _CACHE_FORMAT,
+        "arm": cfg.to_dict(),
+        "duration": float(duration),
+        "disturbance": (disturbance or Disturbance()).to_dict(),
+        "controller": str(controller_id),
+    }
+    blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
+    return hashlib.sha256(blob).hexdigest()[:20]
+
+
+def _read_cached(path: Path, key: str) -> ArmTrajectory | None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(path)
+        meta = table.schema.metadata or {}
+        if meta.get(b"lt.key", b"").decode() != key:
+            return None
+        cols = {name: table.column(name).to_numpy() for name in table.column_names}
+        return ArmTrajectory.from_columns(
+            cols,
+            status=meta.get(b"lt.status", b"ok").decode(),
+            message=meta.get(b"lt.message", b"").decode(),
+        )
+    except (OSError, pa.ArrowException, KeyError, ValueError):
+        # A truncated or foreign file is the same as no file: recompute it.
+        return None
+
+
+def _write_cached(path: Path, key: str, traj: ArmTrajectory, record: dict) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.table(traj.columns())
+    table = table.replace_schema_metadata(
+        {
+            "lt.key": key,
+            "lt.format": str(_CACHE_FORMAT),
+            "lt.status": traj.status,
+            "lt.message": traj.message,
+            "lt.config": json.dumps(record, sort_keys=True),
+        }
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            pq.write_table(table, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def smr_trajectory(
+    cfg: ArmConfig,
+    duration: float,
+    *,
+    disturbance: Disturbance | None = None,
+    controller: Controller | None = None,
+    controller_id: str | None = None,
+    use_cache: bool = True,
+    root: Path | None = None,
+) -> ArmTrajectory:
+    """The SMR trajectory of an arm run, cached as Parquet keyed by a config hash.
+
+    Parameters
+    ----------
+    cfg : ArmConfig
+    duration : float
+        s.
+    disturbance : Disturbance, optional
+        Floor torque on the arm's joints.
+    controller : Controller, optional
+        Default: the demo computed-torque controller.
+    controller_id : str, optional
+        Identifies ``controller`` in the cache key (e.g. its class and gains). A custom
+        controller without an id is simulated but never cached, since its output cannot
+        be keyed. The demo controller's id is built in.
+    use_cache : bool
+        False always simulates and writes nothing.
+    root : Path, optional
+        Cache root; default ``cache_dir()``. Files go to ``root / "arm"``.
+
+    Returns
+    -------
+    ArmTrajectory
+    """
+    if controller is None:
+        controller = demo_computed_torque_controller(cfg)
+        controller_id = controller.controller_id
+    if controller_id is None:
+        controller_id = getattr(controller, "controller_id", None)
+    if not use_cache or controller_id is None:
+        return simulate_arm(cfg, duration, controller, disturbance)
+    key = trajectory_key(cfg, duration, disturbance, controller_id)
+    path = (root or cache_dir()) / "arm" / f"smr_{key}.parquet"
+    if path.exists():
+        cached = _read_cached(path, key)
+        if cached is not None:
+            return cached
+    traj = simulate_arm(cfg, duration, controller, disturbance)
+    record = {
+        "arm": cfg.to_dict(),
+        "duration": float(duration),
+        "disturbance": (disturbance or Disturbance()).to_dict(),
+        "controller": controller_id,
+    }
+    _write_cached(path, key, traj, record)
+    return traj
