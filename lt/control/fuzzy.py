@@ -61,12 +61,14 @@ __all__ = [
     "evaluate_one",
     "firing_strengths",
     "plot_rule_base",
+    "UNIVERSE",
 ]
 
 MFShape = Literal["triangle", "trapezoid"]
 _N_PARAMS: dict[str, int] = {"triangle": 3, "trapezoid": 4}
 UNIVERSE = (-1.0, 1.0)
 """The normalised universe shared by every input and output."""
+_LOWER, _UPPER = UNIVERSE
 # A breakpoint closer than this (in grid steps) to a grid point counts as on it; the
 # slack absorbs decimal literals such as 0.3 that are not exact binary fractions.
 _GRID_TOLERANCE = 1e-6
@@ -138,13 +140,19 @@ class MembershipFunction:
         return (p[0], p[1], p[1], p[2]) if self.shape == "triangle" else (p[0], p[1], p[2], p[3])
 
     def degree(self, x) -> np.ndarray:
-        """Membership degree of ``x`` (array-like, any shape, dimensionless), same shape."""
+        """Membership degree of ``x`` (array-like, any shape, dimensionless), same shape.
+
+        The same formulas as the compiled kernel; NaN stays NaN.
+        """
         a, b, c, d = self.corners
         x = np.asarray(x, dtype=float)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            rising = np.where(b > a, (x - a) / (b - a if b > a else 1.0), 1.0)
-            falling = np.where(d > c, (d - x) / (d - c if d > c else 1.0), 1.0)
-        return np.clip(np.minimum(rising, falling), 0.0, 1.0) * ((x >= a) & (x <= d))
+        # Inside the support the smaller of the two edge lines, capped at 1, is the
+        # trapezoid; a shoulder (a == b or c == d) has no line on that side.
+        rising = (x - a) / (b - a) if b > a else np.ones_like(x)
+        falling = (d - x) / (d - c) if d > c else np.ones_like(x)
+        inside = (x >= a) & (x <= d)
+        value = np.where(inside, np.minimum(np.minimum(rising, falling), 1.0), 0.0)
+        return np.where(np.isnan(x), np.nan, value)
 
 
 @dataclass(frozen=True)
@@ -183,7 +191,9 @@ class FuzzyVariable:
         if len(set(self.labels)) != len(self.labels):
             raise ValueError(f"{where}: labels {list(self.labels)} repeat a label")
         mf_labels = tuple(mf.label for mf in self.mfs)
-        if mf_labels != tuple(self.labels):
+        object.__setattr__(self, "labels", tuple(self.labels))
+        object.__setattr__(self, "mfs", tuple(self.mfs))
+        if mf_labels != self.labels:
             raise ValueError(
                 f"{where}: membership functions {list(mf_labels)} do not match "
                 f"the labels {list(self.labels)}"
@@ -260,6 +270,9 @@ class RuleBase:
 
     def __post_init__(self) -> None:
         where = f"rule base {self.name!r}"
+        # Lists from a caller become tuples, so that a rule base stays immutable and hashable.
+        object.__setattr__(self, "inputs", tuple(self.inputs))
+        object.__setattr__(self, "rules", tuple(self.rules))
         if len(self.inputs) == 0:
             raise ValueError(f"{where}: inputs must not be empty")
         names = [v.name for v in self.inputs] + [self.output.name]
@@ -610,7 +623,7 @@ def _strengths_one(rb, x, strengths):
         if xi != xi:
             return False
         # Saturation: the universe is [-1, 1] and inputs beyond it count as its edge.
-        xi = min(max(xi, -1.0), 1.0)
+        xi = min(max(xi, _LOWER), _UPPER)
         for k in range(rb.input_n_sets[i]):
             p = rb.input_corners[i, k]
             degrees[i, k] = _degree(xi, p[0], p[1], p[2], p[3])

@@ -156,6 +156,7 @@ class ParallelRobot:
 
     _ik_kernel = None
     _system_kernel = None
+    _newton_kernel = None
     _jacobian_kernel = None
 
     @property
@@ -241,8 +242,7 @@ class ParallelRobot:
         return np.stack([~fn(poses) for fn in checks.values()], axis=1)
 
     def _newton(self, qf, x0, tol=None, max_iter=None):
-        return _fk.newton_batch(
-            self._system_kernel,
+        return self._newton_kernel(
             self.geom,
             qf,
             np.ascontiguousarray(x0, dtype=float),

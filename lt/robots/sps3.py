@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 
 from lt.robots.base import ParallelRobot, as_finite_array
+from lt.robots.fk import newton_batch
 from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
 from lt.rotations import (
     dot,
@@ -197,6 +198,11 @@ def _system(x, q, geom):
 
 
 @njit(cache=True)
+def _newton(geom, Q, X0, tol, max_iter):
+    return newton_batch(_system, geom, Q, X0, tol, max_iter)
+
+
+@njit(cache=True)
 def _jacobian(X, geom):
     out = np.empty((X.shape[0], 3, 3))
     for n in range(X.shape[0]):
@@ -326,6 +332,7 @@ class SPS3(ParallelRobot):
 
     _ik_kernel = staticmethod(_ik)
     _system_kernel = staticmethod(_system)
+    _newton_kernel = staticmethod(_newton)
     _jacobian_kernel = staticmethod(_jacobian)
     _dynamics_kernel = staticmethod(_dynamics)
 

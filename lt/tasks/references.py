@@ -94,7 +94,9 @@ def _hermite(tg, y, yd, ydd, t):
     s2, s3 = s * s, s * s * s
     y0, y1, d0, d1 = y[i], y[i + 1], yd[i] * h, yd[i + 1] * h
     val = (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * d0 + (3 * s2 - 2 * s3) * y1 + (s3 - s2) * d1
-    der = ((6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * d0 + (6 * s - 6 * s2) * y1 + (3 * s2 - 2 * s) * d1) / h
+    der = (
+        (6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * d0 + (6 * s - 6 * s2) * y1 + (3 * s2 - 2 * s) * d1
+    ) / h
     acc = (1 - s) * ydd[i] + s * ydd[i + 1]
     return val, der, acc
 
@@ -435,7 +437,9 @@ class LetterMTask(_PositionTask):
             raise ValueError(f"task.extent_low must be <= task.extent_high, got {lo} and {hi}")
         W = np.asarray(self.waypoints, dtype=float)
         if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2 or not np.all(np.isfinite(W)):
-            raise ValueError(f"task.waypoints must be at least 2 finite (x, y, z) points, got {self.waypoints!r}")
+            raise ValueError(
+                f"task.waypoints must be at least 2 finite (x, y, z) points, got {self.waypoints!r}"
+            )
         for i, w in enumerate(W):
             if np.any(w < lo) or np.any(w > hi):
                 raise ValueError(

@@ -69,6 +69,7 @@ __all__ = [
     "joint_reference",
     "demo_computed_torque_controller",
     "simulate_arm",
+    "ideal_trajectory",
     "cache_dir",
     "trajectory_key",
     "smr_trajectory",
@@ -506,6 +507,30 @@ def joint_reference(t, cfg: ArmConfig):
 # ------------------------------------------------------------------------- simulation
 
 
+def _rk4_step(f, t, h, y, a0, u1, u2):
+    """One classical RK4 step of (q1, q2, qd1, qd2) with the torque (u1, u2) held.
+
+    ``a0`` is f at the start of the step, already computed for the log.
+    """
+
+    def deriv(tt, s, acc=None):
+        acc = acc if acc is not None else f(tt, s[0], s[1], s[2], s[3], u1, u2)
+        return (s[2], s[3], acc[0], acc[1])
+
+    def shift(c, k):
+        return tuple(yi + c * ki for yi, ki in zip(y, k))
+
+    k1 = deriv(t, y, a0)
+    k2 = deriv(t + h / 2, shift(h / 2, k1))
+    k3 = deriv(t + h / 2, shift(h / 2, k2))
+    k4 = deriv(t + h, shift(h, k3))
+    return tuple(
+        yi + h / 6 * (d1 + 2 * d2 + 2 * d3 + d4) for yi, d1, d2, d3, d4 in zip(y, k1, k2, k3, k4)
+    )
+
+
+
+
 def demo_computed_torque_controller(cfg: ArmConfig) -> Controller:
     """A computed-torque controller on the nominal model, for tests and demos only.
 
@@ -653,7 +678,9 @@ def simulate_arm(
 
     for k in range(n):
         tk = float(t[k])
-        if not all(math.isfinite(s) for s in (q1, q2, w1, w2)) or max(abs(w1), abs(w2)) > max_joint_rate:
+        finite = all(math.isfinite(s) for s in (q1, q2, w1, w2))
+        # Bounds as well as finiteness: an unstable loop can stay finite for a long time.
+        if not finite or max(abs(w1), abs(w2)) > max_joint_rate:
             status, message = "diverged", f"joint state left bounds at t = {tk:.6g} s"
             break
         qk, vk = np.array([q1, q2]), np.array([w1, w2])
@@ -667,18 +694,7 @@ def simulate_arm(
         qdd[k] = (a1, a2)
         if k == n - 1:
             break
-        h = dt
-        k1 = (w1, w2, a1, a2)
-        s = f(tk + h / 2, q1 + h / 2 * k1[0], q2 + h / 2 * k1[1], w1 + h / 2 * k1[2], w2 + h / 2 * k1[3], u1, u2)
-        k2 = (w1 + h / 2 * k1[2], w2 + h / 2 * k1[3], s[0], s[1])
-        s = f(tk + h / 2, q1 + h / 2 * k2[0], q2 + h / 2 * k2[1], w1 + h / 2 * k2[2], w2 + h / 2 * k2[3], u1, u2)
-        k3 = (w1 + h / 2 * k2[2], w2 + h / 2 * k2[3], s[0], s[1])
-        s = f(tk + h, q1 + h * k3[0], q2 + h * k3[1], w1 + h * k3[2], w2 + h * k3[3], u1, u2)
-        k4 = (w1 + h * k3[2], w2 + h * k3[3], s[0], s[1])
-        q1 += h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        q2 += h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        w1 += h / 6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
-        w2 += h / 6 * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3])
+        q1, q2, w1, w2 = _rk4_step(f, tk, dt, (q1, q2, w1, w2), (a1, a2), u1, u2)
 
     yaw, yaw_d, yaw_dd = yaw_trajectory(t, cfg)
     dr = cfg.drift
@@ -691,6 +707,32 @@ def simulate_arm(
     return ArmTrajectory(
         t=t, position=pos, velocity=vel, acceleration=acc, nominal_position=nominal,
         yaw=yaw, q=q, qd=qd, qdd=qdd, q_d=q_d, tau=tau, status=status, message=message,
+    )
+
+
+def ideal_trajectory(cfg: ArmConfig, duration: float) -> ArmTrajectory:
+    """The SMR motion of a perfectly tracking arm, q = q_d(t), with no simulation.
+
+    A smooth, exactly differentiated baseline (a simulated arm's acceleration jumps by
+    O(dt) at each sample because its torque is held): for tests and for separating the
+    tracker's errors from the arm's. tau is the nominal inverse dynamics, drift applies.
+    """
+    duration = float(duration)
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be > 0 s, got {duration}")
+    t = np.arange(int(round(duration / cfg.dt)) + 1) * cfg.dt
+    q, qd, qdd = joint_reference(t, cfg)
+    yaw, yaw_d, yaw_dd = yaw_trajectory(t, cfg)
+    dr = cfg.drift
+    true_ll = tuple(np.add(cfg.link_lengths, dr.link_length_errors))
+    pos, vel, acc = end_effector_motion(
+        yaw + dr.joint_offsets[0], yaw_d, yaw_dd, q + np.asarray(dr.joint_offsets[1:]),
+        qd, qdd, true_ll, cfg.shoulder_height,
+    )
+    return ArmTrajectory(
+        t=t, position=pos, velocity=vel, acceleration=acc,
+        nominal_position=end_effector_position(yaw, q, cfg.link_lengths, cfg.shoulder_height),
+        yaw=yaw, q=q, qd=qd, qdd=qdd, q_d=q, tau=inverse_dynamics(q, qd, qdd, cfg.p, cfg.gravity),
     )
 
 

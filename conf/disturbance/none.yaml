@@ -1,0 +1,4 @@
+# No disturbance.
+name: none
+kind: none
+injection: generalised_force

@@ -1,0 +1,16 @@
+# Regulation (paper section 2): omega = 0.01, phi = 1(t), psi = 3 sat(t), t >= 0.
+# 1(t) is the right-continuous unit step; its xdot_d and xddot_d are 0 (no impulse), so
+# the controller sees only the jump in x_d. sat(t) is the unit ramp clipped at 1 over
+# ramp_time: psi reaches psi_amplitude at 1 s, then xdot_d drops from 3 rad/s to 0.
+# 3 rad may leave a robot's collision-free workspace; `scaled: true` swaps in the
+# scaled_* values (psi to 0.5 rad, phi step of 0.5 rad) for a smaller workspace.
+name: regulation
+duration: 20.0            # s
+dt: 0.001                 # reference grid, s (the simulator samples it at its own rate)
+omega: 0.01               # held roll, rad (keeps omega away from the singular omega = 0 locus)
+phi_scale: 1.0            # phi step height, rad (paper: 1)
+psi_amplitude: 3.0        # psi plateau, rad (paper: 3)
+ramp_time: 1.0            # s to reach the plateau
+scaled: false
+scaled_phi_scale: 0.5     # rad, used when scaled: true
+scaled_psi_amplitude: 0.5 # rad, used when scaled: true

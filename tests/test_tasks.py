@@ -1,0 +1,542 @@
+"""Tests of lt.tasks: the welding arm, the pointing geometry, the tracker measurement,
+the references and the disturbance (paper sections 2 and 6.4.1)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from omegaconf import OmegaConf
+
+from lt.rotations import rotation_matrix
+from lt.tasks import measurement as meas
+from lt.tasks import pointing as pt
+from lt.tasks import references as ref
+from lt.tasks import serial_arm as arm
+from lt.tasks.disturbance import Disturbance, disturbance_from_config
+
+CONF = Path(__file__).resolve().parents[1] / "conf"
+
+
+@pytest.fixture(autouse=True)
+def _cache_in_tmp(tmp_path, monkeypatch):
+    # Keep the SMR cache of every test away from the user's ~/.cache/lt.
+    monkeypatch.setenv("LT_CACHE_DIR", str(tmp_path / "cache"))
+
+
+def _random_states(seed, n=200):
+    rng = np.random.default_rng(seed)
+    return (
+        rng.uniform(-np.pi, np.pi, (n, 2)),
+        rng.uniform(-5, 5, (n, 2)),
+        rng.uniform(-30, 30, (n, 2)),
+    )
+
+
+def _zero_ctrl(t, q, qd, q_d, qd_d, qdd_d):
+    return np.zeros(2)
+
+
+# ------------------------------------------------------------------------------- arm
+
+
+@pytest.mark.parametrize("g", [0.0, arm.GRAVITY], ids=["no_gravity", "gravity"])
+def test_inverse_and_forward_dynamics_agree(g):
+    q, qd, tau = _random_states(1)
+    qdd = arm.forward_dynamics(q, qd, tau, arm.P_BENCHMARK, g)
+    back = arm.inverse_dynamics(q, qd, qdd, arm.P_BENCHMARK, g)
+    np.testing.assert_allclose(back, tau, atol=1e-10)
+
+
+def test_mass_matrix_positive_definite():
+    q, _, _ = _random_states(2, 500)
+    eig = np.linalg.eigvalsh(arm.mass_matrix(q))
+    assert eig.min() > 0.1
+
+
+def test_mdot_minus_2c_is_skew():
+    q, qd, _ = _random_states(3)
+    h = 1e-6
+    mdot = (arm.mass_matrix(q + h * qd) - arm.mass_matrix(q - h * qd)) / (2 * h)
+    n = mdot - 2 * arm.coriolis(q, qd)
+    np.testing.assert_allclose(n + np.swapaxes(n, -1, -2), 0.0, atol=1e-7)
+    assert np.abs(n).max() > 1.0  # the check is not vacuous
+
+
+def test_gravity_is_gradient_of_potential():
+    q, _, _ = _random_states(4)
+    h = 1e-6
+    grad = np.stack(
+        [
+            (arm.potential_energy(q + h * e) - arm.potential_energy(q - h * e)) / (2 * h)
+            for e in np.eye(2)
+        ],
+        -1,
+    )
+    np.testing.assert_allclose(grad, arm.gravity_torque(q), atol=1e-6)
+
+
+@pytest.mark.parametrize("g", [0.0, arm.GRAVITY], ids=["no_gravity", "gravity"])
+def test_energy_conserved_without_torque(g):
+    cfg = arm.ArmConfig(gravity=g)
+    tr = arm.simulate_arm(cfg, 2.0, controller=_zero_ctrl, q0=[0.3, -0.5], qd0=[1.5, -1.0])
+    assert tr.status == "ok"
+    e = arm.energy(tr.q, tr.qd, cfg.p, g)
+    assert np.ptp(tr.q[:, 1]) > 0.5  # the arm really moves, so M(q) really changes
+    assert np.abs(e - e[0]).max() / abs(e[0]) < 1e-6
+
+
+@pytest.mark.parametrize("reading", ["height", "shoulder"])
+def test_joint_reference_derivatives(reading):
+    cfg = arm.ArmConfig(reading=reading)
+    t = np.linspace(0.1, 3.9, 200)
+    h = 1e-5
+    q, qd, qdd = arm.joint_reference(t, cfg)
+    qp, qdp, _ = arm.joint_reference(t + h, cfg)
+    qm, qdm, _ = arm.joint_reference(t - h, cfg)
+    np.testing.assert_allclose((qp - qm) / (2 * h), qd, atol=1e-6)
+    np.testing.assert_allclose((qdp - qdm) / (2 * h), qdd, atol=1e-5)
+
+
+def test_height_reading_moves_the_wrist_by_r():
+    cfg = arm.ArmConfig()
+    t = np.linspace(0, 4, 101)
+    q, _, _ = arm.joint_reference(t, cfg)
+    rz = arm.planar_position(q, cfg.link_lengths)
+    np.testing.assert_allclose(rz[:, 0], cfg.reach, atol=1e-12)
+    np.testing.assert_allclose(rz[:, 1], 0.5 * np.sin(2 * np.pi * 0.5 * t), atol=1e-12)
+
+
+def test_end_effector_motion_matches_finite_differences():
+    def path(t):
+        q = np.stack([0.4 + 0.3 * np.sin(1.3 * t), -0.8 + 0.5 * np.cos(0.7 * t)], -1)
+        return 0.2 * np.sin(0.9 * t), q
+
+    t = np.linspace(0, 5, 50)
+    h = 1e-4
+    yaw, q = path(t)
+    yaw_p, qp = path(t + h)
+    yaw_m, qm = path(t - h)
+    pos, vel, acc = arm.end_effector_motion(
+        yaw, (yaw_p - yaw_m) / (2 * h), (yaw_p - 2 * yaw + yaw_m) / h**2,
+        q, (qp - qm) / (2 * h), (qp - 2 * q + qm) / h**2,
+    )
+    pp = arm.end_effector_position(yaw_p, qp)
+    pm = arm.end_effector_position(yaw_m, qm)
+    np.testing.assert_allclose(pos, arm.end_effector_position(yaw, q), atol=1e-12)
+    np.testing.assert_allclose(vel, (pp - pm) / (2 * h), atol=1e-6)
+    np.testing.assert_allclose(acc, (pp - 2 * pos + pm) / h**2, atol=1e-4)
+
+
+def test_demo_controller_makes_the_smr_follow_r():
+    cfg = arm.ArmConfig(yaw_amplitude=0.0)
+    tr = arm.simulate_arm(cfg, 4.0, disturbance=Disturbance(kind="sinusoid"))
+    assert tr.status == "ok"
+    assert np.abs(tr.q - tr.q_d).max() < 1e-3
+    z = tr.position[:, 2] - cfg.shoulder_height
+    np.testing.assert_allclose(z, 0.5 * np.sin(np.pi * tr.t), atol=2e-3)
+    np.testing.assert_allclose(tr.position[:, 1], 0.0, atol=1e-12)
+
+
+def test_floor_disturbance_changes_the_arm_motion():
+    cfg = arm.ArmConfig()
+    clean = arm.simulate_arm(cfg, 1.0, controller=_zero_ctrl)
+    shaken = arm.simulate_arm(cfg, 1.0, controller=_zero_ctrl, disturbance=Disturbance(kind="sinusoid"))
+    assert np.abs(clean.q - shaken.q).max() > 1e-5
+
+
+def test_drift_moves_the_true_smr_only():
+    nominal = arm.ArmConfig()
+    drifted = arm.ArmConfig(drift=arm.ArmDrift((0.0, 0.01, 0.0), (0.005, 0.0)))
+    a = arm.simulate_arm(nominal, 1.0)
+    b = arm.simulate_arm(drifted, 1.0)
+    np.testing.assert_allclose(a.q, b.q, atol=1e-12)  # the controller sees no difference
+    np.testing.assert_allclose(a.position, a.nominal_position, atol=1e-12)
+    np.testing.assert_allclose(b.nominal_position, a.nominal_position, atol=1e-12)
+    err = np.linalg.norm(b.position - b.nominal_position, axis=-1)
+    assert 0.005 < err.min() and err.max() < 0.03
+
+
+def test_divergence_is_data():
+    def wild(t, q, qd, q_d, qd_d, qdd_d):
+        return np.full(2, np.nan) if t > 0.1 else np.zeros(2)
+
+    tr = arm.simulate_arm(arm.ArmConfig(), 0.5, controller=wild)
+    assert tr.status == "diverged" and tr.message
+    assert tr.q.shape == (501, 2) and np.isnan(tr.q[-1]).all()
+
+
+def test_smr_cache_round_trip_and_truncation(tmp_path):
+    cfg = arm.ArmConfig()
+    first = arm.smr_trajectory(cfg, 0.5, root=tmp_path)
+    files = list((tmp_path / "arm").glob("smr_*.parquet"))
+    assert len(files) == 1
+    again = arm.smr_trajectory(cfg, 0.5, root=tmp_path)
+    np.testing.assert_array_equal(again.position, first.position)
+    np.testing.assert_array_equal(again.qdd, first.qdd)
+    data = files[0].read_bytes()
+    files[0].write_bytes(data[: len(data) // 2])
+    assert arm._read_cached(files[0], files[0].stem[4:]) is None
+    healed = arm.smr_trajectory(cfg, 0.5, root=tmp_path)
+    np.testing.assert_array_equal(healed.position, first.position)
+    assert files[0].read_bytes() == data
+    other = arm.trajectory_key(arm.ArmConfig(amplitude=0.4), 0.5, None, "x")
+    assert other != arm.trajectory_key(cfg, 0.5, None, "x")
+
+
+def test_cache_dir_from_env(monkeypatch, tmp_path):
+    monkeypatch.setenv("LT_CACHE_DIR", str(tmp_path))
+    assert arm.cache_dir() == tmp_path
+    monkeypatch.delenv("LT_CACHE_DIR")
+    assert arm.cache_dir() == Path.home() / ".cache" / "lt"
+
+
+# -------------------------------------------------------------------------- pointing
+
+coord = st.floats(-3.0, 3.0, allow_nan=False)
+ORIGIN = np.array([0.2, -0.1, 0.3])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(coord, coord, coord), st.floats(-0.5, 0.5), st.booleans())
+def test_pointing_round_trip(target, omega, hint):
+    target = np.array(target)
+    if np.linalg.norm(target - ORIGIN) < 1e-3:
+        return
+    previous = np.array([omega, 0.0, 3.0]) if hint else None
+    x = pt.pointing_angles(target, ORIGIN, omega, previous=previous)
+    assert x[0] == omega
+    assert pt.miss_distance(x, ORIGIN, target) < 1e-9 * max(1.0, np.linalg.norm(target))
+    u = (target - ORIGIN) / np.linalg.norm(target - ORIGIN)
+    np.testing.assert_allclose(rotation_matrix(x) @ np.array(pt.E_X), u, atol=1e-9)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.tuples(coord, coord, coord), st.tuples(coord, coord, coord))
+def test_pointing_round_trip_6pus(target, platform_position):
+    base = np.array([1.0, 0.5, 0.2])
+    origin = pt.beam_origin(base, np.array(platform_position) * 0.1)
+    target = np.array(target)
+    if np.linalg.norm(target - origin) < 1e-3:
+        return
+    angles = pt.pointing_angles(target, origin, 0.01)
+    pose = np.concatenate([np.array(platform_position) * 0.1, angles])
+    assert pt.miss_distance_pose(pose, base, target) < 1e-9
+
+
+@pytest.mark.parametrize("offset", [0.001, 0.05, 0.3], ids=["1mm", "5cm", "30cm"])
+def test_known_offset_gives_expected_miss(offset):
+    target = np.array([1.5, 0.4, -0.2])
+    x = pt.pointing_angles(target, ORIGIN, 0.01)
+    b = pt.beam_direction(x)
+    perp = np.cross(b, [0.0, 0.0, 1.0])
+    perp /= np.linalg.norm(perp)
+    moved = target + offset * perp + 0.7 * b  # sliding along the beam does not count
+    assert pt.miss_distance(x, ORIGIN, moved) == pytest.approx(offset, rel=1e-9)
+
+
+def test_target_behind_the_beam_gives_distance_to_origin():
+    x = np.array([0.0, 0.0, 0.0])  # beam along +x
+    target = ORIGIN + np.array([-2.0, 0.5, 0.0])
+    assert pt.miss_distance(x, ORIGIN, target) == pytest.approx(np.hypot(2.0, 0.5))
+
+
+def test_miss_distance_is_vectorised():
+    rng = np.random.default_rng(5)
+    targets = rng.normal(size=(7, 3))
+    angles = rng.normal(size=(7, 3))
+    d = pt.miss_distance(angles, ORIGIN, targets)
+    assert d.shape == (7,)
+    assert d[3] == pytest.approx(pt.miss_distance(angles[3], ORIGIN, targets[3]))
+
+
+@pytest.mark.parametrize(
+    "axis, moves",
+    [((1.0, 0.0, 0.0), True), ((0.0, 0.0, 1.0), False)],
+    ids=["beam_e_x_moves_with_psi", "beam_e_z_ignores_psi"],
+)
+def test_beam_reading_psi(axis, moves):
+    psi = np.linspace(-3.0, 3.0, 13)
+    angles = np.stack([np.full_like(psi, 0.01), np.full_like(psi, 0.3), psi], -1)
+    b = pt.beam_direction(angles, axis)
+    spread = np.abs(b - b[0]).max()
+    assert (spread > 0.5) if moves else (spread < 1e-12)
+
+
+def test_beam_e_x_phi_tilts_and_psi_swings():
+    b = pt.beam_direction(np.array([[0.0, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.2]]))
+    assert abs(b[1, 2]) > 0.19 and abs(b[1, 1]) < 1e-12  # phi: up/down only
+    assert abs(b[2, 1]) > 0.19 and abs(b[2, 2]) < 1e-12  # psi: sideways only
+
+
+def test_pointing_rejects_target_at_origin():
+    with pytest.raises(ValueError, match="coincides"):
+        pt.pointing_angles(ORIGIN, ORIGIN)
+
+
+def test_pointing_path_is_continuous_through_the_branch_hint():
+    t = np.linspace(0, 4, 4001)
+    smr = np.stack([1.2 * np.cos(0.1 * np.sin(0.2 * np.pi * t)), 0.12 * np.sin(0.2 * np.pi * t),
+                    0.8 + 0.5 * np.sin(np.pi * t)], -1)
+    origin = np.array([2.19, -0.141, 0.8])
+    x = pt.pointing_angles_path(smr, origin, 0.01, initial=(0.01, 0.0, 3.0))
+    assert np.abs(np.diff(x, axis=0)).max() < 0.01
+    assert abs(x[0, 2] - 3.0) < 0.01
+    assert pt.miss_distance(x, origin, smr).max() < 1e-12
+
+
+@pytest.mark.parametrize("axis", [(1.0, 0.0, 0.0), (0.8, 0.5, 0.3)], ids=["e_x", "oblique"])
+def test_pointing_rates_match_finite_differences(axis):
+    def path(t):
+        return np.stack([-2.2 + 1.2 * np.cos(0.1 * t), 0.3 * np.sin(t), 0.5 * np.sin(np.pi * t)], -1)
+
+    t = np.linspace(0.0, 2.0, 2001)
+    dt = t[1] - t[0]
+    h = 1e-4
+    p = path(t)
+    v = (path(t + h) - path(t - h)) / (2 * h)
+    a = (path(t + h) - 2 * p + path(t - h)) / h**2
+    x = pt.pointing_angles_path(p, np.zeros(3), 0.01, axis, initial=(0.01, 0.0, 3.0))
+    xd, xdd = pt.pointing_rates(x, p, v, a, np.zeros(3), axis)
+    np.testing.assert_allclose((x[2:] - x[:-2]) / (2 * dt), xd[1:-1], atol=2e-5)
+    np.testing.assert_allclose((x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2, xdd[1:-1], atol=5e-5)
+    assert np.abs(xdd[:, 1]).max() > 1.0
+
+
+def test_pointing_rates_with_moving_origin():
+    target, vel, acc = np.array([1.0, 0.2, 0.4]), np.array([0.1, 0.0, -0.2]), np.zeros(3)
+    origin_v = np.array([0.05, 0.02, 0.0])
+    x = pt.pointing_angles(target, np.zeros(3), 0.0)
+    a1 = pt.pointing_rates(x, target, vel, acc, np.zeros(3), origin_velocity=origin_v)
+    a2 = pt.pointing_rates(x, target, vel - origin_v, acc, np.zeros(3))
+    np.testing.assert_allclose(a1[0], a2[0])
+
+
+# ----------------------------------------------------------------------- measurement
+
+
+def test_spherical_round_trip():
+    rng = np.random.default_rng(6)
+    pts = rng.normal(size=(100, 3)) * 3
+    origin = np.array([0.5, -1.0, 0.2])
+    back = meas.cartesian_from_spherical(meas.spherical_from_cartesian(pts, origin), origin)
+    np.testing.assert_allclose(back, pts, atol=1e-12)
+
+
+def test_measurement_noise_is_seeded_and_sized():
+    pts = np.tile([[5.0, 0.0, 0.0]], (20000, 1))
+    noise = meas.TrackerNoise()
+    a = meas.measure(pts, np.zeros(3), noise, np.random.default_rng(7))
+    b = meas.measure(pts, np.zeros(3), noise, np.random.default_rng(7))
+    np.testing.assert_array_equal(a, b)
+    s_r, s_t = meas.noise_sigmas(5.0, noise)
+    assert s_r == pytest.approx(5e-6 + 0.15e-6 * 5) and s_t == pytest.approx(7.5e-6 + 3e-6 * 5)
+    assert np.std(a[:, 2]) == pytest.approx(s_r, rel=0.05)
+    assert np.std(a[:, 1]) * 5.0 == pytest.approx(s_t, rel=0.05)
+    assert np.std(a[:, 0]) * 5.0 == pytest.approx(s_t, rel=0.05)
+
+
+def test_measurement_without_noise_is_exact():
+    pts = np.array([[1.0, 2.0, 3.0]])
+    out = meas.measure(pts, np.zeros(3), meas.TrackerNoise(enabled=False), np.random.default_rng(0))
+    np.testing.assert_array_equal(out, meas.spherical_from_cartesian(pts))
+
+
+# ------------------------------------------------------------------------ references
+
+EULER_TASKS = ["regulation", "tracking", "paper_literal"]
+POSITION_TASKS = ["circle", "swing3d", "letter_m"]
+
+
+def _load_task(name, **over):
+    cfg = OmegaConf.load(CONF / "task" / f"{name}.yaml")
+    cfg.duration = 4.0
+    for k, v in over.items():
+        cfg[k] = v
+    return cfg
+
+
+def _reference(name, **over):
+    names = ref.EULER_NAMES if name in EULER_TASKS else ref.POSE6_NAMES
+    return ref.make_reference(_load_task(name, **over), names)
+
+
+def _assert_derivatives(r, acc_atol=None):
+    dt = r.t[1] - r.t[0]
+    # Away from the step at t = 0 and the ramp's kink at t = 1 s.
+    tc = r.t[1:-1]
+    keep = (tc > 3 * dt) & (np.abs(tc - 1.0) > 3 * dt)
+    for val, der, atol in ((r.x_d, r.xdot_d, None), (r.xdot_d, r.xddot_d, acc_atol)):
+        fd = (val[2:] - val[:-2]) / (2 * dt)
+        atol = atol if atol is not None else 2e-4 * max(1.0, np.abs(der).max())
+        np.testing.assert_allclose(fd[keep], der[1:-1][keep], atol=atol)
+    assert np.abs(r.xdot_d).max() > 0.0
+
+
+@pytest.mark.parametrize("name", EULER_TASKS + POSITION_TASKS)
+def test_reference_derivatives_match_finite_differences(name):
+    if name == "tracking":
+        # A perfectly tracking arm: a smooth SMR path, so the pointing chain is tested exactly.
+        tr = arm.ideal_trajectory(arm.ArmConfig(), 4.0)
+        _assert_derivatives(ref.make_reference(_load_task(name), arm_trajectory=tr))
+        tr_pt = ref.make_reference(_load_task(name, psi_source="pointing"), arm_trajectory=tr)
+        _assert_derivatives(tr_pt)
+        return
+    _assert_derivatives(_reference(name))
+
+
+def test_tracking_derivatives_with_the_simulated_arm():
+    # The arm's torque is held over each step, so its acceleration jumps by about
+    # dt * jerk (15 rad/s^3 here) at every sample: the second derivative agrees to O(dt).
+    _assert_derivatives(_reference("tracking", psi_source="pointing"), acc_atol=0.02)
+
+
+@pytest.mark.parametrize("name", EULER_TASKS + POSITION_TASKS)
+def test_evaluate_matches_the_grid(name):
+    r = _reference(name)
+    idx = np.array([5, 777, 2500, 3999])
+    x, xd, xdd = r.evaluate(r.t[idx])
+    np.testing.assert_allclose(x, r.x_d[idx], atol=1e-12)
+    np.testing.assert_allclose(xd, r.xdot_d[idx], atol=1e-9)
+    x1, _, _ = r.evaluate(float(r.t[idx[1]]))
+    assert x1.shape == (r.n_dof,)
+    # Between samples the evaluation lies between its neighbours' values (smooth signals).
+    xm, _, _ = r.evaluate(r.t[idx] + 0.5 * (r.t[1] - r.t[0]))
+    lo = np.minimum(r.x_d[idx], r.x_d[idx + 1]) - 1e-6
+    hi = np.maximum(r.x_d[idx], r.x_d[idx + 1]) + 1e-6
+    assert np.all((xm >= lo) & (xm <= hi))
+
+
+def test_regulation_step_and_ramp():
+    r = _reference("regulation")
+    i_phi, i_psi, i_om = r.index("phi"), r.index("psi"), r.index("omega")
+    assert np.all(r.x_d[:, i_phi] == 1.0) and np.all(r.xdot_d[:, i_phi] == 0.0)
+    assert np.all(r.x_d[:, i_om] == 0.01)
+    k1 = int(round(1.0 / (r.t[1] - r.t[0])))
+    assert r.x_d[k1, i_psi] == pytest.approx(3.0) and r.x_d[-1, i_psi] == pytest.approx(3.0)
+    assert r.xdot_d[k1 - 1, i_psi] == pytest.approx(3.0) and r.xdot_d[k1, i_psi] == 0.0
+    assert np.all(r.xddot_d == 0.0)
+
+
+@pytest.mark.parametrize("name", EULER_TASKS)
+def test_scaled_option_shrinks_psi(name):
+    r = _reference(name, scaled=True)
+    assert r.x_d[:, r.index("psi")].max() == pytest.approx(0.5)
+
+
+def test_tracking_phi_is_about_half_a_sine():
+    r = _reference("tracking")
+    phi = r.x_d[:, r.index("phi")]
+    assert 0.4 < phi.max() < 0.55 and -0.55 < phi.min() < -0.4
+    assert np.corrcoef(phi, np.sin(np.pi * r.t))[0, 1] > 0.99
+
+
+def test_tracking_psi_pointing_puts_the_beam_on_the_smr():
+    task = _load_task("tracking", psi_source="pointing")
+    tr = arm.smr_trajectory(arm.ArmConfig(), 4.0)
+    r = ref.make_reference(task, arm_trajectory=tr)
+    miss = pt.miss_distance(r.x_d, np.array(task.tracker_origin), tr.position)
+    assert miss.max() < 1e-9
+
+
+@pytest.mark.parametrize("name", EULER_TASKS)
+def test_euler_tasks_hold_position_for_6dof(name):
+    r3 = _reference(name)
+    r6 = ref.make_reference(_load_task(name), ref.POSE6_NAMES)
+    for k in ("x", "y", "z"):
+        assert np.all(r6.x_d[:, r6.index(k)] == 0.0) and np.all(r6.xdot_d[:, r6.index(k)] == 0.0)
+    for k in ref.EULER_NAMES:
+        np.testing.assert_allclose(r6.x_d[:, r6.index(k)], r3.x_d[:, r3.index(k)])
+
+
+def test_circle_geometry():
+    r = _reference("circle")
+    xy = r.x_d[:, :2]
+    np.testing.assert_allclose(np.linalg.norm(xy, axis=-1), 0.02, atol=1e-12)
+    np.testing.assert_allclose(r.x_d[:, 2], 0.05)
+    np.testing.assert_allclose(r.x_d[:, 3:], 0.0)
+
+
+def test_letter_m_visits_waypoints_with_continuous_motion():
+    task = _load_task("letter_m", duration=20.0)
+    r = ref.make_reference(task, ref.POSE6_NAMES)
+    wps = np.array(OmegaConf.to_container(task.waypoints))
+    for i, w in enumerate(wps):
+        k = int(round(i * 2.0 / task.dt))
+        np.testing.assert_allclose(r.x_d[k, :3], w, atol=1e-12)
+        np.testing.assert_allclose(r.xdot_d[k, :3], 0.0, atol=1e-12)
+    assert np.abs(np.diff(r.xdot_d, axis=0)).max() < 1e-4
+    assert np.abs(np.diff(r.xddot_d, axis=0)).max() < 1e-3
+
+
+def test_position_task_needs_a_6dof_robot():
+    with pytest.raises(ValueError, match="6-dof"):
+        ref.make_reference(_load_task("circle"), ref.EULER_NAMES)
+
+
+# ----------------------------------------------------------------------- disturbance
+
+
+def test_floor_disturbance_values_and_weights():
+    d = disturbance_from_config(OmegaConf.load(CONF / "disturbance" / "floor_5hz.yaml"))
+    assert d.injection == "generalised_force"
+    t = np.array([0.0, 0.05, 0.1])
+    p = d.evaluate(t, ref.EULER_NAMES)
+    np.testing.assert_allclose(p[:, 0], 0.1 * np.sin(2 * np.pi * 5 * t))
+    np.testing.assert_allclose(p, p[:, :1].repeat(3, axis=1))
+    w = Disturbance(kind="sinusoid", weights={"phi": 2.0, "omega": 0.0})
+    pw = w.evaluate(0.05, ref.EULER_NAMES)
+    np.testing.assert_allclose(pw, [0.0, 0.2, 0.1])
+    np.testing.assert_allclose(w.as_callable(ref.EULER_NAMES)(0.05), pw)
+    none = disturbance_from_config(OmegaConf.load(CONF / "disturbance" / "none.yaml"))
+    assert np.all(none.evaluate(t, ref.EULER_NAMES) == 0.0) and none.as_callable(("a",)) is None
+
+
+# -------------------------------------------------------------------- bad parameters
+
+
+def _with(name, **over):
+    cfg = OmegaConf.to_container(OmegaConf.load(CONF / "task" / f"{name}.yaml"))
+    cfg.update(over)
+    return cfg
+
+
+BAD = [
+    ("negative_duration", lambda: ref.task_from_config(_with("regulation", duration=-1.0)), "task.duration"),
+    ("zero_dt", lambda: ref.task_from_config(_with("circle", dt=0.0)), "task.dt"),
+    ("unknown_task", lambda: ref.task_from_config({"name": "zigzag"}), "task.name"),
+    ("unknown_key", lambda: ref.task_from_config(_with("regulation", psi_amplitud=1.0)), "task.psi_amplitud"),
+    ("ramp_time", lambda: ref.task_from_config(_with("tracking", ramp_time=0.0)), "task.ramp_time"),
+    ("psi_source", lambda: ref.task_from_config(_with("tracking", psi_source="magic")), "task.psi_source"),
+    ("circle_period", lambda: ref.task_from_config(_with("circle", period=-4.0)), "task.period"),
+    (
+        "waypoint_outside_box",
+        lambda: ref.task_from_config(
+            _with("letter_m", waypoints=[[0.0, 0.0, 0.05], [0.2, 0.0, 0.05]])
+        ),
+        r"task.waypoints\[1\]",
+    ),
+    ("noise_sigma", lambda: meas.noise_from_config({"distance_sigma": -1e-6}), "measurement.distance_sigma"),
+    (
+        "noise_sigma_per_m",
+        lambda: meas.TrackerNoise(transverse_sigma_per_m=-1.0),
+        "measurement.transverse_sigma_per_m",
+    ),
+    ("arm_p", lambda: arm.ArmConfig(p=(0.1, 0.76, 0.87, 3.04, 0.87)), "arm.p"),
+    ("arm_dt", lambda: arm.arm_from_config({"dt": -0.001}), "arm.dt"),
+    ("arm_reach", lambda: arm.ArmConfig(reach=2.0), "arm.reach"),
+    ("arm_unknown", lambda: arm.arm_from_config({"lenghts": 1}), "arm.lenghts"),
+    ("drift", lambda: arm.ArmDrift(joint_offsets=(0.0, 0.1)), "drift.joint_offsets"),
+    ("disturbance_freq", lambda: Disturbance(kind="sinusoid", frequency=-5.0), "disturbance.frequency"),
+    ("injection", lambda: disturbance_from_config({"injection": "reference"}), "disturbance.injection"),
+    ("sim_duration", lambda: arm.simulate_arm(arm.ArmConfig(), -1.0), "duration"),
+]
+
+
+@pytest.mark.parametrize("build, key", [b[1:] for b in BAD], ids=[b[0] for b in BAD])
+def test_bad_parameters_raise_naming_the_key(build, key):
+    with pytest.raises(ValueError, match=key):
+        build()
