@@ -9,6 +9,6 @@ rules:
   3sps: fsmc_3sps
   6pus: fsmc_6pus
 gains:
-  default: {"boundary_layer": 0.05, "paper_disturbance_term": false, "disturbance": {"amplitude": 0.1, "frequency_hz": 5.0}}
+  default: {"boundary_layer": 0.05, "reaching": "mass_weighted", "paper_disturbance_term": false, "disturbance": {"amplitude": 0.1, "frequency_hz": 5.0}}
   3sps: {"lam": 0.33, "k": 1.0, "ks": [3.0303, 3.0303, 1.0101], "kw": [1.0, 1.0, 1.0]}
   6pus: {"lam": 0.5, "k": 1.0, "ks": [40.0, 40.0, 40.0, 2.0, 2.0, 0.666667], "kw": [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]}

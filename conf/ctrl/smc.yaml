@@ -8,6 +8,10 @@ max_condition: 1.0e4      # cond(J) beyond which the actuator step is refused (s
 gains:
   default:
     boundary_layer: 0.05
+    # mass_weighted: u = M (xdd_d + lambda ed + k sat(s/Phi)) + h, k in rad/s^2 or m/s^2,
+    # which keeps s . sdot < 0 axis by axis. paper: Eq. 18 as printed, k in N m or N,
+    # added after M, so the axes couple through M^-1 (see lt/control/schemes.py).
+    reaching: mass_weighted
     # The paper's law adds p(t) K_p: it knows the floor disturbance. Off by default,
     # since no real controller reads p(t).
     paper_disturbance_term: false

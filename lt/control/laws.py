@@ -17,7 +17,8 @@ scheme   p
 =======  ==================================================================
 PID      Kp (n), Ki (n), Kd (n), derivative filter time constant (1)
 SMC      lambda (n), k (n), boundary layer Phi (n), disturbance amplitude,
-         frequency (Hz) and switch (3): the paper's p(t) K_p term
+         frequency (Hz) and switch (3): the paper's p(t) K_p term, then the
+         reaching form (1): 1 = mass-weighted, 0 = as printed
 F-PD     Ke (n), Kde (n), Ku (n)
 F-SMC    the SMC layout, then Ks (n), Kw (n)
 CTC      Kp (n), Kd (n), both in 1/s^2 and 1/s (acceleration gains)
@@ -70,19 +71,36 @@ def _pid(p, state, dt, e, ed):
 
 
 @njit(cache=True)
-def _smc(p, t, e, ed, xdd_d, M, h):
-    """Eq. 18 in the sign convention e = x_d - x: u = M (xdd_d + lambda ed) + h + K sat(s / Phi)."""
+def _reaching(p, e, ed):
+    """The SMC's switching term k sat(s / Phi), per axis."""
     n = e.shape[0]
+    reach = np.empty(n)
+    for i in range(n):
+        reach[i] = p[n + i] * _sat((ed[i] + p[i] * e[i]) / p[2 * n + i])
+    return reach
+
+
+@njit(cache=True)
+def _smc(p, t, ed, xdd_d, M, h, reach):
+    """Eq. 18 in the sign convention e = x_d - x, s = ed + lambda e.
+
+    Mass-weighted reaching: u = M (xdd_d + lambda ed + reach) + h, so that with the exact
+    model every axis obeys sdot_i = -reach_i and s . sdot < 0 outside the boundary
+    layer. As printed: u = M (xdd_d + lambda ed) + h + reach, whose reaching term goes
+    through M^-1 and couples the axes. ``reach`` is K sat(s / Phi), plus the fuzzy term
+    w of Eq. 20 for the F-SMC.
+    """
+    n = ed.shape[0]
+    weighted = p[3 * n + 3] > 0.5
     a = np.empty(n)
     for i in range(n):
-        a[i] = xdd_d[i] + p[i] * ed[i]
+        a[i] = xdd_d[i] + p[i] * ed[i] + (reach[i] if weighted else 0.0)
     u = mv(M, a)
     amp, freq, use_p = p[3 * n], p[3 * n + 1], p[3 * n + 2]
     # The paper's p(t) K_p term: only when the controller is told the disturbance.
     scale = 1.0 + (amp * np.sin(2 * np.pi * freq * t) if use_p > 0.5 else 0.0)
     for i in range(n):
-        s = ed[i] + p[i] * e[i]
-        u[i] += scale * h[i] + p[n + i] * _sat(s / p[2 * n + i])
+        u[i] += scale * h[i] + (0.0 if weighted else reach[i])
     return u
 
 
@@ -95,7 +113,7 @@ def control_law(scheme, p, state, rules, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     if scheme == PID:
         return _pid(p, state, dt, e, ed)
     if scheme == SMC:
-        return _smc(p, t, e, ed, xdd_d, M, h)
+        return _smc(p, t, ed, xdd_d, M, h, _reaching(p, e, ed))
     if scheme == FPD:
         u = np.empty(n)
         z = np.empty(2)
@@ -105,14 +123,14 @@ def control_law(scheme, p, state, rules, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
             u[i] = p[2 * n + i] * evaluate_one(rules, z)
         return u
     if scheme == FSMC:
-        u = _smc(p, t, e, ed, xdd_d, M, h)
-        base = 3 * n + 3
+        reach = _reaching(p, e, ed)
+        base = 3 * n + 4
         z = np.empty(1)
         for i in range(n):
             # The rule base reads the paper's s, built on x - x_d (Eq. 15, 18 signs).
             z[0] = -p[base + i] * (ed[i] + p[i] * e[i])
-            u[i] += p[base + n + i] * evaluate_one(rules, z)
-        return u
+            reach[i] += p[base + n + i] * evaluate_one(rules, z)
+        return _smc(p, t, ed, xdd_d, M, h, reach)
     # CTC: inverse dynamics plus PD on the error.
     a = np.empty(n)
     for i in range(n):

@@ -40,20 +40,30 @@ def _smc_params(gains: Mapping, n: int, where: str) -> np.ndarray:
     freq = float(disturbance.get("frequency_hz", 0.0))
     if use and not (np.isfinite(amp) and np.isfinite(freq) and freq >= 0):
         raise ValueError(f"{where}.disturbance needs a finite amplitude and frequency_hz >= 0")
+    reaching = gains.get("reaching", "mass_weighted")
+    if reaching not in ("mass_weighted", "paper"):
+        raise ValueError(f"{where}.reaching must be 'mass_weighted' or 'paper', got {reaching!r}")
     return np.concatenate([
         axis_gain(gains, "lam", n, positive=True, where=where),
         axis_gain(gains, "k", n, positive=True, where=where),
         axis_gain(gains, "boundary_layer", n, positive=True, where=where),
-        [amp, freq, 1.0 if use else 0.0],
+        [amp, freq, 1.0 if use else 0.0, 1.0 if reaching == "mass_weighted" else 0.0],
     ])
 
 
 class SMCController(Controller):
-    """Sliding mode, Eq. 15-18: s = ed + lambda e, u = M (xdd_d + lambda ed) + h + K sat(s / Phi).
+    """Sliding mode, Eq. 15-18, with s = ed + lambda e and a boundary layer.
 
-    Gains: ``lam`` (1/s), ``k`` (N or N m), ``boundary_layer`` Phi (the width of the
-    linear band of sat, in the units of s). With ``paper_disturbance_term: true`` the
-    law adds the paper's p(t) K_p, i.e. it knows the disturbance p(t) (``disturbance``).
+    ``reaching: mass_weighted`` (default): u = M (xdd_d + lambda ed + K sat(s / Phi)) + h,
+    k in m/s^2 or rad/s^2; each axis then obeys sdot_i = -k_i sat(s_i / Phi_i), so the
+    sliding condition holds axis by axis. ``reaching: paper``: Eq. 18 as printed,
+    u = M (xdd_d + lambda ed) + h + K sat(s / Phi), k in N or N m; its reaching term goes
+    through M^-1, which couples the axes, and sampled at 1 kHz it can lock into a
+    limit cycle outside the boundary layer (tests/test_control.py shows one).
+
+    Gains: ``lam`` (1/s), ``k``, ``boundary_layer`` Phi (the width of the linear band of
+    sat, in the units of s). With ``paper_disturbance_term: true`` the law adds the
+    paper's p(t) K_p, i.e. it knows the disturbance p(t) (``disturbance``).
     """
 
     scheme = "smc"
@@ -83,7 +93,9 @@ class FSMCController(Controller):
     """Fuzzy sliding mode, Eq. 20: the SMC law plus w_i = Kw f(Ks s_paper,i).
 
     The rule base (NB -> PB ... PB -> NB) reads the paper's sliding variable, built on
-    x - x_d, which is -s here. Gains: the SMC's, plus ``ks`` and ``kw`` (N m or N).
+    x - x_d, which is -s here. Gains: the SMC's, plus ``ks`` and ``kw``; w joins the
+    switching term, so it goes through M with ``reaching: mass_weighted`` (kw in
+    rad/s^2 or m/s^2) and is added as a force as printed (kw in N m or N).
     """
 
     scheme = "fsmc"

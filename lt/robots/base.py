@@ -94,7 +94,7 @@ def canonical_pose(x: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True)
+@njit
 def _forward_dynamics_batch(dynamics, geom, mass, X, Xd, Tau):
     out = np.empty_like(X)
     for n in range(X.shape[0]):
@@ -103,7 +103,7 @@ def _forward_dynamics_batch(dynamics, geom, mass, X, Xd, Tau):
     return out
 
 
-@njit(cache=True)
+@njit
 def _inverse_dynamics_batch(dynamics, geom, mass, X, Xd, Xdd, n_act):
     out = np.empty((X.shape[0], n_act))
     for n in range(X.shape[0]):
@@ -112,7 +112,7 @@ def _inverse_dynamics_batch(dynamics, geom, mass, X, Xd, Xdd, n_act):
     return out
 
 
-@njit(cache=True)
+@njit
 def _mass_bias_batch(dynamics, geom, mass, X, Xd):
     d = X.shape[1]
     Ms = np.empty((X.shape[0], d, d))

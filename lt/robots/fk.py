@@ -32,7 +32,7 @@ STATUS_NAMES = ("converged", "max_iterations", "singular", "not_finite")
 WARM_START_FORMAT = 2
 
 
-@njit(cache=True)
+@njit
 def _newton_one(system, geom, q, x0, tol, max_iter):
     x = x0.copy()
     for it in range(max_iter + 1):
@@ -52,7 +52,7 @@ def _newton_one(system, geom, q, x0, tol, max_iter):
     return x, max_iter, res, MAX_ITER
 
 
-@njit(cache=True)
+@njit
 def newton_batch(system, geom, Q, X0, tol, max_iter):
     """Newton-Raphson for each row of Q (n, n_act) from X0 (n, n_dof).
 

@@ -197,7 +197,7 @@ def _system(x, q, geom):
     return qx - q, J
 
 
-@njit(cache=True)
+@njit
 def _newton(geom, Q, X0, tol, max_iter):
     return newton_batch(_system, geom, Q, X0, tol, max_iter)
 
