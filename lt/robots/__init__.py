@@ -8,12 +8,13 @@ from __future__ import annotations
 
 from lt.config import group_options, load_group_yaml
 from lt.robots.base import ParallelRobot, Robot
+from lt.robots.pus6 import PUS6, PUS6Params
 from lt.robots.sps3 import SPS3, SPS3Params
 
 __all__ = ["make", "available", "Robot", "ParallelRobot", "KINDS"]
 
 #: Robot kinds: the ``kind`` key of a robot YAML names its class and parameters.
-KINDS: dict[str, tuple[type, type]] = {"3sps": (SPS3, SPS3Params)}
+KINDS: dict[str, tuple[type, type]] = {"3sps": (SPS3, SPS3Params), "6pus": (PUS6, PUS6Params)}
 
 
 def available() -> list[str]:
