@@ -8,7 +8,13 @@ from typing import Mapping
 from lt.config import conf_dir, group_options, load_group_yaml
 from lt.control.base import Controller
 from lt.control.fuzzy import RuleBase
-from lt.control.schemes import CTCController, FPDController, FSMCController, PIDController, SMCController
+from lt.control.schemes import (
+    CTCController,
+    FPDController,
+    FSMCController,
+    PIDController,
+    SMCController,
+)
 
 __all__ = ["make", "from_config", "available", "load_rules", "CONTROLLERS"]
 

@@ -1,18 +1,11 @@
 """The contract every robot satisfies, and the machinery the robots share.
 
-A concrete robot binds a frozen parameter dataclass to a few compiled kernels:
-
-``_ik_kernel(X, geom) -> Q``
-    inverse kinematics for a batch X of shape (n, n_dof);
-``_system_kernel(x, q, geom) -> (IK(x) - q, dIK/dx)``
-    one pose, for Newton-Raphson;
-``_jacobian_kernel(X, geom) -> J``
-    the actuator Jacobian qdot = J @ xdot for a batch, shape (n, n_act, n_dof);
-``_dynamics_kernel(x, xdot, geom, mass) -> (M, h, J)``
-    the equations of motion M(x) xddot + h(x, xdot) = J^T tau for one pose.
-
-The public methods here validate input, handle leading axes and turn failures into
-clear errors; the kernels do the arithmetic.
+A concrete robot binds a frozen parameter dataclass to its compiled kernels in
+``lt.robots.kernels`` (selected by ``kind_id``) through the packed arrays ``geom`` and
+``mass``. The kernels compute inverse kinematics, the Jacobian, the Newton-Raphson
+system of forward kinematics and the equations of motion M(x) xddot + h(x, xdot) = J^T tau;
+the public methods here validate input, handle leading axes and turn failures into
+clear errors.
 """
 
 from __future__ import annotations
@@ -22,11 +15,10 @@ from functools import cached_property
 from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
-from numba import njit
 
 from lt.robots import fk as _fk
+from lt.robots import kernels
 from lt.robots.workspace import WorkspaceResult
-from lt.rotations import mv
 
 __all__ = ["Robot", "ParallelRobot", "as_finite_array", "canonical_pose"]
 
@@ -94,34 +86,6 @@ def canonical_pose(x: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit
-def _forward_dynamics_batch(dynamics, geom, mass, X, Xd, Tau):
-    out = np.empty_like(X)
-    for n in range(X.shape[0]):
-        M, h, J = dynamics(X[n], Xd[n], geom, mass)
-        out[n] = np.linalg.solve(M, mv(J.T, Tau[n]) - h)
-    return out
-
-
-@njit
-def _inverse_dynamics_batch(dynamics, geom, mass, X, Xd, Xdd, n_act):
-    out = np.empty((X.shape[0], n_act))
-    for n in range(X.shape[0]):
-        M, h, J = dynamics(X[n], Xd[n], geom, mass)
-        out[n] = np.linalg.solve(J.T, mv(M, Xdd[n]) + h)
-    return out
-
-
-@njit
-def _mass_bias_batch(dynamics, geom, mass, X, Xd):
-    d = X.shape[1]
-    Ms = np.empty((X.shape[0], d, d))
-    hs = np.empty((X.shape[0], d))
-    for n in range(X.shape[0]):
-        Ms[n], hs[n], _ = dynamics(X[n], Xd[n], geom, mass)
-    return Ms, hs
-
-
 class ParallelRobot:
     """Shared behaviour of the parallel robots; subclasses set the kernels.
 
@@ -132,6 +96,8 @@ class ParallelRobot:
     """
 
     kind: ClassVar[str]
+    #: The robot's branch in the compiled kernels (``lt.robots.kernels``).
+    kind_id: ClassVar[int]
     pose_names: ClassVar[tuple[str, ...]]
     actuator_names: tuple[str, ...]
     #: Parameter fields that the forward-kinematics warm start depends on.
@@ -154,14 +120,12 @@ class ParallelRobot:
     def mass(self) -> tuple:
         raise NotImplementedError
 
-    _ik_kernel = None
-    _system_kernel = None
-    _newton_kernel = None
-    _jacobian_kernel = None
+    def _ik_raw(self, X: np.ndarray) -> np.ndarray:
+        """IK of a contiguous (n, n_dof) batch, unchecked (NaN where unreachable)."""
+        return kernels.ik_batch(self.kind_id, np.ascontiguousarray(X, dtype=float), self.geom)
 
-    @property
-    def _dynamics_kernel(self):
-        raise NotImplementedError
+    def _jacobian_raw(self, X: np.ndarray) -> np.ndarray:
+        return kernels.jacobian_batch(self.kind_id, np.ascontiguousarray(X, dtype=float), self.geom)
 
     # -- basic facts --------------------------------------------------------------
     @property
@@ -195,12 +159,12 @@ class ParallelRobot:
     def inverse_kinematics(self, x) -> np.ndarray:
         """Actuator coordinates q (m) for poses x of shape (..., n_dof); (..., n_act)."""
         flat, lead = self._flat(x, self.n_dof, "x")
-        return self._ik_kernel(flat, self.geom).reshape(lead + (self.n_act,))
+        return self._ik_raw(flat).reshape(lead + (self.n_act,))
 
     def jacobian(self, x) -> np.ndarray:
         """The actuator Jacobian J with qdot = J @ xdot, shape (..., n_act, n_dof)."""
         flat, lead = self._flat(x, self.n_dof, "x")
-        return self._jacobian_kernel(flat, self.geom).reshape(lead + (self.n_act, self.n_dof))
+        return self._jacobian_raw(flat).reshape(lead + (self.n_act, self.n_dof))
 
     @cached_property
     def warm_start(self) -> _fk.WarmStart:
@@ -211,7 +175,7 @@ class ParallelRobot:
 
     def _training_samples(self, n: int = 6000, seed: int = 0):
         x = self.sample_workspace(n, seed=seed)
-        return self._ik_kernel(x, self.geom), self.branch_of(x), x
+        return self._ik_raw(x), self.branch_of(x), x
 
     def branch_of(self, x) -> np.ndarray:
         """The assembly mode of poses x (..., n_dof): the sign of det J, +1 or -1.
@@ -241,10 +205,11 @@ class ParallelRobot:
         checks = self.workspace_checks()
         return np.stack([~fn(poses) for fn in checks.values()], axis=1)
 
-    def _newton(self, qf, x0, tol=None, max_iter=None):
-        return self._newton_kernel(
+    def _newton(self, qf, x0, tol=None, max_iter=None, kind=None):
+        return kernels.newton_batch(
+            self.kind_id if kind is None else kind,
             self.geom,
-            qf,
+            np.ascontiguousarray(qf, dtype=float),
             np.ascontiguousarray(x0, dtype=float),
             tol or self.fk_tolerance,
             max_iter or self.fk_max_iterations,
@@ -276,7 +241,7 @@ class ParallelRobot:
             best = None
             for b in (1.0, -1.0):
                 x, it, res, status = self._newton(qf, self.warm_start.predict(qf, b), tol, max_iter)
-                good = status == _fk.CONVERGED
+                good = status == kernels.CONVERGED
                 good[good] &= ~self._failed_checks(x[good]).any(axis=1)
                 good[good] &= self.branch_of(x[good]) == b
                 if best is None:
@@ -286,7 +251,7 @@ class ParallelRobot:
                     for slot, new in zip(best, (x, it, res, status)):
                         slot[take] = new[take]
             x, it, res, status = best
-        names = np.array(_fk.STATUS_NAMES)[status]
+        names = np.array(kernels.STATUS_NAMES)[status]
         return _fk.FKResult(
             x.reshape(lead + (self.n_dof,)),
             it.reshape(lead),
@@ -347,7 +312,7 @@ class ParallelRobot:
         starts = np.vstack(net + [starts])
         Q = np.broadcast_to(q, (starts.shape[0], q.size)).copy()
         x, _, _, status = self._newton(Q, starts)
-        found = canonical_pose(x[status == _fk.CONVERGED])
+        found = canonical_pose(x[status == kernels.CONVERGED])
         return self._distinct(found)
 
     def _distinct(self, poses: np.ndarray, atol: float = 1e-7) -> np.ndarray:
@@ -371,7 +336,7 @@ class ParallelRobot:
         (X, Xd, T), lead = self._flat_same(
             [(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot"), (tau, self.n_act, "tau")]
         )
-        out = _forward_dynamics_batch(self._dynamics_kernel, self.geom, self.mass, X, Xd, T)
+        out = kernels.forward_dynamics_batch(self.kind_id, self.geom, self.mass, X, Xd, T)
         return out.reshape(lead + (self.n_dof,))
 
     def inverse_dynamics(self, x, xdot, xddot) -> np.ndarray:
@@ -379,19 +344,19 @@ class ParallelRobot:
         (X, Xd, Xdd), lead = self._flat_same(
             [(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot"), (xddot, self.n_dof, "xddot")]
         )
-        out = _inverse_dynamics_batch(self._dynamics_kernel, self.geom, self.mass, X, Xd, Xdd, self.n_act)
+        out = kernels.inverse_dynamics_batch(self.kind_id, self.geom, self.mass, X, Xd, Xdd, self.n_act)
         return out.reshape(lead + (self.n_act,))
 
     def mass_matrix(self, x) -> np.ndarray:
         """M(x) in pose coordinates (the paper's M_p, Eq. 17), shape (..., n_dof, n_dof)."""
         X, lead = self._flat(x, self.n_dof, "x")
-        M, _ = _mass_bias_batch(self._dynamics_kernel, self.geom, self.mass, X, np.zeros_like(X))
+        M, _ = kernels.mass_bias_batch(self.kind_id, self.geom, self.mass, X, np.zeros_like(X))
         return M.reshape(lead + (self.n_dof, self.n_dof))
 
     def bias_force(self, x, xdot) -> np.ndarray:
         """h(x, xdot): Coriolis, centrifugal and gravity terms (the paper's K_p, Eq. 17)."""
         (X, Xd), lead = self._flat_same([(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot")])
-        _, h = _mass_bias_batch(self._dynamics_kernel, self.geom, self.mass, X, Xd)
+        _, h = kernels.mass_bias_batch(self.kind_id, self.geom, self.mass, X, Xd)
         return h.reshape(lead + (self.n_dof,))
 
     # -- parameters ------------------------------------------------------------------

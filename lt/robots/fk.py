@@ -1,8 +1,8 @@
 """Forward kinematics shared by every parallel robot: Newton-Raphson on the inverse
 kinematics, warm-started by a small neural network (paper section 3.3).
 
-A robot supplies one compiled kernel, ``system(x, q, geom) -> (residual, jacobian)``,
-with residual = IK(x) - q (m) and jacobian = d IK / dx. Everything else here is generic.
+The Newton-Raphson iteration itself is compiled in ``lt.robots.kernels``; this module
+holds its result type and the learned warm start.
 
 The warm start is a scikit-learn ``MLPRegressor`` trained on inverse-kinematics samples
 of the robot's workspace. Only its weight arrays are kept, in an ``.npz`` file (never a
@@ -23,49 +23,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 
-__all__ = ["FKResult", "WarmStart", "newton_batch", "cache_dir", "STATUS_NAMES"]
+__all__ = ["FKResult", "WarmStart", "cache_dir", "load_or_train", "config_hash"]
 
-CONVERGED, MAX_ITER, SINGULAR, NOT_FINITE = 0, 1, 2, 3
-STATUS_NAMES = ("converged", "max_iterations", "singular", "not_finite")
 WARM_START_FORMAT = 2
-
-
-@njit
-def _newton_one(system, geom, q, x0, tol, max_iter):
-    x = x0.copy()
-    for it in range(max_iter + 1):
-        r, jac = system(x, q, geom)
-        res = np.sqrt(np.sum(r * r))
-        if not np.isfinite(res):
-            return x, it, res, NOT_FINITE
-        if res < tol:
-            return x, it, res, CONVERGED
-        if it == max_iter:
-            break
-        # A step through a (nearly) singular Jacobian is not a Newton step: stop honestly.
-        sv = np.linalg.svd(jac)[1]
-        if sv[-1] <= 1e-12 * max(sv[0], 1e-300):
-            return x, it, res, SINGULAR
-        x = x - np.linalg.solve(jac, r)
-    return x, max_iter, res, MAX_ITER
-
-
-@njit
-def newton_batch(system, geom, Q, X0, tol, max_iter):
-    """Newton-Raphson for each row of Q (n, n_act) from X0 (n, n_dof).
-
-    Returns (X, iterations, residual_m, status) with status codes in STATUS_NAMES.
-    """
-    n = Q.shape[0]
-    X = np.empty_like(X0)
-    iters = np.empty(n, dtype=np.int64)
-    resid = np.empty(n)
-    status = np.empty(n, dtype=np.int64)
-    for k in range(n):
-        X[k], iters[k], resid[k], status[k] = _newton_one(system, geom, Q[k], X0[k], tol, max_iter)
-    return X, iters, resid, status
 
 
 @dataclass(frozen=True)
@@ -81,7 +42,7 @@ class FKResult:
     residual : ndarray of shape (...)
         Final |IK(x) - q| in m.
     status : ndarray of str, shape (...)
-        One of ``STATUS_NAMES``.
+        One of ``lt.robots.kernels.STATUS_NAMES``.
     """
 
     x: np.ndarray

@@ -66,24 +66,15 @@ from dataclasses import dataclass, field, fields
 from functools import cached_property
 
 import numpy as np
-from numba import njit
 
 from lt.robots import fk as _fk
+from lt.robots import kernels
 from lt.robots.base import ParallelRobot, as_finite_array
-from lt.robots.fk import newton_batch
-from lt.robots.sps3 import _vec, check_inertia
+from lt.robots.params import _vec, check_inertia
+from lt.robots.pus6_kernels import _screw_jacobians
 from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
 from lt.rotations import (
-    euler_rate_derivatives_one,
-    euler_rate_one,
-    dot,
-    mm,
-    mtm,
-    mv,
-    rot_derivatives_one,
-    rot_one,
     rotation_matrix,
-    skew_one,
 )
 
 __all__ = ["PUS6Params", "PUS6", "PUS6SingularityResult", "slider_axis_vectors"]
@@ -235,186 +226,6 @@ class PUS6Params:
         return tuple(f.name for f in fields(cls))
 
 
-# ---------------------------------------------------------------------------------------
-# Compiled kernels. geom = (A (6, 3) slider zero points, U (6, 3) slider axes, Bp (6, 3)
-# platform joints in the platform frame, r rod length, branch (6,) +-1); mass = (m,
-# e (3,) com offset in the platform frame, I (3, 3) about the com in the platform frame,
-# g (3,), m_s slider mass). An unreachable limb gives NaN; the Python wrappers raise.
-
-
-@njit(cache=True)
-def _limbs(x, geom):
-    """Slider positions q (6,), rods rho (6, 3), R b_i (6, 3) and dq/dx (6, 6) for one pose."""
-    A, U, Bp, r, branch = geom
-    R = rot_one(x[3:])
-    dR = rot_derivatives_one(x[3:])
-    q = np.empty(6)
-    rho = np.empty((6, 3))
-    Rb = np.empty((6, 3))
-    J = np.empty((6, 6))
-    for i in range(6):
-        b = mv(R, Bp[i])
-        Rb[i] = b
-        v = x[:3] + b - A[i]
-        uv = dot(U[i], v)
-        disc = uv * uv - dot(v, v) + r * r
-        if disc < 0.0:
-            q[i] = np.nan
-            rho[i] = np.nan
-            J[i] = np.nan
-            continue
-        q[i] = uv + branch[i] * np.sqrt(disc)
-        rho[i] = v - q[i] * U[i]
-        # Implicit differentiation of |rho|^2 = r^2: dq = rho.dv / rho.u.
-        ru = dot(rho[i], U[i])
-        for k in range(3):
-            J[i, k] = rho[i, k] / ru
-            J[i, 3 + k] = dot(rho[i], mv(dR[k], Bp[i])) / ru
-    return q, rho, Rb, J
-
-
-@njit(cache=True)
-def _ik(X, geom):
-    Q = np.empty((X.shape[0], 6))
-    for n in range(X.shape[0]):
-        Q[n] = _limbs(X[n], geom)[0]
-    return Q
-
-
-@njit(cache=True)
-def _system(x, q, geom):
-    qx, _, _, J = _limbs(x, geom)
-    return qx - q, J
-
-
-@njit(cache=True)
-def _newton(geom, Q, X0, tol, max_iter):
-    return newton_batch(_system, geom, Q, X0, tol, max_iter)
-
-
-@njit(cache=True)
-def _rod_system(x, q, geom):
-    """The closure written as rod-length errors, (|rho_i|^2 - r^2) / 2r in m, and its
-    Jacobian. Unlike IK(x) - q it is defined at every pose, so Newton steps that leave
-    the reachable set can come back; it does not know the slider branch."""
-    A, U, Bp, r, branch = geom
-    R = rot_one(x[3:])
-    dR = rot_derivatives_one(x[3:])
-    f = np.empty(6)
-    jac = np.empty((6, 6))
-    for i in range(6):
-        rho = x[:3] + mv(R, Bp[i]) - A[i] - q[i] * U[i]
-        f[i] = (dot(rho, rho) - r * r) / (2.0 * r)
-        for k in range(3):
-            jac[i, k] = rho[k] / r
-            jac[i, 3 + k] = dot(rho, mv(dR[k], Bp[i])) / r
-    return f, jac
-
-
-@njit(cache=True)
-def _newton_rods(geom, Q, X0, tol, max_iter):
-    return newton_batch(_rod_system, geom, Q, X0, tol, max_iter)
-
-
-@njit(cache=True)
-def _jacobian(X, geom):
-    out = np.empty((X.shape[0], 6, 6))
-    for n in range(X.shape[0]):
-        out[n] = _limbs(X[n], geom)[3]
-    return out
-
-
-@njit(cache=True)
-def _screw_jacobians(X, geom):
-    """J_x (n, 6, 6), rows (n_i, R b_i x n_i), and the diagonal of J_q (n, 6), n_i . u_i."""
-    U, r = geom[1], geom[3]
-    Jx = np.empty((X.shape[0], 6, 6))
-    jq = np.empty((X.shape[0], 6))
-    for n in range(X.shape[0]):
-        _, rho, Rb, _ = _limbs(X[n], geom)
-        for i in range(6):
-            s = rho[i] / r
-            Jx[n, i, :3] = s
-            Jx[n, i, 3:] = np.cross(Rb[i], s)
-            jq[n, i] = dot(s, U[i])
-    return Jx, jq
-
-
-@njit(cache=True)
-def _dynamics(x, xd, geom, mass):
-    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring)."""
-    m, e, Ib, g, ms = mass
-    thd = xd[3:]
-    R = rot_one(x[3:])
-    dR = rot_derivatives_one(x[3:])
-    E = euler_rate_one(x[3:])
-    dE = euler_rate_derivatives_one(x[3:])
-    c = mv(R, e)
-    C = skew_one(c)
-    # Centre-of-mass velocity v_c = p' - C E thd; angular velocity w = E thd.
-    Ac = mm(C, E)
-    IbRt = mm(Ib, R.T)
-    Iw = mm(R, IbRt)
-    IwE = mm(Iw, E)
-    M = np.zeros((6, 6))
-    for i in range(3):
-        M[i, i] = m
-    M[:3, 3:] = -m * Ac
-    M[3:, :3] = -m * Ac.T
-    M[3:, 3:] = m * mtm(Ac, Ac) + mtm(E, IwE)
-    h = np.zeros(6)
-    dM = np.zeros((6, 6))
-    for k in range(3):
-        dc = mv(dR[k], e)
-        dA = mm(skew_one(dc), E) + mm(C, dE[k])
-        t = mm(dR[k], IbRt)
-        dIw = t + t.T
-        tA = mtm(dA, Ac)
-        tE = mtm(dE[k], IwE)
-        dM[:3, 3:] = -m * dA
-        dM[3:, :3] = -m * dA.T
-        dM[3:, 3:] = m * (tA + tA.T) + tE + tE.T + mtm(E, mm(dIw, E))
-        # Lagrange: d/dt(M xd) - dT/dx = M xdd + sum_k (dM_k xd) xd_k - xd^T dM xd / 2.
-        dMxd = mv(dM, xd)
-        h += dMxd * thd[k]
-        h[3 + k] -= 0.5 * dot(xd, dMxd) + m * dot(g, dc)
-    h[:3] -= m * g
-    q, rho, Rb, J = _limbs(x, geom)
-    if ms > 0.0:
-        # T_s = m_s |J xd|^2 / 2 gives m_s J^T (J xdd + Jdot xd); Jdot xd from
-        # differentiating rho.(v' - qdot u) = 0 once more.
-        U = geom[1]
-        w = mv(E, thd)
-        Ed = np.zeros((3, 3))
-        for k in range(3):
-            Ed += dE[k] * thd[k]
-        wd = mv(Ed, thd)
-        qd = mv(J, xd)
-        bias = np.empty(6)
-        for i in range(6):
-            b = Rb[i]
-            rhod = xd[:3] + np.cross(w, b) - qd[i] * U[i]
-            quad = np.cross(wd, b) + np.cross(w, np.cross(w, b))
-            bias[i] = (dot(rho[i], quad) + dot(rhod, rhod)) / dot(rho[i], U[i]) - dot(g, U[i])
-        M += ms * mtm(J, J)
-        h += ms * mv(J.T, bias)
-    return M, h, J
-
-
-@njit(cache=True)
-def _potential(X, geom, mass):
-    m, e, Ib, g, ms = mass
-    A, U = geom[0], geom[1]
-    out = np.empty(X.shape[0])
-    for n in range(X.shape[0]):
-        out[n] = -m * dot(g, X[n, :3] + mv(rot_one(X[n, 3:]), e))
-        if ms > 0.0:
-            q = _limbs(X[n], geom)[0]
-            for i in range(6):
-                out[n] -= ms * dot(g, A[i] + q[i] * U[i])
-    return out
-
-
 @dataclass(frozen=True)
 class PUS6SingularityResult:
     """The two singularity loci of Fig. 6 on a grid of poses.
@@ -476,11 +287,7 @@ class PUS6(ParallelRobot):
     #: 3**6 = 729 starts (the base class's 5 per axis would be 15,625 in six dimensions).
     fk_starts_per_axis = 3
 
-    _ik_kernel = staticmethod(_ik)
-    _system_kernel = staticmethod(_system)
-    _newton_kernel = staticmethod(_newton)
-    _jacobian_kernel = staticmethod(_jacobian)
-    _dynamics_kernel = staticmethod(_dynamics)
+    kind_id = kernels.PUS6
 
     # -- geometry -----------------------------------------------------------------------
     @cached_property
@@ -513,14 +320,14 @@ class PUS6(ParallelRobot):
     @cached_property
     def geom(self) -> tuple:
         p = self.params
-        return (self.base_joints, self.slider_axes, self.platform_joints, float(p.rod_length),
-                np.array(p.slider_branch))
+        return (self.base_joints, self.platform_joints, self.slider_axes,
+                np.concatenate([[float(p.rod_length)], np.array(p.slider_branch, dtype=float)]))
 
     @cached_property
     def mass(self) -> tuple:
         p = self.params
-        return (p.platform_mass, np.array(p.com_offset), np.array(p.platform_inertia), np.array(p.gravity),
-                p.slider_mass)
+        return (np.array(p.platform_inertia), np.array([p.platform_mass]), np.array(p.com_offset),
+                np.array(p.gravity), np.array([p.slider_mass]))
 
     @property
     def force_limit(self) -> np.ndarray:
@@ -530,7 +337,7 @@ class PUS6(ParallelRobot):
     # -- kinematics ---------------------------------------------------------------------
     def _raise_unreachable(self, X: np.ndarray) -> None:
         """ValueError naming the first limb and pose whose IK root is complex."""
-        Q = self._ik_kernel(X, self.geom)
+        Q = self._ik_raw(X)
         bad = ~np.isfinite(Q)
         n, i = np.argwhere(bad)[0] if bad.any() else (0, None)
         if i is None:
@@ -552,7 +359,7 @@ class PUS6(ParallelRobot):
             slider leaves [d_min, d_max].
         """
         flat, lead = self._flat(x, self.n_dof, "x")
-        Q = self._ik_kernel(flat, self.geom)
+        Q = self._ik_raw(flat)
         if not np.all(np.isfinite(Q)):
             self._raise_unreachable(flat)
         if check_stroke:
@@ -572,7 +379,7 @@ class PUS6(ParallelRobot):
         Columns 0-2 are dimensionless (m/m), columns 3-5 in m/rad (Euler-angle rates).
         """
         flat, lead = self._flat(x, self.n_dof, "x")
-        J = self._jacobian_kernel(flat, self.geom)
+        J = self._jacobian_raw(flat)
         if not np.all(np.isfinite(J)):
             self._raise_unreachable(flat)
             raise ValueError(f"the Jacobian is infinite at a pose where a rod is normal to its slider: {flat}")
@@ -643,16 +450,15 @@ class PUS6(ParallelRobot):
             if rows.size == 0:
                 break
             Qb = np.ascontiguousarray(qf[rows])
-            x1, it1, _, _ = _newton_rods(self.geom, Qb, np.ascontiguousarray(x0[rows]),
-                                         tol or self.fk_tolerance, max_iter or self.fk_max_iterations)
+            x1, it1, _, _ = self._newton(Qb, x0[rows], tol, max_iter, kind=kernels.PUS6_RODS)
             x2, it2, res2, st2 = self._newton(Qb, x1, tol, max_iter)
-            good = st2 == _fk.CONVERGED
+            good = st2 == kernels.CONVERGED
             if b is not None and good.any():
                 bb = np.broadcast_to(np.asarray(b, float), (qf.shape[0],))[rows]
                 good[good] &= self.branch_of(x2[good]) == bb[good]
             take = rows[good]
             x[take], it[take], resid[take] = x2[good], it[take] + it1[good] + it2[good], res2[good]
-            status[take] = _fk.STATUS_NAMES[_fk.CONVERGED]
+            status[take] = kernels.STATUS_NAMES[kernels.CONVERGED]
             bad[take] = False
         return _fk.FKResult(x.reshape(lead + (self.n_dof,)), it.reshape(lead), resid.reshape(lead),
                             status.reshape(lead))
@@ -692,7 +498,7 @@ class PUS6(ParallelRobot):
         return (np.concatenate([lo, self.params.euler_lower]), np.concatenate([hi, self.params.euler_upper]))
 
     def _reachable_rows(self, x):
-        q = self._ik_kernel(np.ascontiguousarray(x, dtype=float), self.geom)
+        q = self._ik_raw(x)
         return q, np.all(np.isfinite(q), axis=1)
 
     def check_stroke(self, x) -> np.ndarray:
@@ -907,5 +713,5 @@ class PUS6(ParallelRobot):
         X, lead = self._flat(x, 6, "x")
         if self.params.slider_mass > 0:
             self.inverse_kinematics(X)
-        return _potential(X, self.geom, self.mass).reshape(lead)
+        return kernels.potential_batch(self.kind_id, X, self.geom, self.mass).reshape(lead)
 

@@ -33,55 +33,14 @@ from functools import cached_property
 from typing import Literal
 
 import numpy as np
-from numba import njit
 
+from lt.robots import kernels
 from lt.robots.base import ParallelRobot, as_finite_array
-from lt.robots.fk import newton_batch
+from lt.robots.params import _positive, _vec, check_inertia
 from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
-from lt.rotations import (
-    dot,
-    euler_rate_derivatives_one,
-    mm,
-    mtm,
-    mv,
-    euler_rate_one,
-    rot_derivatives_one,
-    rot_one,
-    rotation_matrix,
-    skew_one,
-)
+from lt.rotations import rotation_matrix
 
 __all__ = ["SPS3Params", "SPS3", "SingularityResult"]
-
-
-def _vec(value, n, name):
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise ValueError(f"{name} must have {n} entries, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
-    return tuple(float(v) for v in arr)
-
-
-def _positive(params, names):
-    for name in names:
-        value = getattr(params, name)
-        if not (np.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be positive, got {value}")
-
-
-def check_inertia(value, name) -> tuple:
-    """A symmetric positive definite 3x3 inertia as a nested tuple (kg m^2)."""
-    arr = np.asarray(value, dtype=float)
-    if arr.shape == (3,):
-        arr = np.diag(arr)
-    if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be a finite 3x3 matrix (or its diagonal), got {arr.shape}")
-    if not np.allclose(arr, arr.T, atol=1e-12):
-        raise ValueError(f"{name} must be symmetric, got {arr.tolist()}")
-    if np.linalg.eigvalsh(arr).min() <= 0:
-        raise ValueError(f"{name} must be positive definite, eigenvalues {np.linalg.eigvalsh(arr)}")
-    return tuple(tuple(float(v) for v in row) for row in arr)
 
 
 @dataclass(frozen=True)
@@ -155,149 +114,6 @@ class SPS3Params:
         return tuple(f.name for f in fields(cls))
 
 
-# ---------------------------------------------------------------------------------------
-# Compiled kernels. geom = (A (3, 3) base joints, Bp (3, 3) platform joints in the
-# platform frame, P (3,) centre); mass = (I_p, J_legs, m * e, g, paper flag).
-
-
-@njit(cache=True)
-def _ik(X, geom):
-    A, Bp, P = geom
-    Q = np.empty((X.shape[0], 3))
-    for n in range(X.shape[0]):
-        R = rot_one(X[n])
-        for i in range(3):
-            acc = 0.0
-            for r in range(3):
-                v = P[r] + R[r, 0] * Bp[i, 0] + R[r, 1] * Bp[i, 1] + R[r, 2] * Bp[i, 2] - A[i, r]
-                acc += v * v
-            Q[n, i] = np.sqrt(acc)
-    return Q
-
-
-@njit(cache=True)
-def _ik_and_jacobian(x, geom):
-    A, Bp, P = geom
-    R = rot_one(x)
-    dR = rot_derivatives_one(x)
-    q = np.empty(3)
-    J = np.empty((3, 3))
-    for i in range(3):
-        v = P + mv(R, Bp[i]) - A[i]
-        q[i] = np.sqrt(dot(v, v))
-        s = v / q[i]
-        for k in range(3):
-            J[i, k] = dot(s, mv(dR[k], Bp[i]))
-    return q, J
-
-
-@njit(cache=True)
-def _system(x, q, geom):
-    qx, J = _ik_and_jacobian(x, geom)
-    return qx - q, J
-
-
-@njit
-def _newton(geom, Q, X0, tol, max_iter):
-    return newton_batch(_system, geom, Q, X0, tol, max_iter)
-
-
-@njit(cache=True)
-def _jacobian(X, geom):
-    out = np.empty((X.shape[0], 3, 3))
-    for n in range(X.shape[0]):
-        out[n] = _ik_and_jacobian(X[n], geom)[1]
-    return out
-
-
-@njit(cache=True)
-def _outer(a, b):
-    out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i] * b[j]
-    return out
-
-
-@njit(cache=True)
-def _sandwich(S, Pi, T):
-    """S^T Pi T for 3x3 matrices."""
-    return mtm(S, mm(Pi, T))
-
-
-@njit(cache=True)
-def _dynamics(x, xd, geom, mass):
-    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring)."""
-    A, Bp, P = geom
-    Ib, Jl, me, g, paper = mass
-    R = rot_one(x)
-    dR = rot_derivatives_one(x)
-    E = euler_rate_one(x)
-    dE = euler_rate_derivatives_one(x)
-    eye = np.eye(3)
-    IbRt = mm(Ib, R.T)
-    M = mm(R, IbRt)
-    Iw = M.copy()
-    dM = np.zeros((3, 3, 3))
-    for k in range(3):
-        t = mm(dR[k], IbRt)
-        dM[k] = t + t.T
-    w = mv(E, xd)
-    leg_tip = np.zeros(3)
-    J = np.empty((3, 3))
-    for i in range(3):
-        b = mv(R, Bp[i])
-        v = P + b - A[i]
-        d = np.sqrt(dot(v, v))
-        s = v / d
-        Pi = eye - _outer(s, s)
-        S = skew_one(b)
-        c = Jl[i] / (d * d)
-        PiS = mm(Pi, S)
-        StPiS = mtm(S, PiS)
-        M += c * StPiS
-        for k in range(3):
-            db = mv(dR[k], Bp[i])
-            dd = dot(s, db)
-            J[i, k] = dd
-            ds = mv(Pi, db) / d
-            dP = -(_outer(ds, s) + _outer(s, ds))
-            dS = skew_one(db)
-            dc = -2.0 * Jl[i] * dd / (d * d * d)
-            t = mtm(dS, PiS)
-            dM[k] += dc * StPiS + c * (t + t.T + _sandwich(S, dP, S))
-        leg_tip += c * mv(S, mv(Pi, np.cross(w, np.cross(w, b))))
-    ME = mm(M, E)
-    Mx = mtm(E, ME)
-    h = np.zeros(3)
-    if paper > 0.5:
-        Ed = np.zeros((3, 3))
-        for k in range(3):
-            Ed += dE[k] * xd[k]
-        torque_g = np.cross(mv(R, me), g)
-        h = mv(E.T, np.cross(w, mv(Iw, w)) + leg_tip - torque_g + mv(M, mv(Ed, xd)))
-    else:
-        dMx = np.empty((3, 3, 3))
-        for k in range(3):
-            t = mtm(dE[k], ME)
-            dMx[k] = t + t.T + _sandwich(E, dM[k], E)
-        for k in range(3):
-            h += mv(dMx[k], xd) * xd[k]
-        for j in range(3):
-            h[j] -= 0.5 * dot(xd, mv(dMx[j], xd))
-            h[j] -= dot(g, mv(dR[j], me))
-    return Mx, h, J
-
-
-@njit(cache=True)
-def _potential(X, mass):
-    Ib, Jl, me, g, paper = mass
-    out = np.empty(X.shape[0])
-    for n in range(X.shape[0]):
-        out[n] = -dot(g, mv(rot_one(X[n]), me))
-    return out
-
-
 @dataclass(frozen=True)
 class SingularityResult:
     """Poses of a grid and their normalised Jacobian determinant.
@@ -330,11 +146,7 @@ class SPS3(ParallelRobot):
                         "leg_diameter", "central_leg_diameter", "base_cone_deg", "platform_cone_deg",
                         "center_cone_deg", "euler_lower", "euler_upper", "max_condition")
 
-    _ik_kernel = staticmethod(_ik)
-    _system_kernel = staticmethod(_system)
-    _newton_kernel = staticmethod(_newton)
-    _jacobian_kernel = staticmethod(_jacobian)
-    _dynamics_kernel = staticmethod(_dynamics)
+    kind_id = kernels.SPS3
 
     # -- geometry -----------------------------------------------------------------------
     @cached_property
@@ -356,7 +168,7 @@ class SPS3(ParallelRobot):
 
     @cached_property
     def geom(self) -> tuple:
-        return (self.base_joints, self.platform_joints, self.center)
+        return (self.base_joints, self.platform_joints, np.zeros((3, 3)), self.center)
 
     @cached_property
     def mass(self) -> tuple:
@@ -366,7 +178,7 @@ class SPS3(ParallelRobot):
             np.array(p.leg_inertia),
             p.platform_mass * np.array(p.com_offset),
             np.array(p.gravity),
-            1.0 if p.dynamics == "paper" else 0.0,
+            np.array([1.0 if p.dynamics == "paper" else 0.0]),
         )
 
     @property
@@ -395,7 +207,7 @@ class SPS3(ParallelRobot):
 
     def check_leg_lengths(self, x) -> np.ndarray:
         """Check 1: every leg length within [d_min, d_max]."""
-        q = self._ik_kernel(np.ascontiguousarray(x), self.geom)
+        q = self._ik_raw(x)
         return np.all((q >= self.params.d_min) & (q <= self.params.d_max), axis=1)
 
     def check_collisions(self, x) -> np.ndarray:
@@ -493,4 +305,4 @@ class SPS3(ParallelRobot):
     def potential_energy(self, x) -> np.ndarray:
         """Gravity potential of the platform's centre-of-mass offset in J (0 at P)."""
         X, lead = self._flat(x, 3, "x")
-        return _potential(X, self.mass).reshape(lead)
+        return kernels.potential_batch(self.kind_id, X, self.geom, self.mass).reshape(lead)
