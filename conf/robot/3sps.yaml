@@ -33,4 +33,6 @@ gravity: [0.0, 0.0, -9.81]    # m/s^2, base frame
 leg_inertia: [0.015, 0.015, 0.015]
 force_limit: 200.0        # N per actuator
 dynamics: lagrange        # lagrange (energy-consistent) or paper (Eq. 3 as printed)
-home_pose: [0.0, 0.0, 0.0]
+# Where the wrist rests and every simulation starts: roll held at the paper's 0.01 rad and
+# psi 0.1 rad off the singular locus phi = psi = 0 (cond J_w = 8.9 here; 0 is singular).
+home_pose: [0.01, 0.0, 0.1]

@@ -72,7 +72,7 @@ class SPS3Params:
     leg_inertia: tuple = (0.015, 0.015, 0.015)
     force_limit: float = 200.0
     dynamics: Literal["lagrange", "paper"] = "lagrange"
-    home_pose: tuple = (0.0, 0.0, 0.0)
+    home_pose: tuple = (0.01, 0.0, 0.1)
     name: str = field(default="3sps", compare=False)
 
     def __post_init__(self):

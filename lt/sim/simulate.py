@@ -1,0 +1,225 @@
+"""One closed-loop run: a robot, a controller, a reference and a disturbance.
+
+``simulate`` prepares the compiled loop's inputs (``lt.sim.loop``) and wraps its output
+in a ``SimResult`` whose arrays have the same shapes whether the run succeeded or
+stopped early: a diverged run is a result with a status, never an exception.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+
+from lt.sim import loop
+
+__all__ = ["SimSettings", "SimResult", "simulate", "home_offset"]
+
+POSITION_NAMES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """How a run is integrated and measured.
+
+    Parameters
+    ----------
+    plant_substeps : int
+        RK4 plant steps per controller sample (the plant step is T_c / plant_substeps).
+    measurement : {"fk", "pose"}
+        "fk": the controller sees the pose from the actuator coordinates by forward
+        kinematics (Newton-Raphson from the previous measurement), as a real tracker
+        does; "pose": it sees the true pose.
+    fk_tolerance : float
+        Newton-Raphson tolerance on |IK(x) - q|, m.
+    fk_max_iterations : int
+    angle_error_bound, position_error_bound : float
+        A run whose error leaves these (rad, m) has diverged.
+    rate_bound : float
+        Likewise for any |xdot| (rad/s or m/s).
+    """
+
+    plant_substeps: int = 1
+    measurement: Literal["fk", "pose"] = "fk"
+    fk_tolerance: float = 1e-10
+    fk_max_iterations: int = 20
+    angle_error_bound: float = 10.0
+    position_error_bound: float = 0.5
+    rate_bound: float = 1e3
+
+    def __post_init__(self):
+        if int(self.plant_substeps) != self.plant_substeps or self.plant_substeps < 1:
+            raise ValueError(f"sim.plant_substeps must be an integer >= 1, got {self.plant_substeps}")
+        if self.measurement not in ("fk", "pose"):
+            raise ValueError(f"sim.measurement must be 'fk' or 'pose', got {self.measurement!r}")
+        for key in ("fk_tolerance", "angle_error_bound", "position_error_bound", "rate_bound"):
+            value = getattr(self, key)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"sim.{key} must be > 0, got {value}")
+        if int(self.fk_max_iterations) < 1:
+            raise ValueError(f"sim.fk_max_iterations must be >= 1, got {self.fk_max_iterations}")
+
+    def error_bounds(self, names) -> np.ndarray:
+        return np.array([self.position_error_bound if n in POSITION_NAMES else self.angle_error_bound for n in names])
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """A run's signals at the controller samples, and how it ended.
+
+    Attributes
+    ----------
+    t : ndarray (N + 1,)
+        Sample times, s.
+    pose_names, actuator_names : tuple of str
+    x_d, xdot_d, xddot_d : ndarray (N + 1, n_dof)
+        The reference.
+    x, xdot : ndarray (N + 1, n_dof)
+        The true pose and rate (NaN after a stop).
+    x_measured : ndarray (N + 1, n_dof)
+        What the controller saw.
+    u : ndarray (N + 1, n_dof)
+        The generalised force (N or N m), held over each sample; NaN at the last one.
+    tau : ndarray (N + 1, n_act)
+        Actuator forces, N.
+    q : ndarray (N + 1, n_act)
+        Actuator coordinates, m.
+    clipped : ndarray of bool (N + 1,)
+        The actuator stage clipped tau at this sample.
+    condition : ndarray (N + 1,)
+        cond(J) at the measured pose.
+    fk_iterations : ndarray of int (N + 1,)
+    status : {"ok", "diverged", "fk_failed", "singular"}
+    message : str
+    stop_time : float
+        Time of the last valid sample, s (the end of the run when status is "ok").
+    wall_time_s : float
+        Time the compiled loop took.
+    """
+
+    t: np.ndarray
+    pose_names: tuple[str, ...]
+    actuator_names: tuple[str, ...]
+    x_d: np.ndarray
+    xdot_d: np.ndarray
+    xddot_d: np.ndarray
+    x: np.ndarray
+    xdot: np.ndarray
+    x_measured: np.ndarray
+    u: np.ndarray
+    tau: np.ndarray
+    q: np.ndarray
+    clipped: np.ndarray
+    condition: np.ndarray
+    fk_iterations: np.ndarray
+    status: str
+    message: str
+    stop_time: float
+    wall_time_s: float
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time over wall time (NaN when the wall time is 0)."""
+        simulated = self.stop_time if self.status != "ok" else self.duration
+        return simulated / self.wall_time_s if self.wall_time_s > 0 else float("nan")
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Mask of the samples before the stop (all of them for a run that finished)."""
+        return self.t <= self.stop_time + 1e-12
+
+    def to_frame(self, every: int = 1) -> pd.DataFrame:
+        """The signals as a table, one row every ``every`` samples (the timeseries schema)."""
+        rows = slice(None, None, max(int(every), 1))
+        data = {"t": self.t[rows]}
+        for i, name in enumerate(self.pose_names):
+            data[f"ref_{name}"] = self.x_d[rows, i]
+            data[f"x_{name}"] = self.x[rows, i]
+            data[f"xdot_{name}"] = self.xdot[rows, i]
+            data[f"u_{name}"] = self.u[rows, i]
+        for j in range(len(self.actuator_names)):
+            data[f"tau_{j + 1}"] = self.tau[rows, j]
+            data[f"q_{j + 1}"] = self.q[rows, j]
+        data["clipped"] = self.clipped[rows]
+        for key, value in self.extras.items():
+            if isinstance(value, np.ndarray) and value.shape[:1] == self.t.shape:
+                data[key] = value[rows]
+        return pd.DataFrame(data)
+
+
+def home_offset(robot) -> np.ndarray:
+    """What turns a task reference into absolute poses, shape (n_dof,).
+
+    Task references hold positions relative to the robot's home position and angles
+    absolute; the loop needs absolute poses.
+    """
+    offset = np.array([robot.home_pose[i] if n in POSITION_NAMES else 0.0 for i, n in enumerate(robot.pose_names)])
+    return offset
+
+
+def simulate(robot, controller, reference, disturbance=None, settings: SimSettings | None = None,
+             x0=None, xdot0=None) -> SimResult:
+    """Run the closed loop over the reference's duration at the controller's rate.
+
+    Parameters
+    ----------
+    robot : lt.robots.ParallelRobot
+    controller : lt.control.Controller
+        Reset before the run; its model is the robot's, times ``model_mismatch``.
+    reference : lt.tasks.references.Reference
+        Its names must be the robot's pose names; positions relative to home.
+    disturbance : lt.tasks.disturbance.Disturbance, optional
+    settings : SimSettings, optional
+    x0, xdot0 : array-like (n_dof,), optional
+        The initial state; by default the robot's home pose at rest.
+    """
+    settings = settings or SimSettings()
+    if tuple(reference.names) != tuple(robot.pose_names):
+        raise ValueError(f"reference names {reference.names} differ from the robot's {robot.pose_names}")
+    t_c = controller.sample_time
+    n_samples = int(round(reference.t[-1] / t_c))
+    t = np.arange(n_samples + 1) * t_c
+    offset = home_offset(robot)
+    x_d, xd_d, xdd_d = (np.ascontiguousarray(a) for a in reference.evaluate(t))
+    x_d = np.ascontiguousarray(x_d + offset)
+    x0 = robot.home_pose if x0 is None else np.asarray(x0, float)
+    xd0 = np.zeros(robot.n_dof) if xdot0 is None else np.asarray(xdot0, float)
+    dist = np.zeros(4 + robot.n_dof)
+    if disturbance is not None and disturbance.kind != "none":
+        on_actuators = disturbance.injection == "actuator_force"
+        names = robot.actuator_names if on_actuators else robot.pose_names
+        dist[:4] = [disturbance.amplitude, disturbance.frequency, disturbance.phase, float(on_actuators)]
+        dist[4:] = disturbance.axis_weights(names)
+    controller.reset()
+    started = time.perf_counter()
+    X, XD, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop = loop.closed_loop(
+        robot.kind_id, robot.geom, robot.mass, controller.scheme_id, controller.params, controller.state,
+        controller.rules, controller.model_mismatch, controller.needs_model, controller.force_limit,
+        controller.max_condition, x_d, xd_d, xdd_d, t_c, int(settings.plant_substeps), dist,
+        np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(xd0, dtype=float),
+        settings.measurement == "fk", settings.fk_tolerance, int(settings.fk_max_iterations),
+        settings.error_bounds(robot.pose_names), np.full(robot.n_dof, settings.rate_bound),
+    )
+    wall = time.perf_counter() - started
+    status_name = loop.STATUS[status]
+    stop_time = float(t[stop])
+    message = {
+        "ok": f"completed {t[-1]:g} s",
+        "diverged": f"left the bounds or stopped being finite after t = {stop_time:.3f} s",
+        "fk_failed": f"forward kinematics failed at t = {stop_time:.3f} s",
+        "singular": f"cond(J) = {COND[stop]:.3g} exceeded {controller.max_condition:g} at t = {stop_time:.3f} s",
+    }[status_name]
+    return SimResult(
+        t=t, pose_names=tuple(robot.pose_names), actuator_names=tuple(robot.actuator_names), x_d=x_d,
+        xdot_d=xd_d, xddot_d=xdd_d, x=X, xdot=XD, x_measured=XM, u=U, tau=TAU, q=Q, clipped=CLIPPED,
+        condition=COND, fk_iterations=FK_IT, status=status_name, message=message, stop_time=stop_time,
+        wall_time_s=wall,
+    )
