@@ -1,20 +1,40 @@
-# lt-run: the main job. For now it demonstrates one robot model end to end: inverse and
-# forward kinematics, the workspace, the singular locus and the free dynamics.
+# lt-run: one closed-loop experiment per job (robot x controller x task x disturbance).
+#   lt-run                                   the defaults below, one run
+#   lt-run -m robot=3sps,6pus ctrl=pid,smc   a grid, on the joblib launcher
+#   lt-run experiment=paper                  the paper's full grid
 defaults:
+  - lt_schema
   - robot: 3sps
+  - ctrl: pid
+  - task: regulation
+  - disturbance: none
+  - sim: default
+  - arm: welding
   - _self_
+  - optional experiment: null
+  - override hydra/launcher: joblib
 
-results_dir: results
-demo:
-  workspace_grid: 41        # points per Euler-angle axis
-  fk_poses: 1000            # random workspace poses for the FK round trip
-  free_motion_s: 1.0        # seconds of torque-free motion for the energy check
-  seed: 0
+results_dir: results       # where runs/ and timeseries/ (Parquet) go
+seed: 0
+store:
+  every: 10                # keep every 10th controller sample in the timeseries (100 Hz)
+  overwrite: false         # true: rerun runs that are already complete
+metrics:
+  transient_s: 5.0         # metrics "after the transient" start here (a task may set its own)
+  beam_range_m: 1.0        # the beam miss distance is measured at this range, m
+skip: []                   # rules {robot: ..., ctrl: ..., task: ..., disturbance: ...} of runs to leave out
 
 hydra:
   run:
     dir: ${results_dir}/hydra/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
     dir: ${results_dir}/hydra/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
   job:
     chdir: false
+  launcher:
+    n_jobs: 2
+    verbose: 0
+  callbacks:
+    progress:
+      _target_: lt.stages.run.SweepProgress

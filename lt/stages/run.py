@@ -1,79 +1,172 @@
-"""``lt-run``: the project's main job, a thin Hydra main around ``run(cfg)``."""
+"""``lt-run``: the experiment sweep, a thin Hydra main around ``run(cfg)``.
+
+Each job is one experiment (``lt.sim.experiment.run_experiment``). Its results go to
+``<results_dir>/runs`` and ``<results_dir>/timeseries`` under the run's content hash,
+outside Hydra's job folders, so a sweep started again skips what is complete.
+"""
 
 from __future__ import annotations
 
 import json
+import logging
 import os
-import tempfile
+import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import hydra
-import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from hydra.core.config_store import ConfigStore
+from hydra.core.hydra_config import HydraConfig
+from hydra.experimental.callback import Callback
+from omegaconf import MISSING, DictConfig
 
-import lt.robots
+from lt import store
 from lt.config import conf_dir
-from lt.integrate import simulate_free
 
-__all__ = ["run", "main"]
+__all__ = ["run", "main", "LTConfig", "SimConfig"]
 
-
-def demo_summary(cfg: DictConfig) -> dict:
-    """Exercise one robot model and return the figures a reader would check first."""
-    robot_cfg = OmegaConf.to_container(cfg.robot, resolve=True)
-    robot = lt.robots.from_config(robot_cfg)
-    demo = cfg.demo
-    started = time.perf_counter()
-    ws = robot.workspace(n=int(demo.workspace_grid))
-    sing = robot.singularities(n=int(demo.workspace_grid) | 1)
-    x = robot.sample_workspace(int(demo.fk_poses), seed=int(demo.seed))
-    q = robot.inverse_kinematics(x)
-    fk = robot.solve_forward_kinematics(q, branch=robot.branch_of(x))
-    free = robot.replace(gravity=(0.0, 0.0, 0.0))
-    xd0 = np.full(robot.n_dof, 0.5)
-    xs, xds = simulate_free(free, x[0], xd0, float(demo.free_motion_s))
-    energy = free.kinetic_energy(xs, xds)
-    return {
-        "robot": robot_cfg.get("name", robot.kind),
-        "dynamics": robot.params.dynamics,
-        "workspace_volume": ws.volume,
-        "workspace_unit": ws.volume_unit,
-        "workspace_fraction": float(ws.inside.mean()),
-        "rejections": ws.rejection_counts(),
-        "singular_fraction": float(sing.singular.mean()),
-        "fk_success_rate": float(np.mean(fk.converged & (np.abs(fk.x - x).max(-1) < 1e-8))),
-        "fk_median_iterations": float(np.median(fk.iterations)),
-        "fk_max_residual_m": float(fk.residual.max()),
-        "energy_drift_relative": float(np.max(np.abs(energy - energy[0])) / energy[0]),
-        "wall_time_s": time.perf_counter() - started,
-    }
+log = logging.getLogger("lt.run")
 
 
-def _write_json_atomic(path: Path, payload: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+@dataclass
+class SimConfig:
+    plant_substeps: int = 1
+    measurement: str = "fk"
+    fk_tolerance: float = 1e-10
+    fk_max_iterations: int = 20
+    angle_error_bound: float = 10.0
+    position_error_bound: float = 0.5
+    rate_bound: float = 1000.0
+
+
+@dataclass
+class StoreConfig:
+    every: int = 10
+    overwrite: bool = False
+
+
+@dataclass
+class MetricsConfig:
+    transient_s: float = 5.0
+    beam_range_m: float = 1.0
+
+
+@dataclass
+class LTConfig:
+    """The schema of ``conf/config.yaml``: unknown keys and wrong types fail at compose time."""
+
+    results_dir: str = MISSING
+    seed: int = 0
+    robot: Any = MISSING
+    ctrl: Any = MISSING
+    task: Any = MISSING
+    disturbance: Any = MISSING
+    arm: Any = None
+    sim: SimConfig = field(default_factory=SimConfig)
+    store: StoreConfig = field(default_factory=StoreConfig)
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    skip: list = field(default_factory=list)
+
+
+ConfigStore.instance().store(name="lt_schema", node=LTConfig)
+
+
+def _limit_threads() -> None:
+    # Parallel jobs must not each start a full BLAS thread pool on a 2-core machine.
     try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(payload, fh, indent=2)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except ImportError:
+        pass
 
 
 def run(cfg: DictConfig) -> dict:
-    """Run the main job for a composed config and write its summary under results_dir."""
-    summary = demo_summary(cfg)
-    out = Path(cfg.results_dir) / f"demo_{summary['robot']}.json"
-    _write_json_atomic(out, summary)
-    width = max(len(k) for k in summary)
-    for key, value in summary.items():
-        print(f"{key:<{width}}  {value}")
-    print(f"written: {out}")
-    return summary
+    """Run (or skip, if complete) one experiment and store it; returns its ``runs`` row.
+
+    A senseless combination is skipped with a log line and returns ``{"status": "skipped"}``.
+    """
+    from lt.sim.experiment import SkippedExperiment, build, run_experiment
+
+    _limit_threads()
+    try:
+        exp = build(cfg)
+    except SkippedExperiment as why:
+        log.info("skip: %s", why)
+        _progress(cfg, "skipped")
+        return {"status": "skipped", "reason": str(why)}
+    results = Path(cfg.results_dir)
+    if store.is_complete(results, exp.run_id) and not cfg.store.overwrite:
+        log.info("done already: %s (%s)", exp.run_id, _label(exp))
+        _progress(cfg, "cached")
+        return store.load_runs_row(results, exp.run_id)
+    outcome = run_experiment(cfg)
+    ts = outcome.result.to_frame(every=int(cfg.store.every))
+    store.write_run(results, exp.run_id, outcome.row, ts)
+    row = outcome.row
+    log.info("%s: %s, %s, rmse_after %s, rtf %.0f", exp.run_id, _label(exp), row["status"],
+             {k[len('rmse_after_'):]: round(v, 5) for k, v in row.items() if k.startswith("rmse_after_")}, row["rtf"])
+    _progress(cfg, row["status"])
+    return {"run_id": exp.run_id, **row}
+
+
+def _label(exp) -> str:
+    return f"{exp.robot_name} {exp.controller.scheme} {exp.task.name} {exp.config['disturbance'].get('name')}"
+
+
+def _sweep_file() -> Path | None:
+    try:
+        hc = HydraConfig.get()
+    except ValueError:
+        return None
+    if hc.mode is None or str(hc.mode) != "RunMode.MULTIRUN":
+        return None
+    return Path(hc.sweep.dir) / "progress.json"
+
+
+def _progress(cfg, status: str) -> None:
+    """One live line per finished job of a sweep: done/total and the ETA (TTY only)."""
+    path = _sweep_file()
+    if path is None or not path.is_file():
+        return
+    with open(path.with_suffix(".log"), "a") as fh:
+        fh.write(status + "\n")
+    if not sys.stderr.isatty():
+        return
+    info = json.loads(path.read_text())
+    done = sum(1 for _ in open(path.with_suffix(".log")))
+    total = max(int(info["total"]), done)
+    elapsed = time.time() - float(info["started"])
+    eta = elapsed / done * (total - done) if done else float("nan")
+    sys.stderr.write(f"\r[lt-run] {done}/{total} runs, {total - done} to go, ETA {eta:5.0f} s ")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+class SweepProgress(Callback):
+    """Counts the jobs of a multirun before it starts, for the progress line."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        parser = OverridesParser.create()
+        overrides = list(config.hydra.overrides.task)
+        for key, value in (config.hydra.sweeper.get("params") or {}).items():
+            overrides.append(f"{key}={value}")
+        seen: dict[str, int] = {}
+        for ov in parser.parse_overrides(overrides):
+            if ov.is_sweep_override():
+                seen[ov.get_key_element()] = len(list(ov.sweep_string_iterator()))
+        total = 1
+        for n in seen.values():
+            total *= n
+        folder = Path(config.hydra.sweep.dir)
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "progress.json").write_text(json.dumps({"total": total, "started": time.time()}))
+        (folder / "progress.log").write_text("")
 
 
 @hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name="config")
@@ -83,4 +176,5 @@ def _hydra_main(cfg: DictConfig) -> None:
 
 def main() -> None:
     """Console entry point of ``lt-run``."""
+    os.environ.setdefault("HYDRA_FULL_ERROR", "0")
     _hydra_main()

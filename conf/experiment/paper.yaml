@@ -1,0 +1,18 @@
+# @package _global_
+# The paper's full grid: both robots x the four controllers (plus the computed-torque
+# baseline) x regulation and tracking x no disturbance and the 5 Hz floor vibration, and
+# the 6-PUS extra tasks (section 6.4.1) with every controller and the disturbance on.
+#   lt-run experiment=paper
+hydra:
+  mode: MULTIRUN
+  sweeper:
+    params:
+      robot: 3sps,6pus
+      ctrl: pid,smc,fpd,fsmc,ctc
+      task: regulation,tracking,circle,swing3d,letter_m
+      disturbance: none,floor_5hz
+results_dir: results/paper
+# The extra tasks are position tasks: the wrist has no position axes (skipped by the
+# runner), and the paper runs them with the disturbance on only.
+skip:
+  - {task: [circle, swing3d, letter_m], disturbance: none}

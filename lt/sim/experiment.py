@@ -1,0 +1,178 @@
+"""One experiment from a composed config: build everything, check, simulate, measure.
+
+``run_experiment(cfg)`` is what ``lt-run`` calls for every job of a sweep; tests call it
+directly on a config from ``hydra.compose``. Config errors raise ``ValueError`` naming
+the key before anything is simulated; what happens in the simulation (divergence, a
+failed forward kinematics, a singular pose) is recorded in the result.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+import lt.control
+import lt.robots
+from lt import store
+from lt.metrics import run_metrics
+from lt.sim.simulate import SimResult, SimSettings, home_offset, simulate
+from lt.tasks import pointing
+from lt.tasks.disturbance import disturbance_from_config
+from lt.tasks.references import make_reference, task_from_config
+
+__all__ = ["Experiment", "ExperimentOutcome", "build", "run_experiment", "SkippedExperiment"]
+
+log = logging.getLogger(__name__)
+
+
+class SkippedExperiment(Exception):
+    """A combination that makes no sense (a 6-PUS position task on the wrist) or that a
+    sweep's ``skip`` rules leave out."""
+
+
+def _plain(node) -> Any:
+    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+
+
+@dataclass(frozen=True, eq=False)
+class Experiment:
+    """Everything one run needs, built and validated from a config."""
+
+    config: dict
+    robot_name: str
+    robot: Any
+    controller: Any
+    task: Any
+    reference: Any
+    disturbance: Any
+    settings: SimSettings
+    transient: float
+    beam_range: float
+    beam_axis: np.ndarray
+    run_id: str
+
+
+@dataclass(frozen=True, eq=False)
+class ExperimentOutcome:
+    """A finished run: the simulation, its metrics and the ``runs`` row."""
+
+    experiment: Experiment
+    result: SimResult
+    metrics: dict
+    row: dict = field(default_factory=dict)
+
+
+def _matches(rule: dict, names: dict) -> bool:
+    for key, allowed in rule.items():
+        allowed = allowed if isinstance(allowed, (list, tuple)) else [allowed]
+        if names.get(key) not in [str(a) for a in allowed]:
+            return False
+    return True
+
+
+def build(cfg) -> Experiment:
+    """Build and validate an experiment; raise SkippedExperiment for a senseless one."""
+    config = _plain(cfg)
+    for key in ("robot", "ctrl", "task", "disturbance", "sim"):
+        if not isinstance(config.get(key), dict):
+            raise ValueError(f"config needs a '{key}' section, got {config.get(key)!r}")
+    robot_cfg = dict(config["robot"])
+    robot_name = str(robot_cfg.get("name", robot_cfg.get("kind")))
+    names = {"robot": robot_name, "ctrl": str(config["ctrl"].get("scheme")),
+             "task": str(config["task"].get("name")), "disturbance": str(config["disturbance"].get("name"))}
+    for rule in config.get("skip") or []:
+        if _matches(dict(rule), names):
+            raise SkippedExperiment(f"skipped by the sweep's rule {rule}: {names}")
+    robot = lt.robots.from_config(robot_cfg)
+    task = task_from_config(config["task"])
+    if getattr(task, "kind", "") == "position" and "x" not in robot.pose_names:
+        raise SkippedExperiment(f"task {names['task']!r} moves x, y, z: {robot_name} has no position axes")
+    controller = lt.control.from_config(config["ctrl"], robot)
+    disturbance = disturbance_from_config(config["disturbance"])
+    sim = dict(config["sim"])
+    settings = SimSettings(**sim)
+    metrics_cfg = dict(config.get("metrics") or {})
+    transient = float(config["task"].get("transient", metrics_cfg.get("transient_s", 5.0)))
+    beam_range = float(metrics_cfg.get("beam_range_m", 1.0))
+    if not beam_range > 0:
+        raise ValueError(f"metrics.beam_range_m must be > 0, got {beam_range}")
+    arm_disturbance = disturbance if disturbance.kind != "none" else None
+    reference = make_reference(config["task"], robot.pose_names, arm=config.get("arm"), arm_disturbance=arm_disturbance)
+    beam_axis = np.asarray(config["task"].get("beam_axis", pointing.E_X), dtype=float)
+    identity = {k: config[k] for k in ("robot", "ctrl", "task", "disturbance", "sim", "metrics", "arm") if k in config}
+    return Experiment(config=config, robot_name=robot_name, robot=robot, controller=controller, task=task,
+                      reference=reference, disturbance=disturbance, settings=settings, transient=transient,
+                      beam_range=beam_range, beam_axis=beam_axis, run_id=store.run_id(identity))
+
+
+def miss_distance(exp: Experiment, result: SimResult) -> np.ndarray:
+    """Beam miss distance (m) per sample at ``beam_range`` along the reference beam.
+
+    The target is the point the reference pose's beam reaches at that range; the miss
+    is the distance from the target to the actual beam (``lt.tasks.pointing``).
+    """
+    names = result.pose_names
+    offset = home_offset(exp.robot)
+    ref = result.x_d - offset
+    pos = [names.index(n) for n in ("x", "y", "z") if n in names]
+    ang = [names.index(n) for n in ("omega", "phi", "psi")]
+    origin0 = np.zeros(3)
+
+    def origin(pose):
+        return origin0 + (pose[:, pos] if pos else 0.0)
+
+    target = origin(ref) + exp.beam_range * pointing.beam_direction(ref[:, ang], exp.beam_axis)
+    actual = result.x - offset
+    out = np.full(len(result.t), np.nan)
+    ok = np.all(np.isfinite(actual), axis=1)
+    out[ok] = pointing.miss_distance(actual[ok][:, ang], origin(actual[ok]), target[ok], exp.beam_axis)
+    return out
+
+
+def feasibility_record(exp: Experiment) -> dict:
+    """The reference's feasibility (all workspace checks, over its whole duration)."""
+    try:
+        from lt.tasks.feasibility import check_feasibility
+    except ImportError:  # the check is optional for the loop itself
+        return {"feasible": None, "infeasible_time": np.nan, "infeasible_check": ""}
+    ref = exp.reference
+    shifted = type(ref)(t=ref.t, names=ref.names, x_d=ref.x_d + home_offset(exp.robot), xdot_d=ref.xdot_d,
+                        xddot_d=ref.xddot_d, task=ref.task)
+    f = check_feasibility(exp.robot, shifted)
+    return {"feasible": bool(f.feasible), "infeasible_time": float(f.first_time), "infeasible_check": f.first_check}
+
+
+def run_experiment(cfg, *, feasibility: bool = True) -> ExperimentOutcome:
+    """Build, check and simulate one composed config, and compute its metrics."""
+    exp = build(cfg)
+    record = feasibility_record(exp) if feasibility else {}
+    started = time.perf_counter()
+    result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings)
+    metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
+    config = exp.config
+    row = {
+        "robot": exp.robot_name,
+        "robot_kind": exp.robot.kind,
+        "ctrl": exp.controller.scheme,
+        "task": exp.task.name,
+        "disturbance": config["disturbance"].get("name", exp.disturbance.kind),
+        "status": result.status,
+        "message": result.message,
+        **metrics,
+        "clipped_any": bool(result.clipped[result.valid].any()),
+        **record,
+        "duration_s": result.duration,
+        "rate_hz": exp.controller.rate_hz,
+        "total_time_s": time.perf_counter() - started,
+        "git_commit": store.git_commit(),
+        "package_versions": store.package_versions(),
+        "seed": int(config.get("seed", 0)),
+        "config_json": json.dumps(config, sort_keys=True, default=str),
+    }
+    return ExperimentOutcome(exp, result, metrics, row)
