@@ -10,7 +10,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
-__all__ = ["conf_dir", "load_group_yaml", "group_options"]
+__all__ = ["conf_dir", "load_group_yaml", "group_options", "compose"]
 
 
 def conf_dir() -> Path:
@@ -50,3 +50,15 @@ def load_group_yaml(group: str, name: str) -> dict:
     if not self_merged:
         merged = OmegaConf.merge(merged, node)
     return OmegaConf.to_container(merged, resolve=True)
+
+
+def compose(overrides=(), config_name: str = "config"):
+    """Compose a config from ``conf/`` as ``lt-run`` would, outside any Hydra app."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    from lt.schema import register_schemas
+
+    register_schemas()
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        return hydra_compose(config_name, overrides=list(overrides))

@@ -26,6 +26,15 @@ __all__ = [
     "mtm",
     "mv",
     "dot",
+    "dot3",
+    "cross3",
+    "add3",
+    "sub3",
+    "scale3",
+    "rows_mv3",
+    "rot_rows_one",
+    "euler_axes_one",
+    "euler_axis_derivatives_one",
 ]
 
 
@@ -189,6 +198,82 @@ def _euler_rate_batch(X):
     for n in range(X.shape[0]):
         out[n] = euler_rate_one(X[n])
     return out
+
+
+# -- allocation-free 3-vector algebra ------------------------------------------------------
+# Vectors are 3-tuples and matrices 3-tuples of rows: numba keeps them in registers, where
+# every small ndarray would be a heap allocation (tens of ns each, in kernels called at
+# several kHz from the compiled closed loop).
+
+
+@njit(cache=True, inline="always")
+def dot3(a, b):
+    """a . b for 3-tuples (or any indexable of length 3)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(cache=True, inline="always")
+def cross3(a, b):
+    """a x b as a 3-tuple."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True, inline="always")
+def add3(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+@njit(cache=True, inline="always")
+def sub3(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+@njit(cache=True, inline="always")
+def scale3(s, a):
+    """s a for a scalar s and a 3-tuple a."""
+    return (s * a[0], s * a[1], s * a[2])
+
+
+@njit(cache=True, inline="always")
+def rows_mv3(M, v):
+    """M v for M given as three rows (tuples or a (3, 3) array) and a 3-vector v."""
+    return (dot3(M[0], v), dot3(M[1], v), dot3(M[2], v))
+
+
+@njit(cache=True, inline="always")
+def rot_rows_one(x):
+    """R(x) of Eq. 2 as three row tuples (the entries of ``rot_one``)."""
+    ca, sa = np.cos(x[0]), np.sin(x[0])
+    cb, sb = np.cos(x[1]), np.sin(x[1])
+    cc, sc = np.cos(x[2]), np.sin(x[2])
+    return (
+        (cb * cc, -cb * sc, sb),
+        (ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb),
+        (sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb),
+    )
+
+
+@njit(cache=True, inline="always")
+def euler_axes_one(x):
+    """The columns a_0, a_1, a_2 of E(x) as 3-tuples: w = sum_k a_k xdot_k.
+
+    They are also the rotation's derivatives, dR/dx_k = a_k* R, so that
+    d(R b)/dx_k = a_k x (R b).
+    """
+    ca, sa = np.cos(x[0]), np.sin(x[0])
+    cb, sb = np.cos(x[1]), np.sin(x[1])
+    return (1.0, 0.0, 0.0), (0.0, ca, sa), (sb, -sa * cb, ca * cb)
+
+
+@njit(cache=True, inline="always")
+def euler_axis_derivatives_one(x):
+    """The nonzero partial derivatives of E's columns: (da_1/domega, da_2/domega, da_2/dphi).
+
+    a_0 is constant and no column depends on psi (``euler_rate_derivatives_one`` as vectors).
+    """
+    ca, sa = np.cos(x[0]), np.sin(x[0])
+    cb, sb = np.cos(x[1]), np.sin(x[1])
+    return (0.0, -sa, ca), (0.0, -ca * cb, -sa * cb), (cb, sa * sb, -ca * sb)
 
 
 def _batch(kernel, angles):

@@ -3,12 +3,17 @@ wheel installed into a fresh virtual environment, used outside the repository.""
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 import venv
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
+
+from lt import store
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -17,15 +22,57 @@ def _run(cmd, **kwargs):
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600, **kwargs)
 
 
-@pytest.mark.skipif(shutil.which("lt-run") is None, reason="lt-run is not installed (pip install .)")
-def test_lt_run_console_script(tmp_path):
-    proc = _run(
-        ["lt-run", f"results_dir={tmp_path}", "demo.workspace_grid=11", "demo.fk_poses=20", "demo.free_motion_s=0.1"],
-        cwd=tmp_path,
-    )
+NEEDS_LT_RUN = pytest.mark.skipif(shutil.which("lt-run") is None, reason="lt-run is not installed (pip install .)")
+
+
+@NEEDS_LT_RUN
+def test_lt_run_small_grid(tmp_path):
+    proc = _run(["lt-run", "-m", f"results_dir={tmp_path}", "robot=3sps,6pus", "ctrl=pid,ctc", "task=regulation,circle",
+                 "task.duration=0.5"], cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert "fk_success_rate" in proc.stdout
-    assert (tmp_path / "demo_3sps.json").stat().st_size > 0
+    runs = store.load_runs(tmp_path)
+    # 2 robots x 2 controllers x 2 tasks, less the circle on the wrist (skipped).
+    assert len(runs) == 6 and runs.run_id.is_unique
+    assert set(runs.columns) >= {"run_id", "robot", "ctrl", "task", "disturbance", "status", "rmse_phi",
+                                 "settling_time_phi", "miss_rms_mm", "wall_time_s", "rtf"}
+    log = proc.stdout + proc.stderr
+    assert "skip" in log and "no position axes" in log
+    ts = store.load_timeseries(tmp_path, runs.run_id.iloc[0])
+    assert {"t", "ref_phi", "x_phi", "u_phi", "tau_1"} <= set(ts.columns)
+
+
+@NEEDS_LT_RUN
+def test_lt_run_config_error_exits_non_zero(tmp_path):
+    proc = _run(["lt-run", f"results_dir={tmp_path}", "sim.substeps=2"], cwd=tmp_path)
+    assert proc.returncode != 0
+    assert "substeps" in proc.stderr
+    assert not (tmp_path / "runs").exists()
+
+
+@NEEDS_LT_RUN
+def test_killed_sweep_resumes_without_duplicates(tmp_path):
+    cmd = ["lt-run", "-m", f"results_dir={tmp_path}", "ctrl=pid,smc,fpd,fsmc,ctc", "disturbance=none,floor_5hz",
+           "task.duration=3", "hydra.launcher.n_jobs=2"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    runs_dir = tmp_path / "runs"
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(runs_dir.glob("*.parquet"))) < 2:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    first = sorted(runs_dir.glob("*.parquet"))
+    assert 2 <= len(first) < 10, "the kill must land in the middle of the sweep"
+    # A run whose file was cut short (a crash mid-write on another file system) is not done.
+    first[0].write_bytes(first[0].read_bytes()[:100])
+    again = _run(cmd, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert (again.stdout + again.stderr).count("done already") == len(first) - 1
+    runs = store.load_runs(tmp_path)
+    assert len(runs) == 10 and runs.run_id.is_unique
+    assert len(list(runs_dir.glob("*.parquet"))) == 10
+    for path in runs_dir.glob("*.parquet"):
+        pq.read_table(path)
 
 
 @pytest.mark.skipif(shutil.which("lt-run") is None, reason="lt-run is not installed (pip install .)")
@@ -56,11 +103,9 @@ def test_wheel_in_a_fresh_venv_finds_its_configs(tmp_path):
     outside.mkdir()
     script = (
         "import lt, lt.config, lt.robots\n"
-        "from hydra import compose, initialize_config_dir\n"
         "print(lt.__file__)\n"
         "print(lt.config.conf_dir())\n"
-        "with initialize_config_dir(config_dir=str(lt.config.conf_dir()), version_base='1.3'):\n"
-        "    cfg = compose('config', overrides=['robot=3sps_offset60'])\n"
+        "cfg = lt.config.compose(['robot=3sps_offset60', 'results_dir=out'])\n"
         "print(cfg.robot.platform_angles_deg[0], lt.robots.make('3sps').params.r_b)\n"
     )
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}

@@ -3,6 +3,7 @@ the references and the disturbance (paper sections 2 and 6.4.1)."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -133,12 +134,96 @@ def test_end_effector_motion_matches_finite_differences():
 
 def test_demo_controller_makes_the_smr_follow_r():
     cfg = arm.ArmConfig(yaw_amplitude=0.0)
-    tr = arm.simulate_arm(cfg, 4.0, disturbance=Disturbance(kind="sinusoid"))
+    tr = arm.simulate_arm(
+        cfg, 4.0, controller=arm.demo_computed_torque_controller(cfg), disturbance=Disturbance(kind="sinusoid")
+    )
     assert tr.status == "ok"
     assert np.abs(tr.q - tr.q_d).max() < 1e-3
     z = tr.position[:, 2] - cfg.shoulder_height
     np.testing.assert_allclose(z, 0.5 * np.sin(np.pi * tr.t), atol=2e-3)
     np.testing.assert_allclose(tr.position[:, 1], 0.0, atol=1e-12)
+
+
+# The F-SMC's joint error RMS after 2 s, measured: 5e-6 rad undisturbed (the 1 ms hold
+# of tau), 1.7e-5 rad under the floor sinusoid and 1.3e-5 rad under the base motion. In
+# the boundary layer s obeys sdot = -(k / Phi + fuzzy slope) s - M^-1 p, so the floor's
+# 0.18 rad/s^2 at 31 rad/s gives |s| ~ 1.2e-3 rad/s and |e| = |s| / |j 31 + lam| ~ 4e-5 rad
+# at most: 1e-4 rad is a bound with margin that a wrong sign or a lost model term breaks.
+FSMC_RMS_BOUND = 1e-4
+
+
+@pytest.mark.parametrize(
+    "disturbance",
+    [Disturbance(), Disturbance(kind="sinusoid"), Disturbance(kind="base_motion")],
+    ids=["none", "floor_sinusoid", "base_motion"],
+)
+def test_fsmc_arm_tracks_r(disturbance):
+    cfg = arm.arm_from_config(OmegaConf.load(CONF / "arm" / "welding.yaml"))
+    cfg = dataclasses.replace(cfg, initial_joint_error=(0.05, -0.05))
+    tr = arm.simulate_arm(cfg, 4.0, disturbance=disturbance)
+    assert tr.status == "ok"
+    late = tr.t >= 2.0
+    rms = np.sqrt(np.mean(np.sum((tr.q - tr.q_d)[late] ** 2, axis=1)))
+    assert rms < FSMC_RMS_BOUND
+    # The SMR really makes the up-down sine r(t) = 0.5 sin(2 pi 0.5 t) (reach fixed).
+    rz = arm.planar_position(tr.q, cfg.link_lengths)
+    np.testing.assert_allclose(rz[late, 1], 0.5 * np.sin(np.pi * tr.t[late]), atol=2e-4)
+    assert np.abs(tr.tau).max() <= cfg.force_limit
+
+
+def test_fsmc_arm_uses_lt_control_and_clips():
+    cfg = arm.ArmConfig(force_limit=20.0)
+    ctrl = arm.arm_controller(cfg)
+    assert ctrl.controller.scheme == "fsmc" and ctrl.controller.robot.kind == "arm"
+    tr = arm.simulate_arm(cfg, 0.5, controller=ctrl)
+    # 20 N m is below the gravity torque: the drive saturates, the controller records it.
+    assert np.abs(tr.tau).max() == pytest.approx(20.0)
+    assert ctrl.controller.clipped_samples > 0
+
+
+def test_arm_plant_matches_the_arm_model():
+    cfg = arm.ArmConfig()
+    plant = arm.ArmPlant(cfg)
+    q, qd, qdd = _random_states(7, 20)
+    tau = np.einsum("nij,nj->ni", plant.mass_matrix(q), qdd) + plant.bias_force(q, qd)
+    np.testing.assert_allclose(tau, arm.inverse_dynamics(q, qd, qdd, cfg.p, cfg.gravity), atol=1e-10)
+    np.testing.assert_array_equal(plant.jacobian(q[0]), np.eye(2))
+    assert (plant.n_dof, plant.n_act) == (2, 2)
+    np.testing.assert_array_equal(plant.force_limit, [cfg.force_limit] * 2)
+
+
+def test_welding_yaml_controller_is_the_default():
+    cfg = arm.arm_from_config(OmegaConf.load(CONF / "arm" / "welding.yaml"))
+    assert cfg.controller == arm.ArmConfig().controller
+    assert cfg == arm.ArmConfig()
+
+
+def test_arm_base_acceleration_is_an_extra_gravity():
+    cfg = arm.ArmConfig()
+    plant = arm.ArmPlant(cfg)
+    q, _, _ = _random_states(8, 50)
+    # The base accelerating upwards by g weighs like gravity: Q = -g(q).
+    up = plant.base_acceleration_force(0.0, q, [0.0, 0.0, cfg.gravity])
+    np.testing.assert_allclose(up, -arm.gravity_torque(q, cfg.p, cfg.gravity), atol=1e-12)
+    # A horizontal one along the reach direction (yaw(0) = 0): Q = -grad(a . S(q)).
+    a, h = 0.7, 1e-6
+    side = plant.base_acceleration_force(0.0, q, [a, 0.0, 0.0])
+    V = lambda qq: a * (cfg.p[3] * np.cos(qq[:, 0]) + cfg.p[4] * np.cos(qq[:, 0] + qq[:, 1]))
+    grad = np.stack([(V(q + h * e) - V(q - h * e)) / (2 * h) for e in np.eye(2)], -1)
+    np.testing.assert_allclose(side, -grad, atol=1e-7)
+
+
+def test_smr_cache_key_holds_the_controller(tmp_path):
+    cfg = arm.ArmConfig()
+    other = cfg.controller | {"gains": {**cfg.controller["gains"], "arm": {**cfg.controller["gains"]["arm"], "lam": 5.0}}}
+    stiff = arm.ArmConfig(controller=other)
+    k1 = arm.trajectory_key(cfg, 0.5, None, arm.controller_identity(cfg.controller))
+    k2 = arm.trajectory_key(stiff, 0.5, None, arm.controller_identity(stiff.controller))
+    assert k1 != k2
+    a = arm.smr_trajectory(cfg, 0.3, root=tmp_path)
+    b = arm.smr_trajectory(stiff, 0.3, root=tmp_path)
+    assert len(list((tmp_path / "arm").glob("smr_*.parquet"))) == 2
+    assert not np.array_equal(a.tau, b.tau)
 
 
 def test_floor_disturbance_changes_the_arm_motion():
@@ -424,7 +509,22 @@ def test_regulation_step_and_ramp():
 @pytest.mark.parametrize("name", EULER_TASKS)
 def test_scaled_option_shrinks_psi(name):
     r = _reference(name, scaled=True)
-    assert r.x_d[:, r.index("psi")].max() == pytest.approx(0.5)
+    assert r.x_d[:, r.index("psi")].max() == pytest.approx(_load_task(name).scaled_psi_amplitude)
+    assert r.x_d[:, r.index("psi")].max() < 0.3
+
+
+@pytest.mark.parametrize("name", ["regulation", "tracking"])
+def test_scaled_task_files_are_the_scaled_option(name):
+    from lt.config import load_group_yaml
+
+    scaled = load_group_yaml("task", f"{name}_scaled")
+    task = ref.task_from_config(scaled)
+    assert task.name == f"{name}_scaled" and task.scaled and task.allow_singular_start
+    plain = dict(load_group_yaml("task", name), scaled=True, duration=4.0)
+    a = ref.make_reference(dict(scaled, duration=4.0))
+    b = ref.make_reference(plain)
+    np.testing.assert_allclose(a.x_d, b.x_d)
+    assert a.task == f"{name}_scaled" and a.allow_singular_start
 
 
 def test_tracking_phi_is_about_half_a_sine():
@@ -495,6 +595,80 @@ def test_floor_disturbance_values_and_weights():
     assert np.all(none.evaluate(t, ref.EULER_NAMES) == 0.0) and none.as_callable(("a",)) is None
 
 
+def test_sinusoid_generalised_force_is_the_per_axis_force():
+    import lt.robots
+
+    robot = lt.robots.make("3sps")
+    x = np.array([0.01, 0.4, 0.5])
+    d = Disturbance(kind="sinusoid", weights={"psi": 2.0})
+    np.testing.assert_allclose(d.generalised_force(0.05, robot, x), d.evaluate(0.05, robot.pose_names))
+    # On the actuators, p reaches the pose coordinates as J^T p.
+    da = Disturbance(kind="sinusoid", injection="actuator_force")
+    p = da.evaluate(0.05, robot.actuator_names)
+    np.testing.assert_allclose(da.generalised_force(0.05, robot, x), robot.jacobian(x).T @ p)
+    assert np.all(Disturbance().generalised_force(0.05, robot, x) == 0.0)
+
+
+def _com(robot, x):
+    """Platform centre of mass in the base frame, m, written out independently."""
+    x = np.atleast_2d(x)
+    Re = rotation_matrix(x[:, -3:]) @ np.asarray(robot.params.com_offset)
+    origin = np.array([0.0, 0.0, robot.params.h]) if robot.kind == "3sps" else x[:, :3]
+    return origin + Re
+
+
+def _base_motion_potential(robot, x, a):
+    """V = m a . r_com (+ sliders m_s a . (a_i + d_i u_i)): the fictitious-force potential, J."""
+    V = robot.params.platform_mass * _com(robot, x) @ a
+    m_s = getattr(robot.params, "slider_mass", 0.0)
+    if m_s:
+        d = robot.inverse_kinematics(np.atleast_2d(x))
+        V = V + m_s * (d * (robot.slider_axes @ a)).sum(axis=1)
+    return V
+
+
+@pytest.mark.parametrize(
+    "name, overrides",
+    [
+        ("3sps", {"com_offset": (0.01, -0.02, 0.03)}),
+        ("6pus", {}),
+        ("6pus", {"slider_mass": 0.614}),
+    ],
+    ids=["3sps_com_offset", "6pus", "6pus_sliders"],
+)
+def test_base_motion_force_is_minus_the_potential_gradient(name, overrides):
+    import lt.robots
+
+    robot = lt.robots.make(name, **overrides)
+    d = Disturbance(kind="base_motion", amplitude=0.3, direction=(0.3, -0.5, 0.8))
+    t = 0.04
+    a = d.acceleration(t)
+    rng = np.random.default_rng(3)
+    x = robot.home_pose + rng.uniform(-1, 1, (5, robot.n_dof)) * np.r_[[0.01] * (robot.n_dof - 3), [0.1] * 3]
+    Q = d.generalised_force(t, robot, x)
+    h = 1e-6
+    grad = np.stack(
+        [(_base_motion_potential(robot, x + h * e, a) - _base_motion_potential(robot, x - h * e, a)) / (2 * h)
+         for e in np.eye(robot.n_dof)], -1,
+    )
+    np.testing.assert_allclose(Q, -grad, atol=1e-8)
+    assert np.abs(Q).max() > 1e-4  # not vacuous
+    if name == "6pus" and not overrides:
+        np.testing.assert_allclose(Q[:, :3], -robot.params.platform_mass * np.broadcast_to(a, (5, 3)), atol=1e-14)
+
+
+def test_balanced_wrist_does_not_feel_base_motion():
+    import lt.robots
+
+    robot = lt.robots.make("3sps")  # com_offset = 0: the centre of mass sits at P
+    d = disturbance_from_config(OmegaConf.load(CONF / "disturbance" / "base_motion.yaml"))
+    x = np.array([[0.01, 0.3, 0.2], [0.2, -0.4, 1.0]])
+    assert np.all(d.generalised_force(0.05, robot, x) == 0.0)
+    np.testing.assert_allclose(d.acceleration(0.05), [0.0, 0.0, 0.1 * np.sin(np.pi / 2)])
+    with pytest.raises(ValueError, match="generalised_force"):
+        d.evaluate(0.05, robot.pose_names)
+
+
 # -------------------------------------------------------------------- bad parameters
 
 
@@ -533,6 +707,27 @@ BAD = [
     ("disturbance_freq", lambda: Disturbance(kind="sinusoid", frequency=-5.0), "disturbance.frequency"),
     ("injection", lambda: disturbance_from_config({"injection": "reference"}), "disturbance.injection"),
     ("sim_duration", lambda: arm.simulate_arm(arm.ArmConfig(), -1.0), "duration"),
+    ("arm_force_limit", lambda: arm.ArmConfig(force_limit=0.0), "arm.force_limit"),
+    ("arm_controller_gains", lambda: arm.ArmConfig(controller={"scheme": "fsmc", "gains": {}}), "arm.controller.gains"),
+    ("arm_controller_scheme", lambda: arm.arm_from_config({"controller": {"gains": {"arm": {}}}}), "arm.controller.scheme"),
+    (
+        "arm_controller_lam",
+        lambda: arm.arm_controller(arm.ArmConfig(controller={**arm.DEFAULT_CONTROLLER, "gains": {"arm": {"lam": -1.0}}})),
+        "lam",
+    ),
+    ("base_motion_direction", lambda: Disturbance(kind="base_motion", direction=(0.0, 0.0, 0.0)), "disturbance.direction"),
+    (
+        "base_motion_injection",
+        lambda: Disturbance(kind="base_motion", injection="actuator_force"),
+        "disturbance.injection",
+    ),
+    ("disturbance_kind", lambda: disturbance_from_config({"kind": "earthquake"}), "disturbance.kind"),
+    ("scaled_off", lambda: ref.task_from_config(dict(_with("regulation"), name="regulation_scaled", scaled=False)), "task.scaled"),
+    (
+        "allow_singular_start",
+        lambda: ref.task_from_config(_with("tracking", allow_singular_start="yes")),
+        "task.allow_singular_start",
+    ),
 ]
 
 

@@ -55,8 +55,16 @@ def make(name: str, robot, **overrides) -> Controller:
     return from_config(load_group_yaml("ctrl", name), robot, **overrides)
 
 
+_STRUCTURE = {"scheme", "gains", "rules", *_SETTINGS}
+
+
 def from_config(cfg: Mapping, robot, **overrides) -> Controller:
-    """Build a controller from a ctrl config mapping (the YAML's content)."""
+    """Build a controller from a ctrl config mapping (the YAML's content).
+
+    Any other top-level key of ``cfg`` is a gain override that applies whatever the
+    robot (``lt-run ctrl=smc +ctrl.lam=0.5``); explicit ``overrides`` come last.
+    """
+    overrides = {**{k: v for k, v in cfg.items() if k not in _STRUCTURE}, **overrides}
     scheme = cfg.get("scheme")
     if scheme not in CONTROLLERS:
         raise ValueError(f"ctrl.scheme must be one of {sorted(CONTROLLERS)}, got {scheme!r}")

@@ -6,6 +6,11 @@ mass = (I (3, 3) about the centre of mass in the platform frame, (m,) (1,), e (3
 centre-of-mass offset in the platform frame, g (3,), (m_s,) (1,) the slider mass). The
 layout is the one every robot shares (``lt.robots.kernels``). An unreachable limb gives
 NaN here; the Python wrappers raise.
+
+The kernels work on 3-tuples (``lt.rotations.dot3`` and friends), not small arrays:
+they run several times per controller sample inside the compiled closed loop, where each
+temporary array would cost a heap allocation. Derivatives of R use dR/dx_k = a_k* R,
+with a_k the k-th column of E (``lt.rotations.euler_axes_one``).
 """
 
 from __future__ import annotations
@@ -14,47 +19,78 @@ import numpy as np
 from numba import njit
 
 from lt.rotations import (
+    add3,
+    cross3,
     dot,
-    euler_rate_derivatives_one,
-    euler_rate_one,
-    mm,
-    mtm,
+    dot3,
+    euler_axes_one,
+    euler_axis_derivatives_one,
     mv,
-    rot_derivatives_one,
     rot_one,
-    skew_one,
+    rot_rows_one,
+    rows_mv3,
+    scale3,
+    sub3,
 )
+
+
+@njit(cache=True, inline="always")
+def _angles(x):
+    return (x[3], x[4], x[5])
+
+
+@njit(cache=True, inline="always")
+def _limb(i, p, R, geom):
+    """Limb i at platform position p and rotation rows R: (q_i, rho_i, R b_i), 3-tuples.
+
+    q_i is NaN (and so is rho_i) when the rod cannot reach the platform point.
+    """
+    A, Bp, U, s_ = geom
+    r = s_[0]
+    b = rows_mv3(R, (Bp[i, 0], Bp[i, 1], Bp[i, 2]))
+    v = (p[0] + b[0] - A[i, 0], p[1] + b[1] - A[i, 1], p[2] + b[2] - A[i, 2])
+    u = (U[i, 0], U[i, 1], U[i, 2])
+    uv = dot3(u, v)
+    disc = uv * uv - dot3(v, v) + r * r
+    q = uv + s_[1 + i] * np.sqrt(disc) if disc >= 0.0 else np.nan
+    return q, sub3(v, scale3(q, u)), b
+
+
+@njit(cache=True, inline="always")
+def _jacobian_row(J, i, rho, b, u, a0, a1, a2):
+    """Row i of dq/dx by implicit differentiation of |rho|^2 = r^2: dq = rho.dv / rho.u."""
+    ru = dot3(rho, u)
+    J[i, 0] = rho[0] / ru
+    J[i, 1] = rho[1] / ru
+    J[i, 2] = rho[2] / ru
+    br = cross3(b, rho)  # rho . (a_k x b) = a_k . (b x rho)
+    J[i, 3] = dot3(a0, br) / ru
+    J[i, 4] = dot3(a1, br) / ru
+    J[i, 5] = dot3(a2, br) / ru
+    return ru
 
 
 @njit(cache=True)
 def _limbs(x, geom):
     """Slider positions q (6,), rods rho (6, 3), R b_i (6, 3) and dq/dx (6, 6) for one pose."""
-    A, Bp, U, s_ = geom
-    r, branch = s_[0], s_[1:]
-    R = rot_one(x[3:])
-    dR = rot_derivatives_one(x[3:])
+    U = geom[2]
+    ang = _angles(x)
+    R = rot_rows_one(ang)
+    a0, a1, a2 = euler_axes_one(ang)
     q = np.empty(6)
     rho = np.empty((6, 3))
     Rb = np.empty((6, 3))
     J = np.empty((6, 6))
     for i in range(6):
-        b = mv(R, Bp[i])
-        Rb[i] = b
-        v = x[:3] + b - A[i]
-        uv = dot(U[i], v)
-        disc = uv * uv - dot(v, v) + r * r
-        if disc < 0.0:
-            q[i] = np.nan
-            rho[i] = np.nan
+        qi, rh, b = _limb(i, x, R, geom)
+        q[i] = qi
+        for k in range(3):
+            rho[i, k] = rh[k]
+            Rb[i, k] = b[k]
+        if np.isnan(qi):
             J[i] = np.nan
             continue
-        q[i] = uv + branch[i] * np.sqrt(disc)
-        rho[i] = v - q[i] * U[i]
-        # Implicit differentiation of |rho|^2 = r^2: dq = rho.dv / rho.u.
-        ru = dot(rho[i], U[i])
-        for k in range(3):
-            J[i, k] = rho[i, k] / ru
-            J[i, 3 + k] = dot(rho[i], mv(dR[k], Bp[i])) / ru
+        _jacobian_row(J, i, rh, b, (U[i, 0], U[i, 1], U[i, 2]), a0, a1, a2)
     return q, rho, Rb, J
 
 
@@ -62,14 +98,30 @@ def _limbs(x, geom):
 def _ik(X, geom):
     Q = np.empty((X.shape[0], 6))
     for n in range(X.shape[0]):
-        Q[n] = _limbs(X[n], geom)[0]
+        x = X[n]
+        R = rot_rows_one(_angles(x))
+        for i in range(6):
+            Q[n, i] = _limb(i, x, R, geom)[0]
     return Q
 
 
 @njit(cache=True)
 def _system(x, q, geom):
-    qx, _, _, J = _limbs(x, geom)
-    return qx - q, J
+    """(IK(x) - q, dIK/dx) at one pose."""
+    U = geom[2]
+    ang = _angles(x)
+    R = rot_rows_one(ang)
+    a0, a1, a2 = euler_axes_one(ang)
+    f = np.empty(6)
+    J = np.empty((6, 6))
+    for i in range(6):
+        qi, rh, b = _limb(i, x, R, geom)
+        f[i] = qi - q[i]
+        if np.isnan(qi):
+            J[i] = np.nan
+            continue
+        _jacobian_row(J, i, rh, b, (U[i, 0], U[i, 1], U[i, 2]), a0, a1, a2)
+    return f, J
 
 
 @njit(cache=True)
@@ -79,16 +131,23 @@ def _rod_system(x, q, geom):
     the reachable set can come back; it does not know the slider branch."""
     A, Bp, U, s_ = geom
     r = s_[0]
-    R = rot_one(x[3:])
-    dR = rot_derivatives_one(x[3:])
+    ang = _angles(x)
+    R = rot_rows_one(ang)
+    a0, a1, a2 = euler_axes_one(ang)
     f = np.empty(6)
     jac = np.empty((6, 6))
     for i in range(6):
-        rho = x[:3] + mv(R, Bp[i]) - A[i] - q[i] * U[i]
-        f[i] = (dot(rho, rho) - r * r) / (2.0 * r)
-        for k in range(3):
-            jac[i, k] = rho[k] / r
-            jac[i, 3 + k] = dot(rho, mv(dR[k], Bp[i])) / r
+        b = rows_mv3(R, (Bp[i, 0], Bp[i, 1], Bp[i, 2]))
+        rho = (x[0] + b[0] - A[i, 0] - q[i] * U[i, 0], x[1] + b[1] - A[i, 1] - q[i] * U[i, 1],
+               x[2] + b[2] - A[i, 2] - q[i] * U[i, 2])
+        f[i] = (dot3(rho, rho) - r * r) / (2.0 * r)
+        jac[i, 0] = rho[0] / r
+        jac[i, 1] = rho[1] / r
+        jac[i, 2] = rho[2] / r
+        br = cross3(b, rho)
+        jac[i, 3] = dot3(a0, br) / r
+        jac[i, 4] = dot3(a1, br) / r
+        jac[i, 5] = dot3(a2, br) / r
     return f, jac
 
 
@@ -118,63 +177,88 @@ def _screw_jacobians(X, geom):
 
 @njit(cache=True)
 def _dynamics(x, xd, geom, mass):
-    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring)."""
+    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring).
+
+    Lagrange's equations of the platform in pose coordinates are T^T times its
+    Newton-Euler equations in the twist W = (p', w) = T xd, T = blockdiag(I, E), about
+    the reference point p: with c = R e, I_w = R I R^T and G = [[m I, -m c*],
+    [m c*, I_w - m c* c*]] (the kinetic energy W^T G W / 2),
+
+        M_x = T^T G T,   h = T^T (G Tdot xd + H - (m g, m c x g)),
+        H = (m w x (w x c), w x I_w w + m c x (w x (w x c))),
+
+    which needs no derivative of M_x. The sliders add m_s (J^T J xdd + J^T Jdot xd) and
+    their weight.
+    """
+    U = geom[2]
     Ib, a_, e, g, c_ = mass
     m, ms = a_[0], c_[0]
-    thd = xd[3:]
-    R = rot_one(x[3:])
-    dR = rot_derivatives_one(x[3:])
-    E = euler_rate_one(x[3:])
-    dE = euler_rate_derivatives_one(x[3:])
-    c = mv(R, e)
-    C = skew_one(c)
-    # Centre-of-mass velocity v_c = p' - C E thd; angular velocity w = E thd.
-    Ac = mm(C, E)
-    IbRt = mm(Ib, R.T)
-    Iw = mm(R, IbRt)
-    IwE = mm(Iw, E)
+    ang = _angles(x)
+    R = rot_rows_one(ang)
+    a0, a1, a2 = euler_axes_one(ang)
+    da1_0, da2_0, da2_1 = euler_axis_derivatives_one(ang)
+    v0, v1, v2 = xd[3], xd[4], xd[5]
+    w = add3(add3(scale3(v0, a0), scale3(v1, a1)), scale3(v2, a2))
+    # alpha = Edot thd, the part of w' that is not E thd''.
+    alpha = add3(scale3(v1, scale3(v0, da1_0)), scale3(v2, add3(scale3(v0, da2_0), scale3(v1, da2_1))))
+    c = rows_mv3(R, e)
+    t0, t1, t2 = rows_mv3(Ib, R[0]), rows_mv3(Ib, R[1]), rows_mv3(Ib, R[2])
+    i00, i01, i02 = dot3(R[0], t0), dot3(R[0], t1), dot3(R[0], t2)
+    i11, i12, i22 = dot3(R[1], t1), dot3(R[1], t2), dot3(R[2], t2)
+    Iw = ((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))
     M = np.zeros((6, 6))
-    for i in range(3):
-        M[i, i] = m
-    M[:3, 3:] = -m * Ac
-    M[3:, :3] = -m * Ac.T
-    M[3:, 3:] = m * mtm(Ac, Ac) + mtm(E, IwE)
-    h = np.zeros(6)
-    dM = np.zeros((6, 6))
-    for k in range(3):
-        dc = mv(dR[k], e)
-        dA = mm(skew_one(dc), E) + mm(C, dE[k])
-        t = mm(dR[k], IbRt)
-        dIw = t + t.T
-        tA = mtm(dA, Ac)
-        tE = mtm(dE[k], IwE)
-        dM[:3, 3:] = -m * dA
-        dM[3:, :3] = -m * dA.T
-        dM[3:, 3:] = m * (tA + tA.T) + tE + tE.T + mtm(E, mm(dIw, E))
-        # Lagrange: d/dt(M xd) - dT/dx = M xdd + sum_k (dM_k xd) xd_k - xd^T dM xd / 2.
-        dMxd = mv(dM, xd)
-        h += dMxd * thd[k]
-        h[3 + k] -= 0.5 * dot(xd, dMxd) + m * dot(g, dc)
-    h[:3] -= m * g
-    q, rho, Rb, J = _limbs(x, geom)
+    # Velocity of the centre of mass p' - c* E thd: the coupling block -m c* a_k = m a_k x c.
+    ca0, ca1, ca2 = cross3(c, a0), cross3(c, a1), cross3(c, a2)
+    for r in range(3):
+        M[r, r] = m
+        M[r, 3] = M[3, r] = -m * ca0[r]
+        M[r, 4] = M[4, r] = -m * ca1[r]
+        M[r, 5] = M[5, r] = -m * ca2[r]
+    Ia0, Ia1, Ia2 = rows_mv3(Iw, a0), rows_mv3(Iw, a1), rows_mv3(Iw, a2)
+    M[3, 3] = m * dot3(ca0, ca0) + dot3(a0, Ia0)
+    M[3, 4] = M[4, 3] = m * dot3(ca0, ca1) + dot3(a0, Ia1)
+    M[3, 5] = M[5, 3] = m * dot3(ca0, ca2) + dot3(a0, Ia2)
+    M[4, 4] = m * dot3(ca1, ca1) + dot3(a1, Ia1)
+    M[4, 5] = M[5, 4] = m * dot3(ca1, ca2) + dot3(a1, Ia2)
+    M[5, 5] = m * dot3(ca2, ca2) + dot3(a2, Ia2)
+    # Acceleration of the centre of mass minus p'' and minus g; force and moment about p.
+    acc = sub3(add3(cross3(alpha, c), cross3(w, cross3(w, c))), (g[0], g[1], g[2]))
+    moment = add3(add3(rows_mv3(Iw, alpha), cross3(w, rows_mv3(Iw, w))), scale3(m, cross3(c, acc)))
+    h = np.empty(6)
+    h[0], h[1], h[2] = m * acc[0], m * acc[1], m * acc[2]
+    h[3], h[4], h[5] = dot3(a0, moment), dot3(a1, moment), dot3(a2, moment)
+    J = np.empty((6, 6))
+    pd = (xd[0], xd[1], xd[2])
+    for i in range(6):
+        qi, rho, b = _limb(i, x, R, geom)
+        u = (U[i, 0], U[i, 1], U[i, 2])
+        if np.isnan(qi):
+            J[i] = np.nan
+            if ms > 0.0:
+                h[:] = np.nan
+            continue
+        ru = _jacobian_row(J, i, rho, b, u, a0, a1, a2)
+        if ms > 0.0:
+            # T_s = m_s |J xd|^2 / 2 gives m_s J^T (J xdd + Jdot xd); Jdot xd from
+            # differentiating rho.(v' - qdot u) = 0 once more.
+            qd = 0.0
+            for k in range(6):
+                qd += J[i, k] * xd[k]
+            wb = cross3(w, b)
+            rhod = sub3(add3(pd, wb), scale3(qd, u))
+            quad = add3(cross3(alpha, b), cross3(w, wb))
+            bias = (dot3(rho, quad) + dot3(rhod, rhod)) / ru - dot3(g, u)
+            for k in range(6):
+                h[k] += ms * J[i, k] * bias
     if ms > 0.0:
-        # T_s = m_s |J xd|^2 / 2 gives m_s J^T (J xdd + Jdot xd); Jdot xd from
-        # differentiating rho.(v' - qdot u) = 0 once more.
-        U = geom[2]
-        w = mv(E, thd)
-        Ed = np.zeros((3, 3))
-        for k in range(3):
-            Ed += dE[k] * thd[k]
-        wd = mv(Ed, thd)
-        qd = mv(J, xd)
-        bias = np.empty(6)
-        for i in range(6):
-            b = Rb[i]
-            rhod = xd[:3] + np.cross(w, b) - qd[i] * U[i]
-            quad = np.cross(wd, b) + np.cross(w, np.cross(w, b))
-            bias[i] = (dot(rho[i], quad) + dot(rhod, rhod)) / dot(rho[i], U[i]) - dot(g, U[i])
-        M += ms * mtm(J, J)
-        h += ms * mv(J.T, bias)
+        for k in range(6):
+            for j in range(k, 6):
+                acc_kj = 0.0
+                for i in range(6):
+                    acc_kj += J[i, k] * J[i, j]
+                M[k, j] += ms * acc_kj
+                if j != k:
+                    M[j, k] += ms * acc_kj
     return M, h, J
 
 

@@ -4,6 +4,11 @@ geom = (A (3, 3) base joints, Bp (3, 3) platform joints in the platform frame, a
 (3, 3) slot, P (3,) the centre); mass = (I_p (3, 3), J_legs (3,), m e (3,), g (3,),
 flags (1,): 1 for the printed model). The layout is the one every robot shares, so that
 ``lt.robots.kernels`` can dispatch on the robot kind inside compiled code.
+
+The kernels work on 3-tuples (``lt.rotations.dot3`` and friends), not small arrays:
+they run several times per controller sample inside the compiled closed loop, where each
+temporary array would cost a heap allocation. Derivatives of R use dR/dx_k = a_k* R,
+with a_k the k-th column of E (``lt.rotations.euler_axes_one``).
 """
 
 from __future__ import annotations
@@ -12,15 +17,18 @@ import numpy as np
 from numba import njit
 
 from lt.rotations import (
+    add3,
+    cross3,
     dot,
-    euler_rate_derivatives_one,
-    euler_rate_one,
-    mm,
-    mtm,
+    dot3,
+    euler_axes_one,
+    euler_axis_derivatives_one,
     mv,
-    rot_derivatives_one,
     rot_one,
-    skew_one,
+    rot_rows_one,
+    rows_mv3,
+    scale3,
+    sub3,
 )
 
 
@@ -41,24 +49,30 @@ def _ik(X, geom):
 
 @njit(cache=True)
 def _ik_and_jacobian(x, geom):
+    """Leg lengths q (3,) in m and J = dq/dx (3, 3), J_ik = s_i . (a_k x R b_i)."""
     A, Bp, _, P = geom
-    R = rot_one(x)
-    dR = rot_derivatives_one(x)
+    R = rot_rows_one(x)
+    a0, a1, a2 = euler_axes_one(x)
     q = np.empty(3)
     J = np.empty((3, 3))
     for i in range(3):
-        v = P + mv(R, Bp[i]) - A[i]
-        q[i] = np.sqrt(dot(v, v))
-        s = v / q[i]
-        for k in range(3):
-            J[i, k] = dot(s, mv(dR[k], Bp[i]))
+        b = rows_mv3(R, (Bp[i, 0], Bp[i, 1], Bp[i, 2]))
+        v = (P[0] + b[0] - A[i, 0], P[1] + b[1] - A[i, 1], P[2] + b[2] - A[i, 2])
+        d = np.sqrt(dot3(v, v))
+        q[i] = d
+        bs = cross3(b, v)
+        J[i, 0] = dot3(a0, bs) / d
+        J[i, 1] = dot3(a1, bs) / d
+        J[i, 2] = dot3(a2, bs) / d
     return q, J
 
 
 @njit(cache=True)
 def _system(x, q, geom):
     qx, J = _ik_and_jacobian(x, geom)
-    return qx - q, J
+    for i in range(3):
+        qx[i] -= q[i]
+    return qx, J
 
 
 @njit(cache=True)
@@ -69,83 +83,121 @@ def _jacobian(X, geom):
     return out
 
 
-@njit(cache=True)
-def _outer(a, b):
-    out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i] * b[j]
-    return out
+@njit(cache=True, inline="always")
+def _leg_energy_gradient(beta, b, s, d, c, u, su, quad, w):
+    """d/dx_k of c |Pi (b x w)|^2 at fixed w, where beta = db/dx_k = a_k x b.
 
-
-@njit(cache=True)
-def _sandwich(S, Pi, T):
-    """S^T Pi T for 3x3 matrices."""
-    return mtm(S, mm(Pi, T))
+    With u = b x w, |Pi u|^2 = |u|^2 - (s.u)^2 (= quad); d, s and c = J/d^2 follow b.
+    """
+    dd = dot3(s, beta)
+    ds = scale3(1.0 / d, sub3(beta, scale3(dd, s)))
+    du = cross3(beta, w)
+    dc = -2.0 * c * dd / d
+    return dc * quad + 2.0 * c * (dot3(u, du) - su * (dot3(ds, u) + dot3(s, du)))
 
 
 @njit(cache=True)
 def _dynamics(x, xd, geom, mass):
-    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring)."""
+    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring).
+
+    M = R I_p R^T + sum_i c_i b_i*^T Pi_i b_i* with c_i = J_i / d_i^2 and
+    Pi_i = I - s_i s_i^T, so that b*^T Pi b* = |b|^2 I - b b^T - t t^T, t = s x b. With
+    w = E xd the Lagrangian bias is h = Mdot_x xd - grad(xd^T M_x xd) / 2 + grad V, where
+
+        Mdot_x xd = Edot^T M w + E^T (M Edot xd + Mdot w),
+        xd^T dM_x/dx_k xd = 2 (dE/dx_k xd).(M w) + w^T dM/dx_k w,
+
+    Mdot w = w x (I_w w) + sum_i d/dt(c_i b_i*^T Pi_i b_i*) w and
+    w^T dI_w/dx_k w = 2 a_k . ((I_w w) x w): vectors only, no derivative matrices.
+    """
     A, Bp, _, P = geom
     Ib, Jl, me, g, flags = mass
-    paper = flags[0]
-    R = rot_one(x)
-    dR = rot_derivatives_one(x)
-    E = euler_rate_one(x)
-    dE = euler_rate_derivatives_one(x)
-    eye = np.eye(3)
-    IbRt = mm(Ib, R.T)
-    M = mm(R, IbRt)
-    Iw = M.copy()
-    dM = np.zeros((3, 3, 3))
-    for k in range(3):
-        t = mm(dR[k], IbRt)
-        dM[k] = t + t.T
-    w = mv(E, xd)
-    leg_tip = np.zeros(3)
+    paper = flags[0] > 0.5
+    R = rot_rows_one(x)
+    a0, a1, a2 = euler_axes_one(x)
+    da1_0, da2_0, da2_1 = euler_axis_derivatives_one(x)
+    v0, v1, v2 = xd[0], xd[1], xd[2]
+    w = add3(add3(scale3(v0, a0), scale3(v1, a1)), scale3(v2, a2))
+    # Columns of Edot (adot_0 = 0) and Edot xd.
+    ad1 = scale3(v0, da1_0)
+    ad2 = add3(scale3(v0, da2_0), scale3(v1, da2_1))
+    wd = add3(scale3(v1, ad1), scale3(v2, ad2))
+    # I_w = R I_p R^T, entry (i, j) = R_i . (I_p R_j), rows R_i; symmetric.
+    t0, t1, t2 = rows_mv3(Ib, R[0]), rows_mv3(Ib, R[1]), rows_mv3(Ib, R[2])
+    i00, i01, i02 = dot3(R[0], t0), dot3(R[0], t1), dot3(R[0], t2)
+    i11, i12, i22 = dot3(R[1], t1), dot3(R[1], t2), dot3(R[2], t2)
+    m00, m01, m02, m11, m12, m22 = i00, i01, i02, i11, i12, i22
     J = np.empty((3, 3))
+    kdw = (0.0, 0.0, 0.0)  # sum_i d/dt(K_i) w
+    g0 = g1 = g2 = 0.0  # sum_i w^T dK_i/dx_k w
+    tip = (0.0, 0.0, 0.0)  # the printed model's leg-tip term
     for i in range(3):
-        b = mv(R, Bp[i])
-        v = P + b - A[i]
-        d = np.sqrt(dot(v, v))
-        s = v / d
-        Pi = eye - _outer(s, s)
-        S = skew_one(b)
+        b = rows_mv3(R, (Bp[i, 0], Bp[i, 1], Bp[i, 2]))
+        v = (P[0] + b[0] - A[i, 0], P[1] + b[1] - A[i, 1], P[2] + b[2] - A[i, 2])
+        d = np.sqrt(dot3(v, v))
+        s = scale3(1.0 / d, v)
         c = Jl[i] / (d * d)
-        PiS = mm(Pi, S)
-        StPiS = mtm(S, PiS)
-        M += c * StPiS
-        for k in range(3):
-            db = mv(dR[k], Bp[i])
-            dd = dot(s, db)
-            J[i, k] = dd
-            ds = mv(Pi, db) / d
-            dP = -(_outer(ds, s) + _outer(s, ds))
-            dS = skew_one(db)
-            dc = -2.0 * Jl[i] * dd / (d * d * d)
-            t = mtm(dS, PiS)
-            dM[k] += dc * StPiS + c * (t + t.T + _sandwich(S, dP, S))
-        leg_tip += c * mv(S, mv(Pi, np.cross(w, np.cross(w, b))))
-    ME = mm(M, E)
-    Mx = mtm(E, ME)
-    h = np.zeros(3)
-    if paper > 0.5:
-        Ed = np.zeros((3, 3))
-        for k in range(3):
-            Ed += dE[k] * xd[k]
-        torque_g = np.cross(mv(R, me), g)
-        h = mv(E.T, np.cross(w, mv(Iw, w)) + leg_tip - torque_g + mv(M, mv(Ed, xd)))
-    else:
-        dMx = np.empty((3, 3, 3))
-        for k in range(3):
-            t = mtm(dE[k], ME)
-            dMx[k] = t + t.T + _sandwich(E, dM[k], E)
-        for k in range(3):
-            h += mv(dMx[k], xd) * xd[k]
-        for j in range(3):
-            h[j] -= 0.5 * dot(xd, mv(dMx[j], xd))
-            h[j] -= dot(g, mv(dR[j], me))
+        t = cross3(s, b)
+        bb = dot3(b, b)
+        m00 += c * (bb - b[0] * b[0] - t[0] * t[0])
+        m01 -= c * (b[0] * b[1] + t[0] * t[1])
+        m02 -= c * (b[0] * b[2] + t[0] * t[2])
+        m11 += c * (bb - b[1] * b[1] - t[1] * t[1])
+        m12 -= c * (b[1] * b[2] + t[1] * t[2])
+        m22 += c * (bb - b[2] * b[2] - t[2] * t[2])
+        beta0, beta1, beta2 = cross3(a0, b), cross3(a1, b), cross3(a2, b)
+        J[i, 0] = dot3(s, beta0)
+        J[i, 1] = dot3(s, beta1)
+        J[i, 2] = dot3(s, beta2)
+        if paper:
+            y = cross3(w, cross3(w, b))
+            tip = add3(tip, scale3(c, cross3(b, sub3(y, scale3(dot3(s, y), s)))))
+            continue
+        bd = cross3(w, b)
+        dd = dot3(s, bd)
+        sd = scale3(1.0 / d, sub3(bd, scale3(dd, s)))
+        cd = -2.0 * c * dd / d
+        u = cross3(b, w)
+        su = dot3(s, u)
+        p = sub3(u, scale3(su, s))  # Pi u
+        ud = cross3(bd, w)
+        pd = sub3(sub3(ud, scale3(dot3(sd, u) + dot3(s, ud), s)), scale3(su, sd))
+        # d/dt (c b*^T Pi b*) w = d/dt (c p x b) at fixed w.
+        kdw = add3(kdw, add3(scale3(cd, cross3(p, b)), scale3(c, add3(cross3(pd, b), cross3(p, bd)))))
+        quad = dot3(u, u) - su * su
+        g0 += _leg_energy_gradient(beta0, b, s, d, c, u, su, quad, w)
+        g1 += _leg_energy_gradient(beta1, b, s, d, c, u, su, quad, w)
+        g2 += _leg_energy_gradient(beta2, b, s, d, c, u, su, quad, w)
+    M = ((m00, m01, m02), (m01, m11, m12), (m02, m12, m22))
+    Ma0, Ma1, Ma2 = rows_mv3(M, a0), rows_mv3(M, a1), rows_mv3(M, a2)
+    Mx = np.empty((3, 3))
+    Mx[0, 0] = dot3(a0, Ma0)
+    Mx[0, 1] = Mx[1, 0] = dot3(a0, Ma1)
+    Mx[0, 2] = Mx[2, 0] = dot3(a0, Ma2)
+    Mx[1, 1] = dot3(a1, Ma1)
+    Mx[1, 2] = Mx[2, 1] = dot3(a1, Ma2)
+    Mx[2, 2] = dot3(a2, Ma2)
+    Iw = ((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))
+    Iww = rows_mv3(Iw, w)
+    Mwd = rows_mv3(M, wd)
+    h = np.empty(3)
+    if paper:
+        torque_g = cross3(rows_mv3(R, me), g)
+        y = add3(sub3(add3(cross3(w, Iww), tip), torque_g), Mwd)
+        h[0] = dot3(a0, y)
+        h[1] = dot3(a1, y)
+        h[2] = dot3(a2, y)
+        return Mx, h, J
+    Mw = rows_mv3(M, w)
+    y = add3(Mwd, add3(cross3(w, Iww), kdw))
+    c_me = rows_mv3(R, me)
+    Iww_w = cross3(Iww, w)
+    # dE/dx_k xd: dE/domega xd = xd_1 da_1/domega + xd_2 da_2/domega, dE/dphi xd = xd_2 da_2/dphi.
+    de0 = add3(scale3(v1, da1_0), scale3(v2, da2_0))
+    de1 = scale3(v2, da2_1)
+    h[0] = dot3(a0, y) - (dot3(de0, Mw) + dot3(a0, Iww_w) + 0.5 * g0) - dot3(g, cross3(a0, c_me))
+    h[1] = dot3(ad1, Mw) + dot3(a1, y) - (dot3(de1, Mw) + dot3(a1, Iww_w) + 0.5 * g1) - dot3(g, cross3(a1, c_me))
+    h[2] = dot3(ad2, Mw) + dot3(a2, y) - (dot3(a2, Iww_w) + 0.5 * g2) - dot3(g, cross3(a2, c_me))
     return Mx, h, J
 
 

@@ -9,68 +9,22 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import hydra
-from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
-from omegaconf import MISSING, DictConfig
+from omegaconf import DictConfig
 
 from lt import store
 from lt.config import conf_dir
+from lt.schema import register_schemas
 
-__all__ = ["run", "main", "LTConfig", "SimConfig"]
+__all__ = ["run", "main", "SweepProgress"]
 
 log = logging.getLogger("lt.run")
-
-
-@dataclass
-class SimConfig:
-    plant_substeps: int = 1
-    measurement: str = "fk"
-    fk_tolerance: float = 1e-10
-    fk_max_iterations: int = 20
-    angle_error_bound: float = 10.0
-    position_error_bound: float = 0.5
-    rate_bound: float = 1000.0
-
-
-@dataclass
-class StoreConfig:
-    every: int = 10
-    overwrite: bool = False
-
-
-@dataclass
-class MetricsConfig:
-    transient_s: float = 5.0
-    beam_range_m: float = 1.0
-
-
-@dataclass
-class LTConfig:
-    """The schema of ``conf/config.yaml``: unknown keys and wrong types fail at compose time."""
-
-    results_dir: str = MISSING
-    seed: int = 0
-    robot: Any = MISSING
-    ctrl: Any = MISSING
-    task: Any = MISSING
-    disturbance: Any = MISSING
-    arm: Any = None
-    sim: SimConfig = field(default_factory=SimConfig)
-    store: StoreConfig = field(default_factory=StoreConfig)
-    metrics: MetricsConfig = field(default_factory=MetricsConfig)
-    skip: list = field(default_factory=list)
-
-
-ConfigStore.instance().store(name="lt_schema", node=LTConfig)
 
 
 def _limit_threads() -> None:
@@ -176,5 +130,5 @@ def _hydra_main(cfg: DictConfig) -> None:
 
 def main() -> None:
     """Console entry point of ``lt-run``."""
-    os.environ.setdefault("HYDRA_FULL_ERROR", "0")
+    register_schemas()
     _hydra_main()

@@ -1,12 +1,14 @@
 """Tasks for the laser tracker: the welding arm that carries the SMR, the beam-pointing
-geometry, the tracker's measurement model, reference generators and the floor
-disturbance (paper sections 2 and 6.4.1).
+geometry, the tracker's measurement model, reference generators, the floor
+disturbance and the check that a reference lies inside a robot's workspace (paper
+sections 2, 3.1, 4.2 and 6.4.1).
 
 Submodules are imported on demand; this package runs nothing at import time beyond
 binding these names.
 """
 
 from lt.tasks.disturbance import Disturbance, disturbance_from_config
+from lt.tasks.feasibility import Feasibility, check_feasibility
 from lt.tasks.measurement import (
     TrackerNoise,
     cartesian_from_spherical,
@@ -34,7 +36,9 @@ from lt.tasks.references import (
 from lt.tasks.serial_arm import (
     ArmConfig,
     ArmDrift,
+    ArmPlant,
     ArmTrajectory,
+    arm_controller,
     arm_from_config,
     simulate_arm,
     smr_trajectory,
@@ -43,17 +47,21 @@ from lt.tasks.serial_arm import (
 __all__ = [
     "ArmConfig",
     "ArmDrift",
+    "ArmPlant",
     "ArmTrajectory",
     "Disturbance",
     "EULER_NAMES",
+    "Feasibility",
     "POSE6_NAMES",
     "Reference",
     "TASKS",
     "TrackerNoise",
+    "arm_controller",
     "arm_from_config",
     "beam_direction",
     "beam_origin",
     "cartesian_from_spherical",
+    "check_feasibility",
     "disturbance_from_config",
     "make_reference",
     "measure",

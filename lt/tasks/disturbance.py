@@ -1,11 +1,30 @@
 """The floor-vibration disturbance p(t) of paper section 2.
 
 Other machines on the welding line shake the floor; the paper models it as
-p(t) = 0.1 sin(2 pi 5 t), ten times the frequency of the arm's reference. Here it is an
-additive generalised force on every controlled axis of a plant, scaled per axis by a
-weight. The value is in the axis's generalised-force unit: N m for an Euler angle or a
-revolute joint, N for a Cartesian position. No controller sees p(t) unless it is given
-it explicitly (PAPER_NOTES, "Controllers").
+p(t) = 0.1 sin(2 pi 5 t), ten times the frequency of the arm's reference. Two readings:
+
+``kind: sinusoid`` (the paper's)
+    An additive generalised force on every controlled axis of a plant, scaled per axis
+    by a weight. The value is in the axis's generalised-force unit: N m for an Euler
+    angle or a revolute joint, N for a Cartesian position.
+``kind: base_motion``
+    The floor moves: the base frame accelerates by a(t) = A sin(2 pi f t + phase) n
+    (A in m/s^2, n a unit direction in the base frame). In the base frame every moving
+    mass m at r feels the fictitious force -m a(t), exactly like an extra gravity -a(t),
+    so the generalised force is Q = -(dr_com/dx)^T m a(t) = -grad_x (m a . r_com). For a
+    platform with centre of mass r_com = p + R e (R e in the base frame, p the
+    reference point) and w = E(x) (Euler rates):
+
+        Q_position = -m a,    Q_angles = E^T ((R e) x (-m a)),
+
+    the moment of -m a about p mapped to the Euler angles. The 3-SPS-1S has no position
+    coordinates and p = P fixed, so with its centre of mass at P (com_offset = 0, the
+    default balanced head) Q = 0: a balanced wrist on a rigid base does not feel a
+    uniform base acceleration, only its com offset does. The 6-PUS's sliders (mass m_s,
+    along u_i) add -J^T (m_s u_i . a).
+
+No controller sees the disturbance unless it is given it explicitly (PAPER_NOTES,
+"Controllers").
 """
 
 from __future__ import annotations
@@ -17,12 +36,18 @@ from typing import Any, Literal
 
 import numpy as np
 
-__all__ = ["Disturbance", "INJECTION_POINTS", "disturbance_from_config", "to_plain_dict"]
+__all__ = [
+    "Disturbance",
+    "INJECTION_POINTS",
+    "disturbance_from_config",
+    "platform_base_acceleration_force",
+    "to_plain_dict",
+]
 
 #: Where a plant adds p(t): to the generalised force on the pose coordinates
 #: (u + p, the default), or to the actuator forces before the J^T map (tau + p).
 INJECTION_POINTS = ("generalised_force", "actuator_force")
-_KINDS = ("none", "sinusoid")
+_KINDS = ("none", "sinusoid", "base_motion")
 
 
 def to_plain_dict(cfg, key: str) -> dict[str, Any]:
@@ -47,14 +72,15 @@ def to_plain_dict(cfg, key: str) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """A sinusoidal additive disturbance, p_i(t) = w_i A sin(2 pi f t + phase).
+    """A sinusoidal disturbance: p_i(t) = w_i A sin(2 pi f t + phase), or a base motion.
 
     Parameters
     ----------
-    kind : {"none", "sinusoid"}
-        ``"none"`` gives p = 0 on every axis.
+    kind : {"none", "sinusoid", "base_motion"}
+        ``"none"`` gives p = 0 on every axis; see the module docstring for the others.
     amplitude : float
-        A, in the axis's generalised-force unit (N m or N). Paper: 0.1.
+        A: in the axis's generalised-force unit (N m or N) for ``sinusoid`` (paper: 0.1),
+        the base acceleration in m/s^2 for ``base_motion``.
     frequency : float
         f in Hz, >= 0. Paper: 5.
     phase : float
@@ -62,18 +88,22 @@ class Disturbance:
     default_weight : float
         Weight of an axis not listed in ``weights``.
     weights : mapping of str to float
-        Per-axis weights keyed by pose or joint name, e.g. ``{"omega": 0.0}``.
+        ``sinusoid``: per-axis weights keyed by pose or joint name, e.g. ``{"omega": 0.0}``.
     injection : {"generalised_force", "actuator_force"}
-        Where the plant adds p(t); see ``INJECTION_POINTS``.
+        Where the plant adds p(t); see ``INJECTION_POINTS``. A base motion acts on the
+        masses, so it needs ``"generalised_force"``.
+    direction : tuple of 3 float
+        ``base_motion``: direction of a(t) in the base frame (normalised here; z up).
     """
 
-    kind: Literal["none", "sinusoid"] = "none"
+    kind: Literal["none", "sinusoid", "base_motion"] = "none"
     amplitude: float = 0.1
     frequency: float = 5.0
     phase: float = 0.0
     default_weight: float = 1.0
     weights: Mapping[str, float] = field(default_factory=dict)
     injection: Literal["generalised_force", "actuator_force"] = "generalised_force"
+    direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
 
     def __post_init__(self):
         if self.kind not in _KINDS:
@@ -93,6 +123,26 @@ class Disturbance:
                 raise ValueError(f"disturbance.weights.{name} must be finite, got {w!r}")
             clean[str(name)] = float(w)
         object.__setattr__(self, "weights", clean)
+        try:
+            n = np.asarray(self.direction, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"disturbance.direction must be 3 numbers, got {self.direction!r}") from exc
+        norm = float(np.linalg.norm(n)) if n.shape == (3,) else 0.0
+        if n.shape != (3,) or not math.isfinite(norm) or norm < 1e-12:
+            raise ValueError(f"disturbance.direction must be a nonzero finite 3-vector, got {self.direction!r}")
+        object.__setattr__(self, "direction", tuple(float(v) for v in n / norm))
+        if self.kind == "base_motion" and self.injection != "generalised_force":
+            raise ValueError(
+                "disturbance.injection must be 'generalised_force' for kind 'base_motion' "
+                f"(the floor acts on the moving masses), got {self.injection!r}"
+            )
+
+    def _pose_free(self, what: str):
+        if self.kind == "base_motion":
+            raise ValueError(
+                f"disturbance.kind 'base_motion' depends on the robot's pose: use "
+                f"generalised_force(t, robot, x), not {what}"
+            )
 
     def axis_weights(self, names: Sequence[str]) -> np.ndarray:
         """Weights of shape (n_axes,) for the axes ``names``."""
@@ -113,6 +163,7 @@ class Disturbance:
         ndarray of shape (n, n_axes), or (n_axes,) for a scalar t
             Generalised force per axis (N m or N).
         """
+        self._pose_free("evaluate")
         t = np.asarray(t, dtype=float)
         w = self.axis_weights(names)
         if self.kind == "none":
@@ -125,6 +176,7 @@ class Disturbance:
 
         Integrators call it at every stage, so it avoids the array set-up of ``evaluate``.
         """
+        self._pose_free("as_callable")
         if self.kind == "none":
             return None
         w = self.axis_weights(names)
@@ -134,6 +186,57 @@ class Disturbance:
             return (a * math.sin(om * t + ph)) * w
 
         return p
+
+    def acceleration(self, t) -> np.ndarray:
+        """``base_motion``: the base acceleration a(t) in m/s^2, shape t.shape + (3,).
+
+        Zero for the other kinds (their floor does not move).
+        """
+        t = np.asarray(t, dtype=float)
+        if self.kind != "base_motion":
+            return np.zeros(t.shape + (3,))
+        s = self.amplitude * np.sin(2.0 * np.pi * self.frequency * t + self.phase)
+        return s[..., None] * np.asarray(self.direction)
+
+    def generalised_force(self, t: float, robot, x) -> np.ndarray:
+        """The disturbance as a generalised force on the pose coordinates of ``robot``.
+
+        Parameters
+        ----------
+        t : float
+            Time in s.
+        robot : plant
+            Needs ``pose_names`` (and ``actuator_names``, ``jacobian`` for
+            ``injection: actuator_force``). For ``base_motion``: a plant with a method
+            ``base_acceleration_force(t, x, a)`` (the welding arm's ``ArmPlant``), or a
+            3-SPS-1S or 6-PUS (``kind`` "3sps" or "6pus").
+        x : array-like of shape (..., n_dof)
+            Poses (m, rad).
+
+        Returns
+        -------
+        ndarray of shape (..., n_dof)
+            N for positions, N m for angles and joints. ``sinusoid`` with
+            ``injection: generalised_force``: the per-axis p(t) of ``evaluate``; with
+            ``injection: actuator_force``: J(x)^T p(t), p on the actuators. ``base_motion``:
+            Q = -(dr_com/dx)^T m a(t) (module docstring).
+        """
+        x = np.asarray(x, dtype=float)
+        names = tuple(robot.pose_names)
+        if x.shape[-1:] != (len(names),):
+            raise ValueError(f"x must have shape (..., {len(names)}), got {x.shape}")
+        t = float(t)
+        if self.kind == "none":
+            return np.zeros(x.shape)
+        if self.kind == "sinusoid":
+            if self.injection == "generalised_force":
+                return np.broadcast_to(self.evaluate(t, names), x.shape).copy()
+            p = self.evaluate(t, tuple(robot.actuator_names))
+            return np.einsum("...ij,i->...j", np.asarray(robot.jacobian(x)), p)
+        a = self.acceleration(t)
+        if hasattr(robot, "base_acceleration_force"):
+            return np.asarray(robot.base_acceleration_force(t, x, a), dtype=float)
+        return platform_base_acceleration_force(robot, x, a)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-dict form (for config hashes and result records)."""
@@ -145,7 +248,54 @@ class Disturbance:
             "default_weight": float(self.default_weight),
             "weights": dict(sorted(self.weights.items())),
             "injection": self.injection,
+            "direction": list(self.direction),
         }
+
+
+def platform_base_acceleration_force(robot, x, a) -> np.ndarray:
+    """Generalised force of a uniform base acceleration on a parallel robot's platform.
+
+    Q = -(dr_com/dx)^T m a with r_com = p + R e (module docstring); for the 6-PUS the
+    sliders add -J^T (m_s u_i . a).
+
+    Parameters
+    ----------
+    robot : SPS3 or PUS6
+        Its ``params`` give platform_mass (kg) and com_offset e (m, platform frame).
+    x : array-like of shape (..., n_dof)
+        Poses, m and rad; the Euler angles are the last three coordinates.
+    a : array-like of shape (3,)
+        Base acceleration, m/s^2, base frame.
+
+    Returns
+    -------
+    ndarray of shape (..., n_dof)
+        N (positions) and N m (angles).
+    """
+    from lt.rotations import euler_rate_matrix, rotation_matrix
+
+    kind = getattr(robot, "kind", None)
+    if kind not in ("3sps", "6pus"):
+        raise ValueError(
+            f"disturbance.kind 'base_motion' needs a 3sps or 6pus robot or a plant with "
+            f"base_acceleration_force(t, x, a); got kind {kind!r}"
+        )
+    x = np.asarray(x, dtype=float)
+    a = np.asarray(a, dtype=float)
+    p = robot.params
+    m = float(p.platform_mass)
+    ang = x[..., -3:]
+    Re = np.einsum("...ij,j->...i", rotation_matrix(ang), np.asarray(p.com_offset, dtype=float))
+    moment = np.cross(Re, -m * a)
+    q_ang = np.einsum("...ji,...j->...i", euler_rate_matrix(ang), moment)
+    if kind == "3sps":
+        return q_ang
+    q = np.concatenate([np.broadcast_to(-m * a, x.shape[:-1] + (3,)), q_ang], axis=-1)
+    m_s = float(getattr(p, "slider_mass", 0.0))
+    if m_s > 0:
+        f = -m_s * (np.asarray(robot.slider_axes) @ a)
+        q = q + np.einsum("...ij,i->...j", robot.jacobian(x), f)
+    return q
 
 
 def disturbance_from_config(cfg) -> Disturbance:
@@ -158,10 +308,12 @@ def disturbance_from_config(cfg) -> Disturbance:
         return Disturbance()
     d = to_plain_dict(cfg, "disturbance")
     d.pop("name", None)
-    known = {"kind", "amplitude", "frequency", "phase", "default_weight", "weights", "injection"}
+    known = {"kind", "amplitude", "frequency", "phase", "default_weight", "weights", "injection", "direction"}
     for key in d:
         if key not in known:
             raise ValueError(f"disturbance.{key} is not a known key (known: {sorted(known)})")
     if d.get("weights") is None:
         d["weights"] = {}
+    if "direction" in d and isinstance(d["direction"], (list, tuple)):
+        d["direction"] = tuple(d["direction"])
     return Disturbance(**d)

@@ -9,8 +9,10 @@ as a ``Reference``. Euler-angle tasks (3-SPS-1S and 6-PUS):
 - ``paper_literal``: omega = 0.01, phi = 0.5 sin(2 pi 0.5 t), psi = 3 sat(t).
 
 sat(t) is the unit ramp clipped at 1, stretched over ``ramp_time`` (1 s): psi reaches
-``psi_amplitude`` (3 rad) at 1 s, which may leave the collision-free workspace; the
-``scaled`` option swaps in smaller amplitudes. 1(t) is the right-continuous unit step,
+``psi_amplitude`` (3 rad) at 1 s, which leaves the workspace of every robot we model
+(``lt.tasks.feasibility`` says where and when); the ``scaled`` option swaps in the
+smaller amplitudes ``scaled_psi_amplitude`` and ``scaled_phi_scale``, and the tasks
+``regulation_scaled`` and ``tracking_scaled`` are the same tasks with ``scaled`` on. 1(t) is the right-continuous unit step,
 1(0) = 1. A step is a step: there is no impulse, its xdot_d and xddot_d are 0 and the
 controller sees only the jump in x_d. The ramp's kink at ``ramp_time`` gives a finite
 jump in xdot_d (from psi_amplitude / ramp_time to 0) and xddot_d = 0 throughout.
@@ -39,7 +41,9 @@ __all__ = [
     "POSE6_NAMES",
     "Reference",
     "RegulationTask",
+    "RegulationScaledTask",
     "TrackingTask",
+    "TrackingScaledTask",
     "PaperLiteralTask",
     "CircleTask",
     "Swing3DTask",
@@ -117,6 +121,9 @@ class Reference:
         Task name.
     generator : callable, optional
         Exact evaluation at any times; without it ``evaluate`` interpolates the samples.
+    allow_singular_start : bool
+        The task tolerates starting on a singularity it leaves at once (see
+        ``lt.tasks.feasibility``); copied from the task settings.
     """
 
     t: np.ndarray
@@ -126,6 +133,7 @@ class Reference:
     xddot_d: np.ndarray
     task: str = ""
     generator: Generator | None = field(default=None, repr=False)
+    allow_singular_start: bool = False
 
     def __post_init__(self):
         t = np.asarray(self.t, dtype=float)
@@ -134,6 +142,8 @@ class Reference:
         names = tuple(str(n) for n in self.names)
         if len(set(names)) != len(names):
             raise ValueError(f"names must be unique, got {names}")
+        if not isinstance(self.allow_singular_start, bool):
+            raise ValueError(f"allow_singular_start must be true or false, got {self.allow_singular_start!r}")
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "names", names)
         for key in ("x_d", "xdot_d", "xddot_d"):
@@ -196,15 +206,22 @@ def _vector(obj, key: str, n: int):
 
 @dataclass(frozen=True)
 class _Task:
-    """Settings shared by every task: duration (s, > 0) and grid step dt (s, > 0)."""
+    """Settings shared by every task: duration (s, > 0), grid step dt (s, > 0) and
+    allow_singular_start (the feasibility check tolerates a reference that starts on a
+    singularity and leaves it at once, see ``lt.tasks.feasibility``)."""
 
     duration: float = 20.0
     dt: float = 1e-3
+    allow_singular_start: bool = False
 
     name = ""
     kind = ""
 
     def __post_init__(self):
+        if not isinstance(self.allow_singular_start, bool):
+            raise ValueError(
+                f"task.allow_singular_start must be true or false, got {self.allow_singular_start!r}"
+            )
         _check_finite(self, ("duration", "dt"))
         if self.duration <= 0:
             raise ValueError(f"task.duration must be > 0 s, got {self.duration}")
@@ -218,8 +235,10 @@ class _EulerTask(_Task):
 
     omega : held roll, rad. psi_amplitude : psi's final value, rad (paper 3.0).
     ramp_time : time for psi to reach it, s. phi_scale : factor on the phi signal.
-    scaled : use ``scaled_psi_amplitude`` and ``scaled_phi_scale`` instead, for a robot
-    whose workspace does not reach the paper's 3 rad.
+    scaled : use ``scaled_psi_amplitude`` (rad) and ``scaled_phi_scale`` instead, for
+    robots whose workspace does not reach the paper's amplitudes. The defaults are the
+    values measured to be feasible for the 3-SPS-1S and the 6-PUS
+    (``conf/task/regulation_scaled.yaml`` explains them).
     """
 
     omega: float = 0.01
@@ -227,8 +246,8 @@ class _EulerTask(_Task):
     ramp_time: float = 1.0
     phi_scale: float = 1.0
     scaled: bool = False
-    scaled_psi_amplitude: float = 0.5
-    scaled_phi_scale: float = 0.5
+    scaled_psi_amplitude: float = 0.25
+    scaled_phi_scale: float = 0.25
 
     kind = "euler"
 
@@ -274,6 +293,7 @@ class RegulationTask(_EulerTask):
 class PaperLiteralTask(_EulerTask):
     """phi = phi_scale phi_amplitude sin(2 pi phi_frequency t) taken literally; psi as regulation."""
 
+    scaled_phi_scale: float = 0.5
     phi_amplitude: float = 0.5
     phi_frequency: float = 0.5
 
@@ -305,6 +325,7 @@ class TrackingTask(_EulerTask):
         geometry, so that the beam actually lands on the SMR).
     """
 
+    scaled_phi_scale: float = 0.5
     tracker_origin: tuple[float, float, float] = (2.19, -0.141, 0.8)
     beam_axis: tuple[float, float, float] = E_X
     branch_hint: tuple[float, float, float] = (0.01, 0.0, 3.0)
@@ -320,6 +341,37 @@ class TrackingTask(_EulerTask):
             raise ValueError("task.beam_axis must not be zero")
         if self.psi_source not in ("ramp", "pointing"):
             raise ValueError(f"task.psi_source must be 'ramp' or 'pointing', got {self.psi_source!r}")
+
+
+def _require_scaled(task):
+    if task.scaled is not True:
+        raise ValueError(f"task.scaled must be true for task {task.name!r} (use {task.name[:-7]!r})")
+
+
+@dataclass(frozen=True)
+class RegulationScaledTask(RegulationTask):
+    """``regulation`` with ``scaled`` on: phi = scaled_phi_scale 1(t), psi to scaled_psi_amplitude."""
+
+    scaled: bool = True
+
+    name = "regulation_scaled"
+
+    def __post_init__(self):
+        super().__post_init__()
+        _require_scaled(self)
+
+
+@dataclass(frozen=True)
+class TrackingScaledTask(TrackingTask):
+    """``tracking`` with ``scaled`` on: phi = scaled_phi_scale x geometry, psi to scaled_psi_amplitude."""
+
+    scaled: bool = True
+
+    name = "tracking_scaled"
+
+    def __post_init__(self):
+        super().__post_init__()
+        _require_scaled(self)
 
 
 @dataclass(frozen=True)
@@ -475,7 +527,8 @@ class LetterMTask(_PositionTask):
 
 TASKS: dict[str, type[_Task]] = {
     cls.name: cls
-    for cls in (RegulationTask, TrackingTask, PaperLiteralTask, CircleTask, Swing3DTask, LetterMTask)
+    for cls in (RegulationTask, RegulationScaledTask, TrackingTask, TrackingScaledTask,
+                PaperLiteralTask, CircleTask, Swing3DTask, LetterMTask)
 }
 
 
@@ -624,4 +677,7 @@ def make_reference(
     else:
         gen, grid = _analytic_generator(task, names), time_grid(task.duration, task.dt)
     x, xd, xdd = gen(grid)
-    return Reference(t=grid, names=names, x_d=x, xdot_d=xd, xddot_d=xdd, task=task.name, generator=gen)
+    return Reference(
+        t=grid, names=names, x_d=x, xdot_d=xd, xddot_d=xdd, task=task.name, generator=gen,
+        allow_singular_start=task.allow_singular_start,
+    )

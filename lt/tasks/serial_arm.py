@@ -20,9 +20,14 @@ p3 / p5 = m2 l1 lc2 / (m2 lc2) = l1 = 1.0 m, which is why link 1 defaults to 1.0
 
 The base yaw is kinematic (prescribed): it sweeps the arm's plane but does not enter
 the planar dynamics (the yaw drive is taken as stiff and the yaw-rate coupling into the
-planar joints, of order p * yaw_rate^2, is neglected). The arm's controller is not here:
-``simulate_arm`` takes any callable ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau``; the
-built-in ``demo_computed_torque_controller`` exists only for tests and demos.
+planar joints, of order p * yaw_rate^2, is neglected).
+
+The arm is controlled by the paper's F-SMC (Eq. 20) from ``lt.control``, the same code
+that drives the parallel robots: ``ArmPlant`` presents the arm to it (kind "arm", the
+actuators are the joints, so J = I and tau = u), and ``ArmConfig.controller`` is the
+controller's config (``conf/arm/welding.yaml``). ``simulate_arm`` also takes any
+callable ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau``; the built-in
+``demo_computed_torque_controller`` exists only for tests and demos.
 
 A decalibrated arm (``ArmDrift``) keeps its nominal dynamics and joint reference (what
 its controller believes), while the SMR position uses the drifted joint offsets and
@@ -49,10 +54,14 @@ __all__ = [
     "P_BENCHMARK",
     "GRAVITY",
     "JOINT_NAMES",
+    "DEFAULT_CONTROLLER",
     "ArmDrift",
     "ArmConfig",
+    "ArmPlant",
     "ArmTrajectory",
     "Controller",
+    "arm_controller",
+    "controller_identity",
     "arm_from_config",
     "mass_matrix",
     "coriolis",
@@ -85,7 +94,43 @@ JOINT_NAMES = ("q1", "q2")
 Controller = Callable[
     [float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray
 ]
-_CACHE_FORMAT = 1
+#: The arm's F-SMC, as in ``conf/arm/welding.yaml`` (where the gains are explained).
+DEFAULT_CONTROLLER = {
+    "scheme": "fsmc",
+    "rate_hz": 1000.0,
+    "model_mismatch": 1.0,
+    "max_condition": 1.0e4,
+    "rules": {"arm": "fsmc_3sps"},
+    "gains": {
+        "default": {"reaching": "mass_weighted", "paper_disturbance_term": False},
+        "arm": {"lam": 10.0, "k": 5.0, "boundary_layer": 0.05, "ks": 20.0, "kw": 2.5},
+    },
+}
+# 2: the default controller became the F-SMC, the disturbance record gained "direction".
+_CACHE_FORMAT = 2
+
+
+def _default_controller() -> dict:
+    return json.loads(json.dumps(DEFAULT_CONTROLLER))
+
+
+def _controller_config(value) -> dict:
+    """A controller config as a plain, JSON-normal dict; ValueError naming the key."""
+    d = to_plain_dict(value, "arm.controller")
+    try:
+        d = json.loads(json.dumps(d, sort_keys=True))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"arm.controller must hold plain numbers, strings, lists and mappings: {exc}") from exc
+    if not isinstance(d.get("scheme"), str):
+        raise ValueError(f"arm.controller.scheme must name a controller scheme, got {d.get('scheme')!r}")
+    gains = d.get("gains")
+    if not isinstance(gains, dict) or not isinstance(gains.get("arm"), dict):
+        raise ValueError("arm.controller.gains needs an 'arm' entry (the gains for robot kind 'arm')")
+    if "rate_hz" in d:
+        rate = float(d["rate_hz"])
+        if not (math.isfinite(rate) and rate > 0):
+            raise ValueError(f"arm.controller.rate_hz must be > 0 Hz, got {d['rate_hz']!r}")
+    return d
 
 
 def _finite_tuple(value, n: int, key: str) -> tuple[float, ...]:
@@ -166,6 +211,11 @@ class ArmConfig:
         q(0) - q_d(0) in rad; qd(0) = qd_d(0).
     kp, kd : float
         Gains of the demo computed-torque controller, 1/s^2 and 1/s.
+    force_limit : float
+        Largest |tau| each joint drive gives, N m (> 0); the controller clips to it.
+    controller : mapping
+        The arm's controller for ``lt.control.from_config`` (``scheme``, ``rate_hz``,
+        ``gains: {default, arm}``, ``rules: {arm}``); default ``DEFAULT_CONTROLLER``.
     drift : ArmDrift
         Decalibration of the true kinematics.
     """
@@ -188,6 +238,8 @@ class ArmConfig:
     initial_joint_error: tuple[float, float] = (0.0, 0.0)
     kp: float = 100.0
     kd: float = 20.0
+    force_limit: float = 100.0
+    controller: dict = field(default_factory=_default_controller)
     drift: ArmDrift = field(default_factory=ArmDrift)
 
     def __post_init__(self):
@@ -199,13 +251,16 @@ class ArmConfig:
             raise ValueError(f"arm.p gives a mass matrix that is not positive definite: {p}")
         for key in ("gravity", "shoulder_height", "yaw_amplitude", "yaw_frequency",
                     "yaw_offset", "amplitude", "frequency", "reach", "height", "dt",
-                    "kp", "kd"):
+                    "kp", "kd", "force_limit"):
             object.__setattr__(self, key, _finite(getattr(self, key), f"arm.{key}"))
         for key in ("gravity", "yaw_frequency", "frequency", "kp", "kd"):
             if getattr(self, key) < 0:
                 raise ValueError(f"arm.{key} must be >= 0, got {getattr(self, key)}")
         if self.dt <= 0:
             raise ValueError(f"arm.dt must be > 0 s, got {self.dt}")
+        if self.force_limit <= 0:
+            raise ValueError(f"arm.force_limit must be > 0 N m, got {self.force_limit}")
+        object.__setattr__(self, "controller", _controller_config(self.controller))
         ll = _finite_tuple(self.link_lengths, 2, "arm.link_lengths")
         if min(ll) <= 0:
             raise ValueError(f"arm.link_lengths must be > 0 m, got {ll}")
@@ -251,6 +306,7 @@ class ArmConfig:
         """Plain-dict form (for hashes and records)."""
         d = asdict(self)
         d["drift"] = asdict(self.drift)
+        d["controller"] = json.loads(json.dumps(self.controller, sort_keys=True))
         return d
 
 
@@ -279,6 +335,8 @@ def arm_from_config(cfg=None) -> ArmConfig:
         d["drift"] = ArmDrift(**drift)
     elif drift is None:
         d.pop("drift", None)
+    if "controller" in d and d["controller"] is None:
+        d.pop("controller")
     return ArmConfig(**d)
 
 
@@ -531,6 +589,129 @@ def _rk4_step(f, t, h, y, a0, u1, u2):
 
 
 
+class ArmPlant:
+    """The arm as a plant of ``lt.control``: M(q) qdd + h(q, qd) = tau (+ disturbance).
+
+    Satisfies what ``lt.control.Controller`` needs of a robot: ``kind`` ("arm", the key
+    of the controller's gains and rules), ``n_dof = n_act = 2``, ``force_limit`` (N m),
+    ``mass_matrix``, ``bias_force`` and ``jacobian``. The actuators are the joints, so
+    J = I and the generalised force u is the joint torque tau.
+
+    Parameters
+    ----------
+    cfg : ArmConfig
+    """
+
+    kind = "arm"
+    pose_names = JOINT_NAMES
+    actuator_names = ("tau1", "tau2")
+
+    def __init__(self, cfg: ArmConfig):
+        self.cfg = cfg
+
+    def __repr__(self) -> str:
+        return f"ArmPlant({self.cfg!r})"
+
+    @property
+    def n_dof(self) -> int:
+        return 2
+
+    @property
+    def n_act(self) -> int:
+        return 2
+
+    @property
+    def force_limit(self) -> np.ndarray:
+        """Largest |tau| per joint, N m."""
+        return np.full(2, self.cfg.force_limit)
+
+    @property
+    def home_pose(self) -> np.ndarray:
+        """q_d(0), rad."""
+        return joint_reference(np.zeros(1), self.cfg)[0][0]
+
+    def mass_matrix(self, x) -> np.ndarray:
+        """M(q), shape (..., 2, 2), kg m^2."""
+        return mass_matrix(x, self.cfg.p)
+
+    def bias_force(self, x, xdot) -> np.ndarray:
+        """h = C(q, qd) qd + g(q), shape (..., 2), N m."""
+        C = coriolis(x, xdot, self.cfg.p)
+        return np.einsum("...ij,...j->...i", C, _q(xdot)) + gravity_torque(x, self.cfg.p, self.cfg.gravity)
+
+    def jacobian(self, x) -> np.ndarray:
+        """The identity, shape (..., 2, 2): qdot_actuator = qd."""
+        return np.broadcast_to(np.eye(2), _q(x).shape[:-1] + (2, 2)).copy()
+
+    def base_acceleration_force(self, t: float, x, a) -> np.ndarray:
+        """Joint torques of a uniform base acceleration a (m/s^2, base frame) at time t.
+
+        The links' first moments in the arm's (reach, height) plane are
+        S(q) = p4 (cos q1, sin q1) + p5 (cos(q1 + q2), sin(q1 + q2)) (kg m), so the
+        fictitious forces have the potential V = a_plane . S(q), with a_plane the
+        components of a along the reach direction (cos yaw, sin yaw, 0) and e_z, and
+        Q = -dV/dq. a = g e_z gives -g(q), the gravity torque, as it must. The component
+        normal to the arm's plane loads the (stiff, prescribed) yaw drive and is dropped.
+
+        Returns
+        -------
+        ndarray of shape (..., 2), N m
+        """
+        q = _q(x)
+        a = np.asarray(a, dtype=float)
+        yaw = yaw_trajectory(float(t), self.cfg)[0]
+        a_r = a[0] * math.cos(yaw) + a[1] * math.sin(yaw)
+        a_z = a[2]
+        p4, p5 = self.cfg.p[3], self.cfg.p[4]
+        s1, c1 = np.sin(q[..., 0]), np.cos(q[..., 0])
+        s12, c12 = np.sin(q[..., 0] + q[..., 1]), np.cos(q[..., 0] + q[..., 1])
+        q2 = -(-a_r * p5 * s12 + a_z * p5 * c12)
+        q1 = -(-a_r * p4 * s1 + a_z * p4 * c1) + q2
+        return np.stack([q1, q2], -1)
+
+
+def controller_identity(controller_cfg) -> str:
+    """The cache identity of an ``lt.control`` controller config (canonical JSON)."""
+    return "lt.control:" + json.dumps(_controller_config(controller_cfg), sort_keys=True, separators=(",", ":"))
+
+
+def arm_controller(cfg: ArmConfig, controller_cfg=None) -> Controller:
+    """The arm's controller from ``lt.control``, as a ``ctrl(t, q, qd, q_d, qd_d, qdd_d)``.
+
+    Parameters
+    ----------
+    cfg : ArmConfig
+    controller_cfg : mapping, optional
+        A controller config for ``lt.control.from_config``; default ``cfg.controller``
+        (the F-SMC of ``conf/arm/welding.yaml``).
+
+    Returns
+    -------
+    Controller
+        Samples at the controller's rate with zero-order hold, clips tau to
+        ``cfg.force_limit``; ``ctrl.controller`` is the ``lt.control.Controller`` and
+        ``ctrl.controller_id`` its cache identity.
+    """
+    from lt.control import from_config
+
+    spec = _controller_config(cfg.controller if controller_cfg is None else controller_cfg)
+    return _wrap(from_config(spec, ArmPlant(cfg)), controller_identity(spec))
+
+
+def _wrap(controller, identity: str | None) -> Controller:
+    """An ``lt.control.Controller`` as an arm callable: u, then the clipping stage."""
+    controller.reset()
+
+    def ctrl(t, q, qd, q_d, qd_d, qdd_d):
+        u = controller(t, q, qd, q_d, qd_d, qdd_d)
+        return controller.actuator_forces(q, u).tau
+
+    ctrl.controller = controller
+    if identity is not None:
+        ctrl.controller_id = identity
+    return ctrl
+
+
 def demo_computed_torque_controller(cfg: ArmConfig) -> Controller:
     """A computed-torque controller on the nominal model, for tests and demos only.
 
@@ -616,6 +797,23 @@ class ArmTrajectory:
         return cls(**kw, status=status, message=message)
 
 
+def _joint_disturbance(cfg: ArmConfig, disturbance):
+    """The disturbance as a fast d(t, q1, q2) -> (2,) joint torque, N m."""
+    if disturbance is None:
+        return lambda _t, _a, _b: (0.0, 0.0)
+    if not isinstance(disturbance, Disturbance):
+        return lambda tt, _a, _b: disturbance(tt)
+    if disturbance.kind == "base_motion":
+        plant = ArmPlant(cfg)
+        return lambda tt, a1, a2: disturbance.generalised_force(tt, plant, (a1, a2))
+    # J = I, so both injection points give the same torque; the scalar-time form is the
+    # fast one, as it is called at every RK4 stage.
+    fn = disturbance.as_callable(JOINT_NAMES)
+    if fn is None:
+        return lambda _t, _a, _b: (0.0, 0.0)
+    return lambda tt, _a, _b: fn(tt)
+
+
 def simulate_arm(
     cfg: ArmConfig,
     duration: float,
@@ -636,11 +834,13 @@ def simulate_arm(
     cfg : ArmConfig
     duration : float
         Simulated time in s, > 0; n = round(duration / dt) + 1 samples.
-    controller : Controller, optional
-        ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau`` (N m). Default: the demo
-        computed-torque controller.
+    controller : Controller or lt.control.Controller, optional
+        ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau`` (N m), or an ``lt.control``
+        controller built for ``ArmPlant(cfg)`` (reset, and its output clipped to the force
+        limit). Default: ``arm_controller(cfg)``, the F-SMC of ``cfg.controller``.
     disturbance : Disturbance or callable t -> (2,), optional
-        Additive joint torque (N m); a ``Disturbance`` is evaluated on axes ("q1", "q2").
+        Joint torque (N m): a callable of t, or a ``Disturbance`` (``sinusoid`` on the
+        axes ("q1", "q2"), or ``base_motion`` through ``ArmPlant.base_acceleration_force``).
     q0, qd0 : array-like of shape (2,), optional
         Initial state; default q_d(0) + ``cfg.initial_joint_error`` and qd_d(0).
     max_joint_rate : float
@@ -657,10 +857,13 @@ def simulate_arm(
     n = int(round(duration / dt)) + 1
     t = np.arange(n) * dt
     q_d, qd_d, qdd_d = joint_reference(t, cfg)
-    ctrl = controller if controller is not None else demo_computed_torque_controller(cfg)
-    if isinstance(disturbance, Disturbance):
-        disturbance = disturbance.as_callable(JOINT_NAMES)
-    dist = disturbance if disturbance is not None else (lambda _t: (0.0, 0.0))
+    if controller is None:
+        ctrl = arm_controller(cfg)
+    elif hasattr(controller, "actuator_forces"):
+        ctrl = _wrap(controller, None)
+    else:
+        ctrl = controller
+    dist = _joint_disturbance(cfg, disturbance)
     p, g = cfg.p, cfg.gravity
 
     q = np.full((n, 2), np.nan)
@@ -673,7 +876,7 @@ def simulate_arm(
     status, message = "ok", ""
 
     def f(tt, a1, a2, b1, b2, u1, u2):
-        d = dist(tt)
+        d = dist(tt, a1, a2)
         return _accel(a1, a2, b1, b2, u1 + d[0], u2 + d[1], p, g)
 
     for k in range(n):
@@ -827,11 +1030,12 @@ def smr_trajectory(
     disturbance : Disturbance, optional
         Floor torque on the arm's joints.
     controller : Controller, optional
-        Default: the demo computed-torque controller.
+        Default: ``arm_controller(cfg)``, the F-SMC of ``cfg.controller``.
     controller_id : str, optional
         Identifies ``controller`` in the cache key (e.g. its class and gains). A custom
         controller without an id is simulated but never cached, since its output cannot
-        be keyed. The demo controller's id is built in.
+        be keyed. The ids of ``arm_controller`` (its config as canonical JSON) and of
+        the demo controller are built in; ``cfg.controller`` is in the key as well.
     use_cache : bool
         False always simulates and writes nothing.
     root : Path, optional
@@ -842,7 +1046,7 @@ def smr_trajectory(
     ArmTrajectory
     """
     if controller is None:
-        controller = demo_computed_torque_controller(cfg)
+        controller = arm_controller(cfg)
         controller_id = controller.controller_id
     if controller_id is None:
         controller_id = getattr(controller, "controller_id", None)

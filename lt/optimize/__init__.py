@@ -1,0 +1,42 @@
+"""Design optimisation (paper section 3.1): a real-coded genetic algorithm and the
+robot-design objective it maximises.
+
+>>> from lt.optimize import Bounds, GAConfig, run_ga
+>>> result = run_ga(lambda X: -(X**2).sum(axis=1), Bounds(("a",), (-1.0,), (1.0,)),
+...                 GAConfig(population=8, generations=5))
+
+The ``lt-optimize`` stage (``lt.stages.optimize``) runs it on a robot preset.
+"""
+
+from lt.optimize.design import (
+    DERIVED,
+    DesignSpace,
+    Evaluation,
+    Objective,
+    OptimizeSettings,
+    ParameterSpec,
+    evaluate_batch,
+    plot_workspaces,
+    preset_mapping,
+    preset_yaml,
+    workspace_frame,
+)
+from lt.optimize.ga import Bounds, GAConfig, GAResult, run_ga
+
+__all__ = [
+    "Bounds",
+    "GAConfig",
+    "GAResult",
+    "run_ga",
+    "DERIVED",
+    "DesignSpace",
+    "Evaluation",
+    "Objective",
+    "OptimizeSettings",
+    "ParameterSpec",
+    "evaluate_batch",
+    "plot_workspaces",
+    "preset_mapping",
+    "preset_yaml",
+    "workspace_frame",
+]

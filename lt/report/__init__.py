@@ -1,0 +1,1 @@
+"""The report stage: comparison tables, figures and the HTML/PDF report."""

@@ -1,0 +1,194 @@
+"""The closed loop, the metrics and the runner: known answers, failure as data,
+reproducibility and step convergence."""
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+import lt.control
+import lt.robots
+from lt.config import compose
+from lt.integrate import rk4_step
+from lt.metrics import iae, overshoot, rmse, run_metrics, settling_time
+from lt.sim import SimSettings, simulate
+from lt.sim.experiment import SkippedExperiment, build, run_experiment
+from lt.tasks.references import Reference
+
+
+def _step_reference(robot, target, duration=1.0, dt=1e-3):
+    t = np.arange(int(round(duration / dt)) + 1) * dt
+    x = np.broadcast_to(np.asarray(target, float), (t.size, robot.n_dof)).copy()
+    z = np.zeros_like(x)
+    return Reference(t=t, names=robot.pose_names, x_d=x, xdot_d=z, xddot_d=z, task="step")
+
+
+def compose_cfg(*overrides):
+    return compose(overrides)
+
+
+@pytest.fixture(scope="module")
+def wrist():
+    return lt.robots.make("3sps")
+
+
+# -- the loop ---------------------------------------------------------------------------
+
+
+def test_computed_torque_loop_is_a_critically_damped_double_integrator(wrist):
+    """With the exact model, CTC turns the plant into e'' + 2 w e' + w^2 e = 0."""
+    ctrl = lt.control.make("ctc", wrist)
+    w = np.sqrt(ctrl.gains["kp"][0])
+    target = wrist.home_pose + np.array([0.02, 0.05, -0.04])
+    res = simulate(wrist, ctrl, _step_reference(wrist, target), settings=SimSettings(measurement="pose"))
+    assert res.status == "ok"
+    e0 = target - wrist.home_pose
+    closed = target - e0 * ((1 + w * res.t) * np.exp(-w * res.t))[:, None]
+    # A zero-order hold at 1 kHz delays the loop by half a sample: O(w dt) of the step.
+    assert np.abs(res.x - closed).max() < 0.02 * np.abs(e0).max()
+
+
+def test_compiled_loop_matches_the_python_controller_and_integrator(wrist):
+    ctrl = lt.control.make("pid", wrist)
+    target = wrist.home_pose + np.array([0.05, 0.1, 0.1])
+    ref = _step_reference(wrist, target, duration=0.3)
+    res = simulate(wrist, ctrl, ref, settings=SimSettings(measurement="pose"))
+    ctrl.reset()
+    z = np.concatenate([wrist.home_pose, np.zeros(3)])
+    for k in range(len(res.t) - 1):
+        u = ctrl(res.t[k], z[:3], z[3:], target, np.zeros(3), np.zeros(3))
+        tau = ctrl.actuator_forces(z[:3], u).tau
+        z = rk4_step(lambda _t, y: np.concatenate([y[3:], wrist.forward_dynamics(y[:3], y[3:], tau)]), 0.0, z, 1e-3)
+    np.testing.assert_allclose(res.x[-1], z[:3], atol=1e-10)
+
+
+def test_fk_measurement_sees_the_true_pose(wrist):
+    ctrl = lt.control.make("smc", wrist)
+    res = simulate(wrist, ctrl, _step_reference(wrist, wrist.home_pose + 0.1, duration=0.5))
+    assert res.status == "ok"
+    np.testing.assert_allclose(res.x_measured, res.x, atol=1e-9)
+    assert np.median(res.fk_iterations) <= 3
+
+
+def test_an_unstable_gain_diverges_as_data(wrist):
+    ctrl = lt.control.make("pid", wrist, kp=1e5, kd=0.0, ki=0.0)
+    res = simulate(wrist, ctrl, _step_reference(wrist, wrist.home_pose + 0.05, duration=2.0))
+    assert res.status in ("diverged", "singular", "fk_failed")
+    assert res.stop_time < 2.0
+    assert res.x.shape == (2001, 3) and res.tau.shape == (2001, 3)
+    assert np.all(np.isnan(res.x[~res.valid]))
+    m = run_metrics(res, transient=0.0)
+    assert np.isfinite(m["rmse_phi"]) and np.isnan(m["settling_time_phi"])
+
+
+def test_reaching_a_singular_pose_ends_the_run(wrist):
+    # Drive the default wrist onto its singular locus phi = psi = 0.
+    ctrl = lt.control.make("ctc", wrist)
+    res = simulate(wrist, ctrl, _step_reference(wrist, [0.01, 0.0, 0.0], duration=2.0))
+    assert res.status == "singular"
+    assert "cond(J)" in res.message
+
+
+@pytest.mark.parametrize("name", ["pid", "smc", "fpd", "fsmc", "ctc"])
+def test_halving_the_plant_step_changes_rmse_by_under_one_percent(wrist, name):
+    ref = _step_reference(wrist, wrist.home_pose + np.array([0.0, 0.3, 0.2]), duration=3.0)
+    ctrl = lt.control.make(name, wrist)
+    coarse = simulate(wrist, ctrl, ref, settings=SimSettings(plant_substeps=1))
+    fine = simulate(wrist, ctrl, ref, settings=SimSettings(plant_substeps=2))
+    a, b = run_metrics(coarse, 0.0), run_metrics(fine, 0.0)
+    for axis in ("phi", "psi"):
+        assert a[f"rmse_{axis}"] == pytest.approx(b[f"rmse_{axis}"], rel=0.01)
+
+
+# -- metrics on hand-made signals ------------------------------------------------------
+
+
+def test_metrics_of_a_first_order_step():
+    t = np.linspace(0, 10, 10001)
+    x = (1 - np.exp(-t))[:, None]
+    x_d = np.ones_like(x)
+    e = x_d - x
+    # Sample mean against the integral: an O(dt) difference, dt = 1e-3.
+    np.testing.assert_allclose(rmse(e), np.sqrt((1 - np.exp(-20)) / 20), rtol=1e-3)
+    np.testing.assert_allclose(iae(t, e), 1 - np.exp(-10), rtol=1e-6)
+    # exp(-t) = 0.02 at t = ln 50.
+    np.testing.assert_allclose(settling_time(t, e, np.ones(1)), np.log(50), atol=2e-3)
+    np.testing.assert_allclose(overshoot(x, np.ones(1), np.ones(1)), 0.0)
+
+
+def test_overshoot_of_a_damped_oscillation():
+    t = np.linspace(0, 20, 20001)
+    zeta, wn = 0.3, 2.0
+    wd = wn * np.sqrt(1 - zeta**2)
+    x = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2) * np.sin(wd * t))
+    expected = 100 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2))
+    np.testing.assert_allclose(overshoot(x[:, None], np.ones(1), np.ones(1)), expected, rtol=1e-4)
+
+
+def test_settling_is_nan_when_never_settled_or_not_commanded():
+    t = np.linspace(0, 1, 11)
+    e = np.ones((11, 2))
+    out = settling_time(t, e, np.array([1.0, 0.0]))
+    assert np.isnan(out).all()
+
+
+# -- the runner --------------------------------------------------------------------------
+
+
+def test_same_config_twice_gives_identical_metrics():
+    cfg = compose_cfg("ctrl=fpd", "task.duration=1.0", "disturbance=floor_5hz", "results_dir=unused")
+    a, b = run_experiment(cfg), run_experiment(cfg)
+    for key, value in a.metrics.items():
+        if key in ("wall_time_s", "rtf"):
+            continue
+        assert value == b.metrics[key] or (np.isnan(value) and np.isnan(b.metrics[key])), key
+
+
+def test_position_task_on_the_wrist_is_skipped():
+    with pytest.raises(SkippedExperiment, match="no position axes"):
+        build(compose_cfg("robot=3sps", "task=circle", "results_dir=unused"))
+
+
+def test_skip_rules_leave_runs_out():
+    cfg = compose_cfg("robot=6pus", "task=circle", "disturbance=none", "results_dir=unused",
+                      "skip=[{task: [circle], disturbance: none}]")
+    with pytest.raises(SkippedExperiment, match="rule"):
+        build(cfg)
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("sim.substeps=2", "substeps"),
+        ("sim.plant_substeps=many", "plant_substeps"),
+        ("colour=red", "colour"),
+    ],
+    ids=["unknown-sim-key", "wrong-type", "unknown-top-key"],
+)
+def test_config_errors_name_the_key(override, message):
+    with pytest.raises(Exception, match=message):
+        compose_cfg(override, "results_dir=unused")
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("+ctrl.lam=-1", "lam must be > 0"),
+        ("robot.r_b=-0.2", "r_b must be positive"),
+        ("task.duration=-1", "duration"),
+        ("sim.measurement=camera", "sim.measurement"),
+    ],
+    ids=["gain", "geometry", "duration", "measurement"],
+)
+def test_bad_values_fail_before_simulating(override, message):
+    cfg = compose_cfg("ctrl=smc", override, "results_dir=unused")
+    with pytest.raises(ValueError, match=message):
+        build(cfg)
+
+
+def test_resolved_config_identifies_the_run():
+    a = build(compose_cfg("results_dir=a"))
+    b = build(compose_cfg("results_dir=b"))
+    c = build(compose_cfg("results_dir=a", "ctrl=smc"))
+    assert a.run_id == b.run_id, "where results go is not part of the experiment"
+    assert a.run_id != c.run_id
+    assert OmegaConf.is_config(compose_cfg("results_dir=a"))
