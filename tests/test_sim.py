@@ -192,3 +192,34 @@ def test_resolved_config_identifies_the_run():
     assert a.run_id == b.run_id, "where results go is not part of the experiment"
     assert a.run_id != c.run_id
     assert OmegaConf.is_config(compose_cfg("results_dir=a"))
+
+
+@pytest.mark.parametrize(
+    "name, overrides",
+    [("3sps", {"com_offset": (0.01, -0.02, 0.03)}), ("6pus", {}), ("6pus", {"slider_mass": 0.614})],
+    ids=["wrist-offset-com", "6pus", "6pus-sliders"],
+)
+def test_loop_base_motion_force_matches_the_task_model(name, overrides):
+    from lt.sim import loop
+    from lt.tasks.disturbance import platform_base_acceleration_force
+
+    robot = lt.robots.make(name, **overrides)
+    x = robot.home_pose + 0.02
+    a = np.array([0.1, -0.2, 0.3])
+    Q = loop._base_motion_force(robot.kind_id, x, robot.geom, robot.mass, robot.jacobian(x), a)
+    np.testing.assert_allclose(Q, platform_base_acceleration_force(robot, x, a), rtol=1e-9, atol=1e-12)
+    assert np.abs(Q).max() > 0
+
+
+def test_balanced_wrist_ignores_base_motion(wrist):
+    from lt.tasks.disturbance import disturbance_from_config
+    from lt.config import load_group_yaml
+
+    ref = _step_reference(wrist, wrist.home_pose + np.array([0.0, 0.1, 0.1]), duration=0.5)
+    shaken = disturbance_from_config({**load_group_yaml("disturbance", "base_motion"), "amplitude": 5.0})
+    calm = simulate(wrist, lt.control.make("pid", wrist), ref)
+    moved = simulate(wrist, lt.control.make("pid", wrist), ref, shaken)
+    np.testing.assert_allclose(moved.x, calm.x, atol=1e-12)
+    heavy = wrist.replace(com_offset=(0.0, 0.0, 0.05))
+    off = simulate(heavy, lt.control.make("pid", heavy), ref, shaken)
+    assert np.abs(off.x - simulate(heavy, lt.control.make("pid", heavy), ref).x).max() > 1e-6

@@ -27,6 +27,34 @@ dt: 0.001                 # RK4 step and controller period, s (zero-order hold)
 initial_joint_error: [0.0, 0.0]   # q(0) - q_d(0), rad
 kp: 100.0                 # demo computed-torque gains (tests/demos only), 1/s^2
 kd: 20.0                  # 1/s
+# Joint drive limit, N m: about twice the largest torque the reference needs (46 N m at
+# the shoulder, mostly gravity), leaving room for the reaching term and the floor.
+force_limit: 100.0
+# The arm's controller: the paper's F-SMC (Eq. 20) from lt.control, the code that drives
+# the parallel robots, on the plant lt.tasks.serial_arm.ArmPlant (kind "arm", J = I, so
+# tau = u). Gains by a simple rule, read in the mass-weighted form, where each joint
+# obeys sdot = -k sat(s / Phi) - w with s = ed + lam e:
+#   lam = 10 1/s: the sliding surface's time constant 1 / lam = 0.1 s, a twentieth of
+#     the reference's 2 s period, so the error dies out well within a period;
+#   k = 5 rad/s^2 and boundary_layer Phi = 0.05 rad/s: inside the layer s decays at
+#     k / Phi = 100 1/s, ten times faster than e on the surface (the two loops separate),
+#     and 100 1/s is far below the 1 kHz sample rate; k is large next to the floor
+#     torque seen as an acceleration, |M^-1 p| <= 0.1 N m / 0.56 kg m^2 = 0.18 rad/s^2;
+#   ks = 1 / Phi = 20 s/rad: the fuzzy input saturates where sat(s / Phi) does;
+#   kw = k / 2 = 2.5 rad/s^2: the fuzzy term adds up to half the reaching gain.
+# The rule base is the 3-SPS-1S one (NB -> PB ... PB -> NB, the paper's Eq. 20 rules).
+# Measured: with the floor disturbance, the joint error after 2 s has an RMS of about
+# 2e-5 rad (tests/test_tasks.py bounds it by 1e-4 rad).
+controller:
+  scheme: fsmc
+  rate_hz: 1000.0
+  model_mismatch: 1.0
+  max_condition: 1.0e4
+  rules:
+    arm: fsmc_3sps
+  gains:
+    default: {reaching: mass_weighted, paper_disturbance_term: false}
+    arm: {lam: 10.0, k: 5.0, boundary_layer: 0.05, ks: 20.0, kw: 2.5}
 drift:                    # decalibration: the true SMR uses these, the controller does not
   joint_offsets: [0.0, 0.0, 0.0]    # (yaw, q1, q2), rad
   link_length_errors: [0.0, 0.0]    # m

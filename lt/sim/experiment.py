@@ -141,10 +141,7 @@ def feasibility_record(exp: Experiment) -> dict:
         from lt.tasks.feasibility import check_feasibility
     except ImportError:  # the check is optional for the loop itself
         return {"feasible": None, "infeasible_time": np.nan, "infeasible_check": ""}
-    ref = exp.reference
-    shifted = type(ref)(t=ref.t, names=ref.names, x_d=ref.x_d + home_offset(exp.robot), xdot_d=ref.xdot_d,
-                        xddot_d=ref.xddot_d, task=ref.task)
-    f = check_feasibility(exp.robot, shifted)
+    f = check_feasibility(exp.robot, exp.reference)
     return {"feasible": bool(f.feasible), "infeasible_time": float(f.first_time), "infeasible_check": f.first_check}
 
 

@@ -24,12 +24,14 @@ from numba import njit
 
 from lt.control.laws import actuator_stage, control_law
 from lt.robots import kernels
-from lt.rotations import mv
+from lt.rotations import mv, rot_derivatives_one
 
 __all__ = ["closed_loop", "STATUS", "OK", "DIVERGED", "FK_FAILED", "SINGULAR"]
 
 OK, DIVERGED, FK_FAILED, SINGULAR = 0, 1, 2, 3
 STATUS = ("ok", "diverged", "fk_failed", "singular")
+#: Where the disturbance enters (``dist[3]``).
+INJECT_POSE, INJECT_ACTUATORS, INJECT_BASE_MOTION = 0, 1, 2
 
 
 @njit(cache=True)
@@ -38,19 +40,51 @@ def _finite(v):
 
 
 @njit(cache=True)
+def _base_motion_force(kind, x, geom, mass, J, a):
+    """Q = -(d r_com / dx)^T m a: the inertial force of a base accelerating by a (m/s^2).
+
+    r_com = p + R e, so the angular part is -(dR/dx_k m e) . a; the 6-PUS adds -m a on
+    its positions and -J^T (m_s u_i . a) for slider masses.
+    """
+    n = x.shape[0]
+    Q = np.zeros(n)
+    dR = rot_derivatives_one(x[n - 3:])
+    if kind == kernels.SPS3:
+        me = mass[2]
+    else:
+        m = mass[1][0]
+        me = m * mass[2]
+        for i in range(3):
+            Q[i] = -m * a[i]
+        ms = mass[4][0]
+        if ms > 0.0:
+            U = geom[2]
+            f = np.empty(U.shape[0])
+            for i in range(U.shape[0]):
+                f[i] = -ms * (U[i, 0] * a[0] + U[i, 1] * a[1] + U[i, 2] * a[2])
+            Q += mv(J.T, f)
+    for k in range(3):
+        Q[n - 3 + k] -= np.sum(mv(dR[k], me) * a)
+    return Q
+
+
+@njit(cache=True)
 def _acceleration(kind, geom, mass, x, xd, tau, t, dist):
     M, h, J = kernels.dynamics(kind, x, xd, geom, mass)
     if not (_finite(M) and _finite(h) and _finite(J)):
         # An RK4 stage left the reachable set: the loop sees a non-finite state and stops.
         return np.full(x.shape[0], np.nan)
-    amp, freq, phase, on_actuators = dist[0], dist[1], dist[2], dist[3] > 0.5
+    amp, freq, phase, mode = dist[0], dist[1], dist[2], dist[3]
+    force = mv(J.T, tau) - h
     if amp != 0.0:
         s = amp * np.sin(2.0 * np.pi * freq * t + phase)
-        if on_actuators:
-            tau = tau + s * dist[4:]
+        if mode == INJECT_ACTUATORS:
+            force += mv(J.T, s * dist[4:])
+        elif mode == INJECT_BASE_MOTION:
+            force += _base_motion_force(kind, x, geom, mass, J, s * dist[4:7])
         else:
-            return np.linalg.solve(M, mv(J.T, tau) - h + s * dist[4:])
-    return np.linalg.solve(M, mv(J.T, tau) - h)
+            force += s * dist[4:]
+    return np.linalg.solve(M, force)
 
 
 @njit(cache=True)
@@ -92,9 +126,10 @@ def closed_loop(kind, geom, mass, scheme, p, state, rules, model_scale, needs_mo
     n_sub : int
         RK4 plant steps per controller sample.
     dist : ndarray (4 + n_dof,)
-        Amplitude, frequency (Hz), phase (rad), injection (0: a generalised force on
-        the pose coordinates, 1: a force on the actuators) and the per-axis weights of
-        the additive disturbance p_i(t) = w_i A sin(2 pi f t + phase).
+        Amplitude, frequency (Hz), phase (rad), where it enters and its weights, for
+        s(t) = A sin(2 pi f t + phase): INJECT_POSE adds w_i s(t) to the generalised
+        force of pose axis i; INJECT_ACTUATORS adds J^T (w s(t)) (w per actuator);
+        INJECT_BASE_MOTION accelerates the base by s(t) d (m/s^2, d = w[:3]).
     x0, xd0 : ndarray (n_dof,)
         Initial pose and rate.
     measure_fk : bool

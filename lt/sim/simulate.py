@@ -165,6 +165,24 @@ def home_offset(robot) -> np.ndarray:
     return offset
 
 
+def disturbance_vector(robot, disturbance) -> np.ndarray:
+    """The loop's packed disturbance (``lt.sim.loop.closed_loop``, argument ``dist``)."""
+    dist = np.zeros(4 + robot.n_dof)
+    if disturbance is None or disturbance.kind == "none":
+        return dist
+    dist[:3] = [disturbance.amplitude, disturbance.frequency, disturbance.phase]
+    if disturbance.kind == "base_motion":
+        dist[3] = loop.INJECT_BASE_MOTION
+        dist[4:7] = disturbance.direction
+    elif disturbance.injection == "actuator_force":
+        dist[3] = loop.INJECT_ACTUATORS
+        dist[4:] = disturbance.axis_weights(robot.actuator_names)
+    else:
+        dist[3] = loop.INJECT_POSE
+        dist[4:] = disturbance.axis_weights(robot.pose_names)
+    return dist
+
+
 def simulate(robot, controller, reference, disturbance=None, settings: SimSettings | None = None,
              x0=None, xdot0=None) -> SimResult:
     """Run the closed loop over the reference's duration at the controller's rate.
@@ -192,12 +210,7 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
     x_d = np.ascontiguousarray(x_d + offset)
     x0 = robot.home_pose if x0 is None else np.asarray(x0, float)
     xd0 = np.zeros(robot.n_dof) if xdot0 is None else np.asarray(xdot0, float)
-    dist = np.zeros(4 + robot.n_dof)
-    if disturbance is not None and disturbance.kind != "none":
-        on_actuators = disturbance.injection == "actuator_force"
-        names = robot.actuator_names if on_actuators else robot.pose_names
-        dist[:4] = [disturbance.amplitude, disturbance.frequency, disturbance.phase, float(on_actuators)]
-        dist[4:] = disturbance.axis_weights(names)
+    dist = disturbance_vector(robot, disturbance)
     controller.reset()
     started = time.perf_counter()
     X, XD, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop = loop.closed_loop(
