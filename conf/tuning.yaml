@@ -14,3 +14,5 @@ robots:
   6pus:
     pose: home
     error_range: [0.05, 0.05, 0.05, 1.0, 1.0, 3.0]
+    # The fuzzy PD's largest output must hold the platform's weight (57 N) with this margin.
+    static_margin: 1.5

@@ -292,3 +292,44 @@ def test_kernel_and_controller_agree():
     M, h = ctrl.model(x, xd)
     u = laws.control_law(laws.SMC, ctrl.params, np.zeros(7), ctrl.rules, 1e-3, 0.0, x, xd, x_d, xd_d, xdd_d, M, h)
     np.testing.assert_array_equal(ctrl(0.0, x, xd, x_d, xd_d, xdd_d), u)
+
+
+# -- gain tuning ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ROBOTS)
+def test_shipped_gains_are_what_the_tuning_procedure_gives(kind):
+    from lt.config import load_group_yaml
+    from lt.control.tuning import load_tuning, tune
+
+    settings = load_tuning()
+    tuned = tune(lt.robots.make(kind), settings["robots"][kind], settings["bandwidth_hz"])
+    for scheme, gains in tuned.items():
+        shipped = load_group_yaml("ctrl", scheme)["gains"][kind]
+        for key, value in gains.items():
+            np.testing.assert_allclose(shipped[key], value, rtol=1e-5, err_msg=f"{scheme}.{key}: rerun pipelines/tune_gains.py")
+
+
+@pytest.mark.parametrize("kind", ROBOTS)
+def test_fuzzy_pd_can_hold_the_static_load(kind):
+    robot = lt.robots.make(kind)
+    ctrl = lt.control.make("fpd", robot)
+    ku = ctrl.params[2 * robot.n_dof:]
+    f_max = np.abs(evaluate(ctrl.rule_base.compiled, np.array([[1.0, 1.0]])))[0]
+    static = np.abs(robot.bias_force(robot.home_pose, np.zeros(robot.n_dof)))
+    assert np.all(ku * f_max >= static)
+
+
+def test_pid_gains_place_a_triple_pole():
+    """kp = 3 w^2 m, ki = w^3 m, kd = 3 w m: s^3 m + kd s^2 + kp s + ki = m (s + w)^3."""
+    from lt.control.tuning import load_tuning
+
+    robot = lt.robots.make("3sps")
+    settings = load_tuning()
+    w = 2 * np.pi * settings["bandwidth_hz"]
+    m = np.diag(robot.mass_matrix(settings["robots"]["3sps"]["pose"]))
+    g = lt.control.make("pid", robot).gains
+    # A triple root is ill-conditioned for np.roots; compare the coefficients instead.
+    np.testing.assert_allclose(np.array(g["kd"]) / m, 3 * w, rtol=1e-5)
+    np.testing.assert_allclose(np.array(g["kp"]) / m, 3 * w**2, rtol=1e-5)
+    np.testing.assert_allclose(np.array(g["ki"]) / m, w**3, rtol=1e-5)

@@ -2,6 +2,8 @@
 # The paper's full grid: both robots x the four controllers (plus the computed-torque
 # baseline) x regulation and tracking x no disturbance and the 5 Hz floor vibration, and
 # the 6-PUS extra tasks (section 6.4.1) with every controller and the disturbance on.
+# The paper's regulation and tracking leave both robots' workspaces (psi = 3 rad; see
+# the feasibility columns), so the grid also runs their scaled variants, which stay inside.
 #   lt-run experiment=paper
 hydra:
   mode: MULTIRUN
@@ -9,7 +11,7 @@ hydra:
     params:
       robot: 3sps,6pus
       ctrl: pid,smc,fpd,fsmc,ctc
-      task: regulation,tracking,circle,swing3d,letter_m
+      task: regulation,tracking,regulation_scaled,tracking_scaled,circle,swing3d,letter_m
       disturbance: none,floor_5hz
 results_dir: results/paper
 # The extra tasks are position tasks: the wrist has no position axes (skipped by the

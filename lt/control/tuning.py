@@ -10,7 +10,10 @@ of the mass matrix at a representative pose:
 * F-PD: the input gain ke = 1 / error_range, so an error of error_range saturates the
   universe; then ku and kde make the rule surface's slopes at the origin (measured by
   central differences on the compiled rule base) equal a critically damped PD with a
-  double pole at -w: ku s_e ke = w^2 m, ku s_de kde = 2 w m.
+  double pole at -w: ku s_e ke = w^2 m, ku s_de kde = 2 w m. A fuzzy PD has no integral
+  and no model, so its largest output ku f_max must also hold the static load at the
+  tuning pose (gravity, h(x, 0)) with ``static_margin``: where that needs a larger ku,
+  ke shrinks to keep the same small-signal slope.
 * F-SMC: ks = 1 / (lambda error_range), the sliding variable of a full-range error;
   kw = k, so the fuzzy term may add as much as the switching term.
 
@@ -72,9 +75,13 @@ def tune(robot, settings: Mapping, bandwidth_hz: float) -> dict[str, dict]:
         "ctc": {"kp": _round(np.full(robot.n_dof, w**2)), "kd": _round(np.full(robot.n_dof, 2 * w))},
     }
     fpd_cfg, smc_cfg = load_group_yaml("ctrl", "fpd"), load_group_yaml("ctrl", "smc")
-    s_e, s_de = surface_slopes(load_rules(fpd_cfg["rules"][robot.kind]))
-    ke = 1 / rng
-    ku = w**2 * m / (s_e * ke)
+    rules = load_rules(fpd_cfg["rules"][robot.kind])
+    s_e, s_de = surface_slopes(rules)
+    f_max = float(np.max(np.abs(evaluate(rules.compiled, np.array([[1.0, 1.0], [-1.0, -1.0]])))))
+    static = np.abs(robot.bias_force(pose, np.zeros(robot.n_dof)))
+    margin = float(settings.get("static_margin", 1.5))
+    ku = np.maximum(w**2 * m / (s_e / rng), margin * static / f_max)
+    ke = w**2 * m / (s_e * ku)
     kde = 2 * w * m / (ku * s_de)
     out["fpd"] = {"ke": _round(ke), "kde": _round(kde), "ku": _round(ku)}
     smc = {**smc_cfg["gains"].get("default", {}), **smc_cfg["gains"][robot.kind]}

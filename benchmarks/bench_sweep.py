@@ -1,0 +1,111 @@
+"""Closed-loop speed and sweep throughput. Prints one Markdown table.
+
+    python benchmarks/bench_sweep.py [--repeats 3] [--skip-sweep]
+
+1. The real-time factor of every robot x controller closed loop, 20 s at 1 kHz (RK4
+   plant, FK measurement), compiled (``lt.sim.simulate``), against the same loop written
+   in Python (``lt.control`` + ``lt.integrate.rk4_step`` + ``robot.forward_dynamics``)
+   measured on 1 s in the same run. Medians of ``--repeats`` runs after a warm-up.
+2. ``lt-run experiment=paper`` into a fresh results directory on 2 joblib workers and
+   on 1, and the speed-up.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import lt.control
+import lt.robots
+from lt.config import load_group_yaml
+from lt.integrate import rk4_step
+from lt.sim import simulate
+from lt.tasks.references import make_reference
+
+REPO = Path(__file__).resolve().parent.parent
+TASKS = {"3sps": "regulation_scaled", "6pus": "circle"}
+
+
+def machine() -> str:
+    cpu = platform.processor() or "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{platform.system()} {platform.machine()}, {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def python_loop_rtf(robot, ctrl, ref, seconds: float = 1.0) -> float:
+    """The same closed loop in plain Python (true-pose measurement), as the reference."""
+    d = robot.n_dof
+    z = np.concatenate([robot.home_pose, np.zeros(d)])
+    dt = ctrl.sample_time
+    ctrl.reset()
+    n = int(round(seconds / dt))
+    x_d, xd_d, xdd_d = ref.evaluate(np.arange(n) * dt)
+    started = time.perf_counter()
+    for k in range(n):
+        u = ctrl(k * dt, z[:d], z[d:], x_d[k], xd_d[k], xdd_d[k])
+        tau = ctrl.actuator_forces(z[:d], u).tau
+        z = rk4_step(lambda _t, y: np.concatenate([y[d:], robot.forward_dynamics(y[:d], y[d:], tau)]), k * dt, z, dt)
+    return seconds / (time.perf_counter() - started)
+
+
+def closed_loop_rows(repeats: int) -> list[tuple]:
+    rows = []
+    for name in ("3sps", "6pus"):
+        robot = lt.robots.make(name)
+        ref = make_reference(load_group_yaml("task", TASKS[name]), robot.pose_names)
+        for scheme in lt.control.available():
+            ctrl = lt.control.make(scheme, robot)
+            simulate(robot, ctrl, ref)
+            results = [simulate(robot, ctrl, ref) for _ in range(repeats)]
+            rtf = statistics.median(r.real_time_factor for r in results)
+            wall = statistics.median(r.wall_time_s for r in results)
+            py = python_loop_rtf(robot, ctrl, ref)
+            rows.append((name, scheme, TASKS[name], results[0].status, f"{rtf:.0f}", f"{wall * 1e3:.0f} ms",
+                         f"{py:.1f}", f"{rtf / py:.0f}x"))
+    return rows
+
+
+def sweep_seconds(n_jobs: int) -> float:
+    with tempfile.TemporaryDirectory() as tmp:
+        started = time.perf_counter()
+        subprocess.run(
+            [sys.executable, str(REPO / "pipelines" / "run.py"), "experiment=paper", f"results_dir={tmp}/paper",
+             f"hydra.launcher.n_jobs={n_jobs}"],
+            check=True, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )
+        return time.perf_counter() - started
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--skip-sweep", action="store_true")
+    args = parser.parse_args()
+    print(f"Machine: {machine()}. Medians of {args.repeats} runs after a warm-up.\n")
+    print("| robot | controller | task | status | RTF compiled (20 s at 1 kHz) | wall | RTF Python loop | ratio |")
+    print("|---|---|---|---|---|---|---|---|")
+    for row in closed_loop_rows(args.repeats):
+        print("| " + " | ".join(row) + " |")
+    if not args.skip_sweep:
+        two = statistics.median(sweep_seconds(2) for _ in range(args.repeats))
+        one = statistics.median(sweep_seconds(1) for _ in range(args.repeats))
+        print("\n| sweep | 2 workers | 1 worker | speed-up |")
+        print("|---|---|---|---|")
+        print(f"| lt-run experiment=paper (fresh results dir) | {two:.1f} s | {one:.1f} s | {one / two:.2f}x |")
+
+
+if __name__ == "__main__":
+    main()
