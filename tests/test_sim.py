@@ -223,3 +223,14 @@ def test_balanced_wrist_ignores_base_motion(wrist):
     heavy = wrist.replace(com_offset=(0.0, 0.0, 0.05))
     off = simulate(heavy, lt.control.make("pid", heavy), ref, shaken)
     assert np.abs(off.x - simulate(heavy, lt.control.make("pid", heavy), ref).x).max() > 1e-6
+
+
+def test_sweep_progress_counts_the_jobs(tmp_path):
+    from lt.stages.run import SweepProgress
+    import json
+
+    cfg = OmegaConf.create({"hydra": {"overrides": {"task": ["robot=3sps,6pus", "ctrl=pid,smc,fpd", "task.duration=2"]},
+                                      "sweeper": {"params": {"disturbance": "none,floor_5hz"}},
+                                      "sweep": {"dir": str(tmp_path)}}})
+    SweepProgress().on_multirun_start(cfg)
+    assert json.loads((tmp_path / "progress.json").read_text())["total"] == 12
