@@ -14,7 +14,13 @@ from omegaconf import OmegaConf
 
 import lt.robots
 from lt.config import conf_dir, load_group_yaml
-from lt.optimize.design import DesignSpace, Objective, OptimizeSettings, evaluate_batch, plot_workspaces
+from lt.optimize.design import (
+    DesignSpace,
+    Objective,
+    OptimizeSettings,
+    evaluate_batch,
+    plot_workspaces,
+)
 from lt.optimize.ga import Bounds, GAConfig, run_ga
 from lt.stages.optimize import run_optimize
 
@@ -267,7 +273,7 @@ def test_the_pipeline_script_runs(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     proc = subprocess.run(
         [sys.executable, str(REPO / "pipelines" / "optimize.py"), f"results_dir={tmp_path}", *FAST],
-        capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env,
+        check=False, capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env,
     )
     assert proc.returncode == 0, proc.stderr
     assert "optimized_volume" in proc.stdout

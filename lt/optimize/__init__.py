@@ -24,13 +24,12 @@ from lt.optimize.design import (
 from lt.optimize.ga import Bounds, GAConfig, GAResult, run_ga
 
 __all__ = [
-    "Bounds",
-    "GAConfig",
-    "GAResult",
-    "run_ga",
     "DERIVED",
+    "Bounds",
     "DesignSpace",
     "Evaluation",
+    "GAConfig",
+    "GAResult",
     "Objective",
     "OptimizeSettings",
     "ParameterSpec",
@@ -38,5 +37,6 @@ __all__ = [
     "plot_workspaces",
     "preset_mapping",
     "preset_yaml",
+    "run_ga",
     "workspace_frame",
 ]

@@ -31,9 +31,9 @@ import dataclasses
 import math
 import os
 import tempfile
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Mapping
 
 import numpy as np
 
@@ -42,17 +42,17 @@ from lt.config import load_group_yaml
 from lt.optimize.ga import Bounds, GAConfig
 
 __all__ = [
-    "ParameterSpec",
-    "DesignSpace",
-    "Objective",
-    "Evaluation",
-    "OptimizeSettings",
     "DERIVED",
+    "DesignSpace",
+    "Evaluation",
+    "Objective",
+    "OptimizeSettings",
+    "ParameterSpec",
     "evaluate_batch",
+    "plot_workspaces",
     "preset_mapping",
     "preset_yaml",
     "workspace_frame",
-    "plot_workspaces",
     "write_bytes_atomic",
     "write_parquet_atomic",
 ]
@@ -345,7 +345,7 @@ class OptimizeSettings:
     preset_decimals: int
 
     @classmethod
-    def from_config(cls, cfg: Mapping, prefix: str = "optimize") -> "OptimizeSettings":
+    def from_config(cls, cfg: Mapping, prefix: str = "optimize") -> OptimizeSettings:
         """Validate a plain mapping (``OmegaConf.to_container(cfg.optimize)``)."""
         cfg = dict(cfg)
         required = ("robot", "parameters", "population", "generations", "seed")
@@ -364,7 +364,8 @@ class OptimizeSettings:
         for name, entry in params.items():
             key = f"{prefix}.parameters.{name}"
             if not isinstance(entry, Mapping):
-                raise ValueError(f"{key} must be a mapping with lower, upper, desired, weight")
+                # A wrong YAML shape is a bad config value: one error type for every config fault.
+                raise ValueError(f"{key} must be a mapping with lower, upper, desired, weight")  # noqa: TRY004
             extra = sorted(set(entry) - {"lower", "upper", "desired", "weight"})
             if extra:
                 raise ValueError(f"{key}: unknown key(s) {extra}; allowed: lower, upper, desired, weight")
@@ -403,7 +404,7 @@ class OptimizeSettings:
             raise ValueError(f"{prefix}.progress must be auto, always or never, got {progress!r}")
         write_preset = cfg.get("write_preset", False)
         if not isinstance(write_preset, bool):
-            raise ValueError(f"{prefix}.write_preset must be true or false, got {write_preset!r}")
+            raise ValueError(f"{prefix}.write_preset must be true or false, got {write_preset!r}")  # noqa: TRY004
         known = ga_fields | set(required) | {"grid", "report_grid", "n_jobs", "penalty", "progress",
                                              "write_preset", "preset_decimals"}
         unknown = sorted(set(cfg) - known)
@@ -468,7 +469,7 @@ def preset_yaml(mapping: Mapping, header: str = "") -> str:
     return comments + OmegaConf.to_yaml(OmegaConf.create(dict(mapping)))
 
 
-def workspace_frame(results: Mapping, pose_names) -> "object":
+def workspace_frame(results: Mapping, pose_names) -> object:
     """The inside points of several workspace scans as one long table.
 
     Parameters

@@ -11,8 +11,9 @@ numbers cannot change the result: the same seed gives the same run.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -20,11 +21,11 @@ __all__ = [
     "Bounds",
     "GAConfig",
     "GAResult",
-    "run_ga",
-    "tournament_select",
     "blx_crossover",
-    "sbx_crossover",
     "gaussian_mutation",
+    "run_ga",
+    "sbx_crossover",
+    "tournament_select",
 ]
 
 #: Maps a batch of designs, shape (n, d), to their fitness, shape (n,); larger is better.

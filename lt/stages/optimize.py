@@ -49,7 +49,7 @@ from lt.optimize.design import (
 )
 from lt.optimize.ga import run_ga
 
-__all__ = ["run_optimize", "main", "history_frame"]
+__all__ = ["history_frame", "main", "run_optimize"]
 
 
 def _progress_enabled(mode: str) -> bool:
