@@ -309,3 +309,13 @@ def test_the_joint_layout_is_a_design_variable_of_the_wrist():
     preset = preset_mapping(space, x)
     assert preset["platform_angles_deg"] == pytest.approx([120.0, 240.0, 0.0])
     assert "platform_offset_deg" not in preset
+
+
+def test_shipped_optimised_preset_has_the_larger_workspace():
+    """conf/robot/3sps_optimized.yaml (lt-optimize optimize.write_preset=true) runs with lt-run."""
+    import lt.robots
+
+    assert "3sps_optimized" in lt.robots.available()
+    conventional = lt.robots.make("3sps").workspace(n=21).volume
+    optimised = lt.robots.make("3sps_optimized").workspace(n=21).volume
+    assert optimised > 1.5 * conventional
