@@ -15,26 +15,26 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "rotation_matrix",
-    "euler_rate_matrix",
-    "skew",
-    "rot_one",
-    "rot_derivatives_one",
-    "euler_rate_one",
+    "add3",
+    "cross3",
+    "dot",
+    "dot3",
+    "euler_axes_one",
+    "euler_axis_derivatives_one",
     "euler_rate_derivatives_one",
+    "euler_rate_matrix",
+    "euler_rate_one",
     "mm",
     "mtm",
     "mv",
-    "dot",
-    "dot3",
-    "cross3",
-    "add3",
-    "sub3",
-    "scale3",
-    "rows_mv3",
+    "rot_derivatives_one",
+    "rot_one",
     "rot_rows_one",
-    "euler_axes_one",
-    "euler_axis_derivatives_one",
+    "rotation_matrix",
+    "rows_mv3",
+    "scale3",
+    "skew",
+    "sub3",
 ]
 
 
@@ -220,11 +220,13 @@ def cross3(a, b):
 
 @njit(cache=True, inline="always")
 def add3(a, b):
+    """a + b as a 3-tuple."""
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 @njit(cache=True, inline="always")
 def sub3(a, b):
+    """a - b as a 3-tuple."""
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 

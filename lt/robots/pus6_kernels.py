@@ -264,7 +264,7 @@ def _dynamics(x, xd, geom, mass):
 
 @njit(cache=True)
 def _potential(X, geom, mass):
-    Ib, a_, e, g, c_ = mass
+    _, a_, e, g, c_ = mass
     m, ms = a_[0], c_[0]
     A, U = geom[0], geom[2]
     out = np.empty(X.shape[0])

@@ -1,0 +1,219 @@
+"""The compiled dynamics kernels against slow NumPy references written from the physics.
+
+The kinetic energy T(x, xdot) is written out from its definition (platform, legs,
+sliders), with every velocity a complex-step derivative of a position along xdot, so
+it is exact to rounding and shares no code with the kernels. Then
+
+    M_x[i, j] = T(x, e_i + e_j) - T(x, e_i) - T(x, e_j)   (T is quadratic in xdot),
+    h = Mdot_x xdot - dT/dx + dV/dx,   Mdot_x = d/dt M_x(x + t xdot) at t = 0,
+
+with the x-derivatives by central differences (Lagrange's equations). The printed
+3-SPS-1S model (``dynamics: paper``) is not Lagrangian; its h is Eq. 3 written out.
+"""
+
+import numpy as np
+import pytest
+
+import lt.robots
+from lt.robots import kernels
+
+STEP = 1e-200  # complex step: exact first derivatives
+FD = 3e-5  # step of the fourth-order central differences in x (some poses are near the reach limit)
+
+
+def _rot(x):
+    """Rx(x0) Ry(x1) Rz(x2) for real or complex angles."""
+    a, b, c = x
+    one, zero = np.ones_like(a), np.zeros_like(a)
+    rx = np.array([[one, zero, zero], [zero, np.cos(a), -np.sin(a)], [zero, np.sin(a), np.cos(a)]])
+    ry = np.array([[np.cos(b), zero, np.sin(b)], [zero, one, zero], [-np.sin(b), zero, np.cos(b)]])
+    rz = np.array([[np.cos(c), -np.sin(c), zero], [np.sin(c), np.cos(c), zero], [zero, zero, one]])
+    return rx @ ry @ rz
+
+
+def _rate(f, x, xd):
+    """d/dt f(x + t xd) at t = 0 by the complex step, and f(x)."""
+    z = f(x + 1j * STEP * xd)
+    return z.imag / STEP, z.real
+
+
+def _angular_velocity(x, xd):
+    """w with Rdot R^T = w*, base frame (rad/s), and R."""
+    Rd, R = _rate(_rot, x, xd)
+    W = Rd @ R.T
+    return np.array([W[2, 1], W[0, 2], W[1, 0]]), R
+
+
+def _kinetic_3sps(robot, x, xd):
+    p = robot.params
+    A, Bp, P = robot.base_joints, robot.platform_joints, robot.center
+    w, R = _angular_velocity(x, xd)
+    T = 0.5 * w @ R @ np.array(p.platform_inertia) @ R.T @ w
+    for i in range(3):
+        vB, B = _rate(lambda y, i=i: P + _rot(y) @ Bp[i], x, xd)
+        leg = B - A[i]
+        d = np.linalg.norm(leg)
+        s = leg / d
+        v_perp = vB - (s @ vB) * s
+        T += 0.5 * p.leg_inertia[i] / d**2 * v_perp @ v_perp
+    return T
+
+
+def _potential_3sps(robot, x):
+    p = robot.params
+    return -p.platform_mass * np.array(p.gravity) @ _rot(x) @ np.array(p.com_offset)
+
+
+def _slider_positions(robot, x):
+    """Eq. 10 for general slider axes, for real or complex poses."""
+    A, Bp, U, geo = robot.geom
+    r, branch = geo[0], geo[1:]
+    R = _rot(x[3:])
+    q = []
+    for i in range(6):
+        v = x[:3] + R @ Bp[i] - A[i]
+        uv = U[i] @ v
+        q.append(uv + branch[i] * np.sqrt(uv * uv - v @ v + r * r))
+    return np.array(q)
+
+
+def _kinetic_6pus(robot, x, xd):
+    p = robot.params
+    e = np.array(p.com_offset)
+    w, R = _angular_velocity(x[3:], xd[3:])
+    v_c, _ = _rate(lambda y: y[:3] + _rot(y[3:]) @ e, x, xd)
+    qd, _ = _rate(lambda y: _slider_positions(robot, y), x, xd)
+    return (0.5 * p.platform_mass * v_c @ v_c + 0.5 * w @ R @ np.array(p.platform_inertia) @ R.T @ w
+            + 0.5 * p.slider_mass * qd @ qd)
+
+
+def _potential_6pus(robot, x):
+    p = robot.params
+    g = np.array(p.gravity)
+    A, _, U, _ = robot.geom
+    q = _slider_positions(robot, x)
+    sliders = sum(g @ (A[i] + q[i] * U[i]) for i in range(6))
+    return -p.platform_mass * g @ (x[:3] + _rot(x[3:]) @ np.array(p.com_offset)) - p.slider_mass * sliders
+
+
+MODELS = {kernels.SPS3: (_kinetic_3sps, _potential_3sps), kernels.PUS6: (_kinetic_6pus, _potential_6pus)}
+
+
+def _mass_matrix(robot, x):
+    kinetic = MODELS[robot.kind_id][0]
+    n = x.shape[0]
+    eye = np.eye(n)
+    diag = np.array([kinetic(robot, x, eye[i]) for i in range(n)])
+    M = np.diag(2.0 * diag)
+    for i in range(n):
+        for j in range(i + 1, n):
+            M[i, j] = M[j, i] = kinetic(robot, x, eye[i] + eye[j]) - diag[i] - diag[j]
+    return M
+
+
+def _derivative(f, x, direction):
+    """d/dt f(x + t direction) at t = 0, fourth-order central differences."""
+    return (8 * (f(x + FD * direction) - f(x - FD * direction))
+            - (f(x + 2 * FD * direction) - f(x - 2 * FD * direction))) / (12 * FD)
+
+
+def _lagrange_bias(robot, x, xd):
+    potential = MODELS[robot.kind_id][1]
+    h = _derivative(lambda y: _mass_matrix(robot, y), x, xd) @ xd
+    for j, e in enumerate(np.eye(x.shape[0])):
+        dT = _derivative(lambda y: 0.5 * xd @ _mass_matrix(robot, y) @ xd, x, e)
+        dV = _derivative(lambda y: potential(robot, y), x, e)
+        h[j] += dV - dT
+    return h
+
+
+def _euler_rate(x):
+    """E with columns e_x, Rx e_y, Rx Ry e_z (w = E xdot), for real or complex angles."""
+    ex, ey, ez = np.eye(3)
+    return np.stack([ex, _rot([x[0], 0 * x[0], 0 * x[0]]) @ ey, _rot([x[0], x[1], 0 * x[0]]) @ ez], -1)
+
+
+def _printed_bias(robot, x, xd):
+    """Eq. 3 as printed: E^T (w x I_w w + sum_i c_i b_i x Pi_i (w x (w x b_i)) - (R m e) x g + M Edot xd)."""
+    p = robot.params
+    Ed, E = _rate(_euler_rate, x, xd)
+    w = E @ xd
+    R = _rot(x)
+    Iw = R @ np.array(p.platform_inertia) @ R.T
+    M = Iw.copy()
+    tip = np.zeros(3)
+    for i in range(3):
+        b = R @ robot.platform_joints[i]
+        leg = robot.center + b - robot.base_joints[i]
+        d = np.linalg.norm(leg)
+        s = leg / d
+        Pi = np.eye(3) - np.outer(s, s)
+        S = np.array([[0, -b[2], b[1]], [b[2], 0, -b[0]], [-b[1], b[0], 0]])
+        c = p.leg_inertia[i] / d**2
+        M += c * S.T @ Pi @ S
+        tip += c * np.cross(b, Pi @ np.cross(w, np.cross(w, b)))
+    torque_g = np.cross(R @ (p.platform_mass * np.array(p.com_offset)), np.array(p.gravity))
+    return E.T @ (np.cross(w, Iw @ w) + tip - torque_g + M @ Ed @ xd)
+
+
+def _actuator_jacobian(robot, x):
+    if robot.kind_id == kernels.SPS3:
+        lengths = lambda y: np.sqrt(np.sum((robot.center + (_rot(y) @ robot.platform_joints.T).T
+                                            - robot.base_joints) ** 2, axis=-1))
+    else:
+        lengths = lambda y: _slider_positions(robot, y)
+    return np.stack([_rate(lengths, x, e)[0] for e in np.eye(x.shape[0])], -1)
+
+
+COM = {"3sps": (0.01, -0.02, 0.03), "6pus": (0.01, -0.015, 0.02)}
+CASES = {
+    "3sps-lagrange-free": ("3sps", {"gravity": (0.0, 0.0, 0.0)}),
+    "3sps-lagrange-gravity": ("3sps", {"com_offset": COM["3sps"]}),
+    "3sps-paper-free": ("3sps", {"dynamics": "paper", "gravity": (0.0, 0.0, 0.0)}),
+    "3sps-paper-gravity": ("3sps", {"dynamics": "paper", "com_offset": COM["3sps"]}),
+    "6pus-free": ("6pus", {"gravity": (0.0, 0.0, 0.0), "com_offset": COM["6pus"],
+                           "platform_inertia": [[2.4e-2, 1e-3, -2e-3], [1e-3, 1.4e-2, 5e-4], [-2e-3, 5e-4, 1.5e-2]]}),
+    "6pus-gravity": ("6pus", {"com_offset": COM["6pus"]}),
+    "6pus-sliders-free": ("6pus", {"gravity": (0.0, 0.0, 0.0), "slider_mass": 0.614, "com_offset": COM["6pus"]}),
+    "6pus-sliders-gravity": ("6pus", {"slider_mass": 0.614}),
+}
+SEEDS = (1, 2, 3)
+
+
+def _state(robot, seed):
+    rng = np.random.default_rng(seed)
+    x = robot.sample_workspace(1, seed=seed)[0]
+    scale = 1.0 if robot.kind_id == kernels.SPS3 else np.array([0.1, 0.1, 0.1, 0.5, 0.5, 0.5])
+    return x, scale * rng.normal(size=x.shape)
+
+
+def _relative(a, b):
+    return np.max(np.abs(a - b)) / np.max(np.abs(b))
+
+
+@pytest.fixture(scope="module", params=list(CASES.values()), ids=list(CASES))
+def robot(request):
+    name, overrides = request.param
+    return lt.robots.make(name, **overrides)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_dynamics_match_the_reference_formulas(robot, seed):
+    x, xd = _state(robot, seed)
+    M, h, J = kernels.dynamics(robot.kind_id, x, xd, robot.geom, robot.mass)
+    assert _relative(M, _mass_matrix(robot, x)) < 1e-10
+    assert _relative(J, _actuator_jacobian(robot, x)) < 1e-10
+    if robot.kind_id == kernels.SPS3 and robot.params.dynamics == "paper":
+        reference = _printed_bias(robot, x, xd)
+    else:
+        reference = _lagrange_bias(robot, x, xd)
+    assert _relative(h, reference) < 1e-6, (h, reference)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_system_is_the_ik_residual_and_its_jacobian(robot, seed):
+    x, _ = _state(robot, seed)
+    q = robot.inverse_kinematics(x) + 1e-3
+    r, J = kernels.system(robot.kind_id, x, q, robot.geom)
+    np.testing.assert_allclose(r, np.full(robot.n_act, -1e-3), rtol=1e-9)
+    assert _relative(J, _actuator_jacobian(robot, x)) < 1e-10
