@@ -34,6 +34,8 @@ __all__ = [
     "rows_mv3",
     "scale3",
     "skew",
+    "solve_small",
+    "condition_number",
     "sub3",
 ]
 
@@ -310,3 +312,56 @@ def skew(v):
         ],
         -2,
     )
+
+
+@njit(cache=True)
+def solve_small(A, b):
+    """Solve A x = b for a small square A by Gaussian elimination with partial pivoting.
+
+    Returns (x, pivot_ratio): the smallest over the largest absolute pivot, 0 for an
+    exactly singular A (x is then NaN). LAPACK's call overhead dominates at 3x3 and 6x6,
+    and numba's ``np.linalg.solve`` raises on a singular matrix inside compiled code.
+    """
+    n = A.shape[0]
+    a = A.copy()
+    x = b.copy()
+    p_min, p_max = np.inf, 0.0
+    for k in range(n):
+        piv = k
+        best = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > best:
+                best, piv = abs(a[i, k]), i
+        if piv != k:
+            for j in range(n):
+                a[k, j], a[piv, j] = a[piv, j], a[k, j]
+            x[k], x[piv] = x[piv], x[k]
+        p_min = min(p_min, best)
+        p_max = max(p_max, best)
+        if best == 0.0:
+            return np.full(n, np.nan), 0.0
+        for i in range(k + 1, n):
+            f = a[i, k] / a[k, k]
+            if f != 0.0:
+                for j in range(k, n):
+                    a[i, j] -= f * a[k, j]
+                x[i] -= f * x[k]
+    for k in range(n - 1, -1, -1):
+        acc = x[k]
+        for j in range(k + 1, n):
+            acc -= a[k, j] * x[j]
+        x[k] = acc / a[k, k]
+    return x, p_min / p_max if p_max > 0 else 0.0
+
+
+@njit(cache=True)
+def condition_number(J):
+    """cond_2(J) = sqrt(lambda_max / lambda_min) of J^T J; inf when singular.
+
+    Accurate to about 1e7; beyond that J^T J loses the small eigenvalue in rounding,
+    which is far past any condition a controller should act at.
+    """
+    lam = np.linalg.eigvalsh(mtm(J, J))
+    if not lam[0] > 0.0:
+        return np.inf
+    return np.sqrt(lam[-1] / lam[0])

@@ -217,3 +217,20 @@ def test_system_is_the_ik_residual_and_its_jacobian(robot, seed):
     r, J = kernels.system(robot.kind_id, x, q, robot.geom)
     np.testing.assert_allclose(r, np.full(robot.n_act, -1e-3), rtol=1e-9)
     assert _relative(J, _actuator_jacobian(robot, x)) < 1e-10
+
+
+@pytest.mark.parametrize("n", [3, 6])
+def test_small_solver_matches_lapack_and_flags_singular_matrices(n):
+    from lt.rotations import condition_number, solve_small
+
+    rng = np.random.default_rng(n)
+    A = rng.normal(size=(n, n))
+    b = rng.normal(size=n)
+    x, ratio = solve_small(A, b)
+    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-10)
+    assert 0 < ratio <= 1
+    np.testing.assert_allclose(condition_number(A), np.linalg.cond(A), rtol=1e-6)
+    A[-1] = A[0]
+    x, ratio = solve_small(A, b)
+    assert ratio < 1e-12
+    assert condition_number(A) > 1e7

@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from lt.control.fuzzy import evaluate_one
-from lt.rotations import mv
+from lt.rotations import condition_number, mv, solve_small
 
 __all__ = ["PID", "SMC", "FPD", "FSMC", "CTC", "SCHEMES", "control_law", "actuator_stage", "state_size"]
 
@@ -146,12 +146,11 @@ def actuator_stage(J, u, force_limit, max_condition):
     ``max_condition`` the step is not taken (tau = 0) and the caller must treat the pose
     as singular: J^-T would turn a bounded u into unbounded forces.
     """
-    sv = np.linalg.svd(J)[1]
-    cond = sv[0] / sv[-1] if sv[-1] > 0 else np.inf
+    cond = condition_number(J)
     m = J.shape[0]
     if not cond <= max_condition:
         return np.zeros(m), False, cond
-    tau = np.linalg.solve(J.T, u)
+    tau = solve_small(np.ascontiguousarray(J.T), u)[0]
     clipped = False
     for i in range(m):
         if tau[i] > force_limit[i]:

@@ -14,7 +14,7 @@ from numba import njit
 
 from lt.robots import pus6_kernels as k6
 from lt.robots import sps3_kernels as k3
-from lt.rotations import mv
+from lt.rotations import mv, solve_small
 
 __all__ = [
     "SPS3", "PUS6", "PUS6_RODS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES",
@@ -86,10 +86,10 @@ def newton_one(kind, geom, q, x0, tol, max_iter):
         if it == max_iter:
             break
         # A step through a (nearly) singular Jacobian is not a Newton step: stop honestly.
-        sv = np.linalg.svd(jac)[1]
-        if sv[-1] <= 1e-12 * max(sv[0], 1e-300):
+        step, pivots = solve_small(jac, r)
+        if not pivots > 1e-12:
             return x, it, res, SINGULAR
-        x = x - np.linalg.solve(jac, r)
+        x = x - step
     return x, max_iter, res, MAX_ITER
 
 
@@ -111,7 +111,7 @@ def forward_dynamics_batch(kind, geom, mass, X, Xd, Tau):
     out = np.empty_like(X)
     for n in range(X.shape[0]):
         M, h, J = dynamics(kind, X[n], Xd[n], geom, mass)
-        out[n] = np.linalg.solve(M, mv(J.T, Tau[n]) - h)
+        out[n] = solve_small(M, mv(J.T, Tau[n]) - h)[0]
     return out
 
 
@@ -120,7 +120,7 @@ def inverse_dynamics_batch(kind, geom, mass, X, Xd, Xdd, n_act):
     out = np.empty((X.shape[0], n_act))
     for n in range(X.shape[0]):
         M, h, J = dynamics(kind, X[n], Xd[n], geom, mass)
-        out[n] = np.linalg.solve(J.T, mv(M, Xdd[n]) + h)
+        out[n] = solve_small(np.ascontiguousarray(J.T), mv(M, Xdd[n]) + h)[0]
     return out
 
 

@@ -24,7 +24,7 @@ from numba import njit
 
 from lt.control.laws import actuator_stage, control_law
 from lt.robots import kernels
-from lt.rotations import mv, rot_derivatives_one
+from lt.rotations import mv, rot_derivatives_one, solve_small
 
 __all__ = ["closed_loop", "STATUS", "OK", "DIVERGED", "FK_FAILED", "SINGULAR"]
 
@@ -84,7 +84,7 @@ def _acceleration(kind, geom, mass, x, xd, tau, t, dist):
             force += _base_motion_force(kind, x, geom, mass, J, s * dist[4:7])
         else:
             force += s * dist[4:]
-    return np.linalg.solve(M, force)
+    return solve_small(M, force)[0]
 
 
 @njit(cache=True)
@@ -184,7 +184,7 @@ def closed_loop(kind, geom, mass, scheme, p, state, rules, model_scale, needs_mo
                 status, stop = FK_FAILED, k
                 break
             Jm = kernels.system(kind, xm, q, geom)[1]
-            xdm = np.linalg.solve(Jm, mv(J, xd))
+            xdm = solve_small(Jm, mv(J, xd))[0]
         else:
             xm = x.copy()
             xdm = xd.copy()
