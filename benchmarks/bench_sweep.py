@@ -81,10 +81,12 @@ def closed_loop_rows(repeats: int) -> list[tuple]:
 def sweep_seconds(n_jobs: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         started = time.perf_counter()
+        # This checkout's code, whatever version of lt is installed.
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
         subprocess.run(
             [sys.executable, str(REPO / "pipelines" / "run.py"), "experiment=paper", f"results_dir={tmp}/paper",
              f"hydra.launcher.n_jobs={n_jobs}"],
-            check=True, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            check=True, cwd=tmp, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         )
         return time.perf_counter() - started
 

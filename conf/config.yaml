@@ -13,6 +13,7 @@ defaults:
   - _self_
   - optional experiment: null
   - override hydra/launcher: joblib
+  - override hydra/sweeper: covering
 
 results_dir: results       # where runs/ and timeseries/ (Parquet) go
 seed: 0
@@ -25,6 +26,9 @@ metrics:
 skip: []                   # rules {robot: ..., ctrl: ..., task: ..., disturbance: ...} of runs to leave out
 
 hydra:
+  # The resolved config of every run is stored with its results (config_json), so the
+  # job folders need only the logs.
+  output_subdir: null
   run:
     dir: ${results_dir}/hydra/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

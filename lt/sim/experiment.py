@@ -26,7 +26,7 @@ from lt.tasks import pointing
 from lt.tasks.disturbance import disturbance_from_config
 from lt.tasks.references import make_reference, task_from_config
 
-__all__ = ["Experiment", "ExperimentOutcome", "build", "run_experiment", "SkippedExperiment"]
+__all__ = ["Experiment", "ExperimentOutcome", "build", "run_experiment", "run_built", "SkippedExperiment"]
 
 log = logging.getLogger(__name__)
 
@@ -147,7 +147,11 @@ def feasibility_record(exp: Experiment) -> dict:
 
 def run_experiment(cfg, *, feasibility: bool = True) -> ExperimentOutcome:
     """Build, check and simulate one composed config, and compute its metrics."""
-    exp = build(cfg)
+    return run_built(build(cfg), feasibility=feasibility)
+
+
+def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome:
+    """Check and simulate an experiment from ``build``, and compute its metrics."""
     record = feasibility_record(exp) if feasibility else {}
     started = time.perf_counter()
     result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings)

@@ -42,7 +42,7 @@ def run(cfg: DictConfig) -> dict:
 
     A senseless combination is skipped with a log line and returns ``{"status": "skipped"}``.
     """
-    from lt.sim.experiment import SkippedExperiment, build, run_experiment
+    from lt.sim.experiment import SkippedExperiment, build, run_built
 
     _limit_threads()
     try:
@@ -56,7 +56,7 @@ def run(cfg: DictConfig) -> dict:
         log.info("done already: %s (%s)", exp.run_id, _label(exp))
         _progress(cfg, "cached")
         return store.load_runs_row(results, exp.run_id)
-    outcome = run_experiment(cfg)
+    outcome = run_built(exp)
     ts = outcome.result.to_frame(every=int(cfg.store.every))
     store.write_run(results, exp.run_id, outcome.row, ts)
     row = outcome.row
