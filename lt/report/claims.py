@@ -1,0 +1,326 @@
+"""The paper's claims (``conf/claims.yaml``) checked against the runs.
+
+Each claim selects runs (robot, task, controller(s), optionally disturbance) and states
+an expectation in a small fixed vocabulary; nothing in the file is evaluated as code.
+
+Expectations
+------------
+``fails: {metric: M, above: X}``
+    Every selected run did not finish (status other than "ok"), or its metric M is
+    above X. Without ``metric`` only the status counts.
+``tracks_after: {metric: M, max: X}``
+    Every selected run finished and its metric M is at most X.
+``settles_within: {metric: M, max_s: T1, min_s: T0}``
+    Every selected run finished and settled (M, a ``settling_time_<axis>``, is finite)
+    at a time in [T0, T1] s (``min_s`` defaults to 0).
+``ranks: {order: [c1, c2, ...], among: [...], top: bool}``
+    Over the groups (robot, task, disturbance) of the selection, each controller's
+    mean rank by the report's score (``lt.report.tables``), ranked among the
+    controllers ``among`` (default: all in the data). The listed controllers come in
+    this order of mean rank; with ``top: true`` they are also the best ones, c1 first.
+``compares: {metric: M, lower: {selector}, higher: {selector}, how: median|best}``
+    The median (or best) of M over the finished runs selected by ``lower`` is below
+    that over ``higher``. A selector's keys (robot, ctrl, task, disturbance) replace
+    the claim's own. A side without finished runs counts as worse than any finished
+    side. M may be ``score``.
+``all_of: [expectation, ...]``
+    Every part agrees; one that disagrees makes the claim disagree.
+``qualitative: {reason: text}``
+    Beyond our metrics: always "not comparable", with the reason.
+
+Verdicts: "agree", "disagree" or "not comparable" (no selected run in the data, or a
+qualitative claim), each with a one-line reason. A claim's ``unchecked`` text names the
+parts of the paper's words that the expectation does not test.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from lt.config import conf_dir
+from lt.report.document import fmt
+
+__all__ = [
+    "AGREE",
+    "DISAGREE",
+    "KINDS",
+    "NOT_COMPARABLE",
+    "Claim",
+    "ClaimResult",
+    "evaluate_claim",
+    "evaluate_claims",
+    "load_claims",
+]
+
+AGREE, DISAGREE, NOT_COMPARABLE = "agree", "disagree", "not comparable"
+KINDS = ("fails", "tracks_after", "settles_within", "ranks", "compares", "all_of", "qualitative")
+_SELECT = ("robot", "ctrl", "task", "disturbance")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row of the paper's claims table.
+
+    Attributes
+    ----------
+    id : str
+    robot, task, ctrl : tuple of str
+        The runs the claim is about ("any" task means every task in the data).
+    disturbance : tuple of str or None
+        None: every disturbance in the data.
+    paper : str
+        The paper's words, verbatim from the notes.
+    expect : dict
+        One expectation of the vocabulary (module docstring).
+    unchecked : str
+    labels : dict
+        The claim's robot, task and controller as the notes write them.
+    """
+
+    id: str
+    robot: tuple
+    task: tuple
+    ctrl: tuple
+    disturbance: tuple | None
+    paper: str
+    expect: dict
+    unchecked: str = ""
+    labels: tuple = ()
+
+    def __post_init__(self):
+        _validate(self.expect, f"claim {self.id!r}: expect")
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    claim: Claim
+    verdict: str
+    measured: str
+    reason: str
+    scaled_verdict: str = ""
+    scaled_reason: str = ""
+
+
+def _tuple(value) -> tuple:
+    if value is None:
+        return ()
+    return tuple(str(v) for v in (value if isinstance(value, (list, tuple)) else [value]))
+
+
+def _validate(expect, where: str) -> None:
+    if not isinstance(expect, dict) or len(expect) != 1:
+        raise ValueError(f"{where}: needs exactly one of {', '.join(KINDS)}, got {expect!r}")
+    (kind, args), = expect.items()
+    if kind not in KINDS:
+        raise ValueError(f"{where}: unknown expectation {kind!r}; known: {', '.join(KINDS)}")
+    if kind == "all_of":
+        if not isinstance(args, list) or not args:
+            raise ValueError(f"{where}.all_of: needs a non-empty list")
+        for k, part in enumerate(args):
+            _validate(part, f"{where}.all_of[{k}]")
+        return
+    if not isinstance(args, dict):
+        raise ValueError(f"{where}.{kind}: needs a mapping, got {args!r}")
+    required = {"tracks_after": ("metric", "max"), "settles_within": ("metric", "max_s"), "ranks": ("order",),
+                "compares": ("metric", "lower", "higher"), "qualitative": ("reason",)}.get(kind, ())
+    for key in required:
+        if key not in args:
+            raise ValueError(f"{where}.{kind}: missing {key!r}")
+    if kind == "fails" and ("metric" in args) != ("above" in args):
+        raise ValueError(f"{where}.fails: give both 'metric' and 'above', or neither")
+
+
+def load_claims(path=None) -> tuple[list[Claim], dict]:
+    """The claims and the scaled-task map from ``conf/claims.yaml`` (or ``path``)."""
+    path = Path(path) if path is not None else conf_dir() / "claims.yaml"
+    doc = yaml.safe_load(path.read_text())
+    if not isinstance(doc, dict) or not isinstance(doc.get("claims"), list):
+        raise ValueError(f"{path}: needs a 'claims' list")
+    claims = []
+    for k, entry in enumerate(doc["claims"]):
+        for key in ("id", "robot", "task", "ctrl", "paper", "expect"):
+            if key not in entry:
+                raise ValueError(f"{path}: claim {k} has no {key!r}")
+        claims.append(Claim(str(entry["id"]), _tuple(entry["robot"]), _tuple(entry["task"]), _tuple(entry["ctrl"]),
+                            _tuple(entry["disturbance"]) if entry.get("disturbance") else None,
+                            str(entry["paper"]), dict(entry["expect"]), str(entry.get("unchecked", "")),
+                            tuple((entry.get("as_written") or {}).items())))
+    return claims, dict(doc.get("scaled_variants") or {})
+
+
+def _select(scored: pd.DataFrame, robot, task, ctrl, disturbance) -> pd.DataFrame:
+    mask = np.ones(len(scored), dtype=bool)
+    for col, values in (("robot", robot), ("task", task), ("ctrl", ctrl), ("disturbance", disturbance)):
+        if values and "any" not in values:
+            mask &= scored[col].isin(values).to_numpy()
+    return scored[mask]
+
+
+def _value(row, metric: str) -> float:
+    try:
+        v = float(row.get(metric, math.nan))
+    except (TypeError, ValueError):
+        return math.nan
+    return v
+
+
+def _label(row) -> str:
+    return f"{row['robot']}/{row['ctrl']}/{row['task']}/{row['disturbance']}"
+
+
+def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
+    """(verdict, measured, reason) of an expectation that every selected run must meet."""
+    if runs.empty:
+        return NOT_COMPARABLE, "-", "no run in the data matches the claim"
+    verdicts, measured, failing = [], [], []
+    metric = args.get("metric")
+    for row in runs.to_dict("records"):
+        v = _value(row, metric) if metric else math.nan
+        ok = row["status"] == "ok"
+        shown = f"{_label(row)}: {row['status']}" + (f", {metric} {fmt(v)}" if metric and ok else "")
+        if kind == "fails":
+            agree = (not ok) or (metric is not None and not (v <= float(args["above"])))
+        elif kind == "tracks_after":
+            agree = ok and v <= float(args["max"])
+        else:  # settles_within
+            agree = ok and float(args.get("min_s", 0.0)) <= v <= float(args["max_s"])
+            if ok and not math.isfinite(v):
+                shown = f"{_label(row)}: ok, {metric} never (no settling)"
+        verdicts.append(agree)
+        measured.append(shown)
+        if not agree:
+            failing.append(shown)
+    if kind == "fails":
+        rule = f"expected failure or {metric} > {args['above']}" if metric else "expected status other than ok"
+    elif kind == "tracks_after":
+        rule = f"expected finished with {metric} <= {args['max']}"
+    else:
+        rule = f"expected settling in [{args.get('min_s', 0.0)}, {args['max_s']}] s on {metric}"
+    if all(verdicts):
+        return AGREE, "; ".join(measured), f"{rule}: all {len(verdicts)} runs do"
+    return DISAGREE, "; ".join(measured), f"{rule}: {len(failing)} of {len(verdicts)} do not ({'; '.join(failing)})"
+
+
+def _mean_ranks(runs: pd.DataFrame, among: tuple) -> dict:
+    from lt.report.tables import ranked
+
+    ranks: dict[str, list] = {}
+    for _, group in runs.groupby(["robot", "task", "disturbance"], sort=False):
+        group = group[group["ctrl"].isin(among)] if among else group
+        for k, ctrl in enumerate(ranked(group)["ctrl"], start=1):
+            ranks.setdefault(ctrl, []).append(k)
+    return {c: float(np.mean(v)) for c, v in ranks.items()}
+
+
+def _ranks(runs: pd.DataFrame, args: dict) -> tuple[str, str, str]:
+    order = _tuple(args["order"])
+    among = _tuple(args.get("among"))
+    mean = _mean_ranks(runs, among)
+    if not mean:
+        return NOT_COMPARABLE, "-", "no run in the data matches the claim"
+    absent = [c for c in order if c not in mean]
+    listing = ", ".join(f"{c} {mean[c]:.2f}" for c in sorted(mean, key=lambda c: (mean[c], c)))
+    measured = f"mean rank over {runs.groupby(['robot', 'task', 'disturbance']).ngroups} groups: {listing}"
+    if absent:
+        return NOT_COMPARABLE, measured, f"no runs of {', '.join(absent)}"
+    values = [mean[c] for c in order]
+    in_order = all(a < b for a, b in zip(values, values[1:]))
+    if args.get("top"):
+        best = sorted(mean, key=lambda c: (mean[c], c))[: len(order)]
+        others = [mean[c] for c in mean if c not in order]
+        in_order = in_order and (not others or values[-1] < min(others))
+        rule = f"expected {' then '.join(order)} at the top"
+        got = f"top {len(order)}: {', '.join(best)}"
+    else:
+        rule = f"expected the order {' > '.join(order)}"
+        got = "order " + " > ".join(sorted(order, key=lambda c: (mean[c], c)))
+    return (AGREE if in_order else DISAGREE), measured, f"{rule}; measured {got}"
+
+
+def _aggregate(side: pd.DataFrame, metric: str, how: str) -> float:
+    ok = side[side["status"] == "ok"]
+    vals = np.array([_value(r, metric) for r in ok.to_dict("records")], float)
+    vals = vals[np.isfinite(vals)]
+    if vals.size == 0:
+        return math.nan
+    return float(np.min(vals) if how == "best" else np.median(vals))
+
+
+def _compares(scored: pd.DataFrame, base: dict, args: dict) -> tuple[str, str, str]:
+    metric, how = str(args["metric"]), str(args.get("how", "median"))
+    sides = []
+    for key in ("lower", "higher"):
+        sel = dict(base)
+        sel.update({k: _tuple(v) for k, v in (args[key] or {}).items() if k in _SELECT})
+        sides.append((sel, _select(scored, sel["robot"], sel["task"], sel["ctrl"], sel["disturbance"])))
+    (sel_lo, lo), (sel_hi, hi) = sides
+    if lo.empty or hi.empty:
+        return NOT_COMPARABLE, "-", "no runs for one side of the comparison"
+    a, b = _aggregate(lo, metric, how), _aggregate(hi, metric, how)
+
+    def name(sel, other):
+        diff = [f"{k}={','.join(sel[k])}" for k in _SELECT if sel[k] != other[k]]
+        return " ".join(diff) or "selection"
+
+    la, lb = name(sel_lo, sel_hi), name(sel_hi, sel_lo)
+    measured = (f"{how} {metric}: {la} {fmt(a)} ({int((lo.status == 'ok').sum())}/{len(lo)} finished), "
+                f"{lb} {fmt(b)} ({int((hi.status == 'ok').sum())}/{len(hi)} finished)")
+    rule = f"expected {la} below {lb}"
+    if math.isnan(a) and math.isnan(b):
+        return NOT_COMPARABLE, measured, f"{rule}: no finished run on either side"
+    if math.isnan(b) or (not math.isnan(a) and a < b):
+        note = " (no finished run on the other side)" if math.isnan(b) else ""
+        return AGREE, measured, f"{rule}: it is{note}"
+    return DISAGREE, measured, f"{rule}: it is not"
+
+
+def _evaluate(expect: dict, scored: pd.DataFrame, base: dict) -> tuple[str, str, str]:
+    (kind, args), = expect.items()
+    runs = _select(scored, base["robot"], base["task"], base["ctrl"], base["disturbance"])
+    if kind == "qualitative":
+        return NOT_COMPARABLE, "-", f"qualitative: {args['reason']}"
+    if kind in ("fails", "tracks_after", "settles_within"):
+        return _per_run(runs, kind, args)
+    if kind == "ranks":
+        return _ranks(runs, args)
+    if kind == "compares":
+        return _compares(scored, base, args)
+    parts = [_evaluate(p, scored, base) for p in args]
+    verdicts = [p[0] for p in parts]
+    verdict = DISAGREE if DISAGREE in verdicts else NOT_COMPARABLE if NOT_COMPARABLE in verdicts else AGREE
+    return verdict, " | ".join(p[1] for p in parts), " | ".join(f"{p[0]}: {p[2]}" for p in parts)
+
+
+def evaluate_claim(claim: Claim, scored: pd.DataFrame, task_map: dict | None = None) -> ClaimResult:
+    """The verdict of one claim on the scored runs (``lt.report.tables.with_scores``).
+
+    With ``task_map`` (printed task -> its in-workspace variant) the claim is also
+    checked on the variant, reported separately: the main verdict is always the
+    paper's task as printed.
+    """
+    def run(tasks):
+        base = {"robot": claim.robot, "task": tasks, "ctrl": claim.ctrl, "disturbance": claim.disturbance or ()}
+        return _evaluate(claim.expect, scored, base)
+
+    verdict, measured, reason = run(claim.task)
+    if claim.unchecked:
+        reason = f"{reason}. Not checked: {claim.unchecked}"
+    scaled_v, scaled_r = "", ""
+    if task_map:
+        mapped = tuple(task_map.get(t, t) for t in claim.task)
+        if mapped != claim.task:
+            scaled_v, _, scaled_r = run(mapped)
+            scaled_r = f"on {', '.join(mapped)}: {scaled_r}"
+    return ClaimResult(claim, verdict, measured, reason, scaled_v, scaled_r)
+
+
+def evaluate_claims(scored: pd.DataFrame, path=None) -> list[ClaimResult]:
+    """Every claim of ``conf/claims.yaml`` (or ``path``) against the scored runs."""
+    claims, task_map = load_claims(path)
+    return [evaluate_claim(c, scored, task_map) for c in claims]

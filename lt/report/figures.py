@@ -1,0 +1,363 @@
+"""The report's figures, drawn from the stored runs and from the robot models.
+
+Every function returns a ``matplotlib.figure.Figure`` bound to the Agg canvas (no
+pyplot state, nothing shown), or None when the data to draw it is absent. Signals come
+from the stored timeseries (``lt.store.load_timeseries``); workspaces, singular loci,
+forward-kinematics statistics and fuzzy surfaces are model data, computed here.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
+
+__all__ = [
+    "RULE_BASES",
+    "actuator_figure",
+    "beam_miss",
+    "euler_figure",
+    "fk_validation",
+    "fuzzy_figures",
+    "ga_workspaces",
+    "miss_series",
+    "new_figure",
+    "workspace_3sps",
+    "workspace_6pus",
+    "xy_paths",
+]
+
+RULE_BASES = ("fpd_3sps", "fpd_6pus", "fsmc_3sps", "fsmc_6pus")
+_DIST_STYLE = {"none": dict(color="C0", lw=1.2), "floor_5hz": dict(color="C3", lw=0.9, alpha=0.85)}
+# Scatter plots are vector in the PDF: a few thousand points keep pages light.
+_MAX_POINTS = 3000
+
+
+def new_figure(width: float, height: float, title: str = "") -> Figure:
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    return fig
+
+
+def _thin(points: np.ndarray, n: int = _MAX_POINTS, seed: int = 0) -> np.ndarray:
+    if len(points) <= n:
+        return points
+    return points[np.sort(np.random.default_rng(seed).choice(len(points), n, replace=False))]
+
+
+def workspace_3sps(robot, title: str, n: int = 31) -> Figure:
+    """The wrist's orientation workspace (all five checks) and what limits it."""
+    ws = robot.workspace(n=n)
+    fig = new_figure(10, 4.6, title)
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    pts = _thin(ws.points)
+    ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=2, c=pts[:, 2], cmap="viridis", alpha=0.6, rasterized=False)
+    ax.set_xlabel("omega (rad)")
+    ax.set_ylabel("phi (rad)")
+    ax.set_zlabel("psi (rad)")
+    ax.set_title(f"inside: {ws.inside.sum()} of {len(ws.poses)} grid poses, {ws.volume:.3g} {ws.volume_unit}",
+                 fontsize=9)
+    bx = fig.add_subplot(1, 2, 2)
+    counts = ws.rejection_counts()
+    bx.barh(list(counts), [100 * v / len(ws.poses) for v in counts.values()], color="C1")
+    bx.set_xlabel("grid poses rejected (%)")
+    bx.set_title("what bounds the workspace (a pose may fail several checks)", fontsize=9)
+    return fig
+
+
+def ga_workspaces(results_dir: Path, robot_name: str, title: str) -> tuple[Figure | None, str]:
+    """Fig. 3 from ``<results_dir>/optimize/<robot>/workspaces.parquet`` if lt-optimize wrote it."""
+    folder = Path(results_dir) / "optimize" / robot_name
+    path = folder / "workspaces.parquet"
+    if not path.is_file():
+        return None, (f"no GA output: {path} is absent (run lt-optimize with results_dir={results_dir}); "
+                      "Fig. 3 is not drawn.")
+    try:
+        from lt.optimize.design import plot_workspaces
+
+        frame = pd.read_parquet(path)
+        cols = [c for c in frame.columns if c != "design"][:3]
+        conv = frame.loc[frame["design"] == "conventional", cols].to_numpy(float)
+        opt = frame.loc[frame["design"] != "conventional", cols].to_numpy(float)
+        units = "m" if cols and cols[0] in POSITION_NAMES else "rad"
+        fig = plot_workspaces(_thin(conv), _thin(opt), labels=tuple(f"{c} ({units})" for c in cols))
+        FigureCanvasAgg(fig)
+        fig.suptitle(title, fontsize=11)
+    except (ImportError, OSError, ValueError, KeyError) as why:
+        return None, f"the GA output {path} could not be drawn: {why}"
+    note = ""
+    summary = folder / "summary.json"
+    if summary.is_file():
+        try:
+            s = json.loads(summary.read_text())
+            note = (f"Volume {s.get('conventional_volume', float('nan')):.4g} -> {s.get('optimized_volume', float('nan')):.4g} "
+                    f"{s.get('volume_unit', '')} (x{s.get('volume_gain', float('nan')):.3g}); conventional "
+                    f"{s.get('conventional')}, optimised {s.get('optimized')}.")
+        except (OSError, ValueError, TypeError):
+            note = ""
+    return fig, note
+
+
+def workspace_6pus(robot, title: str, n: int = 21) -> Figure:
+    """Fig. 6: the constant-orientation workspace and the loci det J_q = 0, det J_x = 0."""
+    ws = robot.workspace(n=n)
+    sing = robot.singularities(n=n)
+    fig = new_figure(10, 4.8, title)
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    pts = _thin(ws.points)
+    ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=2, color="C0", alpha=0.35, label="workspace")
+    for locus, color, label in ((sing.jq_points, "C3", "det J_q = 0"), (sing.jx_points, "k", "det J_x = 0")):
+        p = _thin(locus, 1500)
+        if len(p):
+            ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=3, color=color, label=f"{label} ({len(locus)})")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"home orientation; {ws.volume * 1e6:.3g} cm^3 inside", fontsize=9)
+    bx = fig.add_subplot(1, 2, 2)
+    # A slice through the home height shows the loci against the workspace boundary.
+    z0 = robot.home_pose[2]
+    zs = np.unique(ws.poses[:, 2])
+    zc = zs[np.argmin(np.abs(zs - z0))]
+    sl = np.isclose(ws.poses[:, 2], zc)
+    bx.scatter(ws.poses[sl & ws.inside, 0], ws.poses[sl & ws.inside, 1], s=6, color="C0", alpha=0.4,
+               label="workspace")
+    zsg = np.unique(sing.poses[:, 2])
+    zcs = zsg[np.argmin(np.abs(zsg - z0))]
+    for mask, color, label in ((sing.jq_singular, "C3", "det J_q = 0"), (sing.jx_singular, "k", "det J_x = 0")):
+        m = mask & np.isclose(sing.poses[:, 2], zcs)
+        bx.scatter(sing.poses[m, 0], sing.poses[m, 1], s=8, color=color, label=label)
+    bx.set_aspect("equal")
+    bx.set_xlabel("x (m)")
+    bx.set_ylabel("y (m)")
+    bx.set_title(f"slice z = {zc:.3f} m", fontsize=9)
+    bx.legend(fontsize=7)
+    return fig
+
+
+def _series(data: ReportData, rid: str):
+    ts = data.timeseries(rid)
+    return None if ts.empty else ts
+
+
+def euler_figure(data: ReportData, robot: str, task: str, title: str) -> Figure | None:
+    """Figs. 9-12: reference and output Euler angles per controller, disturbance off and on."""
+    runs = data.select(robot=robot, task=task)
+    ctrls = [c for c in data.values("ctrl") if c in set(runs["ctrl"])]
+    if not ctrls:
+        return None
+    fig = new_figure(10, 1.7 * len(ctrls) + 0.8, title)
+    axes = fig.subplots(len(ctrls), 3, sharex=True, squeeze=False)
+    drawn = False
+    for i, ctrl in enumerate(ctrls):
+        for row in runs[runs["ctrl"] == ctrl].to_dict("records"):
+            ts = _series(data, row["run_id"])
+            if ts is None:
+                continue
+            style = _DIST_STYLE.get(row["disturbance"], dict(lw=0.9))
+            for j, n in enumerate(ANGLE_NAMES):
+                ax = axes[i, j]
+                if f"x_{n}" not in ts:
+                    continue
+                if row["disturbance"] == "none" or not ax.lines:
+                    ax.plot(ts["t"], ts[f"ref_{n}"], color="k", ls="--", lw=1.0, label="reference")
+                label = row["disturbance"] + ("" if row["status"] == "ok" else f" ({row['status']})")
+                ax.plot(ts["t"], ts[f"x_{n}"], label=label, **style)
+                drawn = True
+        for j, n in enumerate(ANGLE_NAMES):
+            axes[i, j].set_ylabel(f"{ctrl}: {n} (rad)", fontsize=8)
+            axes[i, j].tick_params(labelsize=7)
+            axes[i, j].grid(True, alpha=0.3)
+        handles, labels = axes[i, 0].get_legend_handles_labels()
+        uniq = dict(zip(labels, handles))
+        axes[i, 0].legend(uniq.values(), uniq.keys(), fontsize=6, loc="best")
+    for j in range(3):
+        axes[-1, j].set_xlabel("t (s)")
+    return fig if drawn else None
+
+
+def actuator_figure(data: ReportData, robot: str, task: str, title: str) -> Figure | None:
+    """Figs. 13, 15, 17: actuator forces (N) and actuator coordinates (m) per controller."""
+    runs = data.select(robot=robot, task=task)
+    runs = runs[[_series(data, r) is not None for r in runs["run_id"]]]
+    if runs.empty:
+        return None
+    fig = new_figure(10, 1.7 * len(runs) + 0.8, title)
+    axes = fig.subplots(len(runs), 2, sharex=True, squeeze=False)
+    for i, row in enumerate(runs.to_dict("records")):
+        ts = _series(data, row["run_id"])
+        k = 1
+        while f"tau_{k}" in ts:
+            axes[i, 0].plot(ts["t"], ts[f"tau_{k}"], lw=0.8, label=f"{k}")
+            axes[i, 1].plot(ts["t"], ts[f"q_{k}"], lw=0.8, label=f"{k}")
+            k += 1
+        lab = f"{row['ctrl']}, {row['disturbance']}" + ("" if row["status"] == "ok" else f" ({row['status']})")
+        axes[i, 0].set_ylabel(f"{lab}\ntau (N)", fontsize=7)
+        axes[i, 1].set_ylabel("q (m)", fontsize=7)
+        for ax in axes[i]:
+            ax.tick_params(labelsize=7)
+            ax.grid(True, alpha=0.3)
+    axes[0, 1].legend(fontsize=6, ncol=6, title="actuator", title_fontsize=6)
+    axes[-1, 0].set_xlabel("t (s)")
+    axes[-1, 1].set_xlabel("t (s)")
+    return fig
+
+
+def xy_paths(data: ReportData, robot: str, tasks: tuple, title: str) -> Figure | None:
+    """The platform's x-y path against the reference (positions relative to home, mm)."""
+    present = [t for t in tasks if not data.select(robot=robot, task=t).empty]
+    if not present:
+        return None
+    fig = new_figure(5 * len(present), 4.8, title)
+    axes = fig.subplots(1, len(present), squeeze=False)[0]
+    for ax, task in zip(axes, present):
+        runs = data.select(robot=robot, task=task)
+        ref_drawn = False
+        for k, row in enumerate(runs.to_dict("records")):
+            ts = _series(data, row["run_id"])
+            if ts is None or "x_x" not in ts:
+                continue
+            home = np.asarray(data.configs[row["run_id"]].get("robot", {}).get("home_pose", [0, 0, 0]), float)[:2]
+            if not ref_drawn:
+                ax.plot(1e3 * (ts["ref_x"] - home[0]), 1e3 * (ts["ref_y"] - home[1]), "k--", lw=1.2, label="reference")
+                ref_drawn = True
+            lab = f"{row['ctrl']} {row['disturbance']}" + ("" if row["status"] == "ok" else f" ({row['status']})")
+            ax.plot(1e3 * (ts["x_x"] - home[0]), 1e3 * (ts["x_y"] - home[1]), lw=0.8, color=f"C{k % 10}", label=lab)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.set_title(task, fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=6)
+    return fig
+
+
+def fuzzy_figures() -> list[tuple[str, Figure]]:
+    """The F-PD control surfaces and F-SMC curves of the four rule bases."""
+    from lt.control.fuzzy import plot_rule_base
+    from lt.control.registry import load_rules
+
+    out = []
+    for name in RULE_BASES:
+        try:
+            fig = plot_rule_base(load_rules(name))
+        except ValueError:
+            continue
+        fig.suptitle(f"rule base {name}", fontsize=10)
+        out.append((name, fig))
+    return out
+
+
+def fk_statistics(robot, n: int = 1000, seed: int = 0) -> dict:
+    """Forward kinematics on ``n`` workspace poses: warm start (the network on the known
+    branch) against a cold start (Newton from the home pose).
+
+    Returns
+    -------
+    dict
+        ``warm``/``cold``: (errors in m or rad as max |x - x_true|, iterations, converged mask).
+    """
+    x = robot.sample_workspace(n, seed=seed)
+    q = robot.inverse_kinematics(x)
+    out = {}
+    for name, kwargs in (("warm", dict(branch=robot.branch_of(x))), ("cold", dict(guess=robot.home_pose))):
+        res = robot.solve_forward_kinematics(q, **kwargs)
+        err = np.max(np.abs(np.asarray(res.x) - x), axis=-1)
+        out[name] = (err, np.asarray(res.iterations), np.asarray(res.converged))
+    return out
+
+
+def fk_validation(robots: dict, title: str, n: int = 1000) -> tuple[Figure, dict]:
+    """Histograms of the pose error and the Newton iterations, warm against cold start."""
+    fig = new_figure(10, 3.2 * len(robots) + 0.6, title)
+    axes = fig.subplots(len(robots), 2, squeeze=False)
+    stats = {}
+    for i, (name, robot) in enumerate(robots.items()):
+        s = fk_statistics(robot, n)
+        stats[name] = s
+        for key, color in (("warm", "C0"), ("cold", "C1")):
+            err, it, conv = s[key]
+            e = np.log10(np.clip(err, 1e-16, None))
+            axes[i, 0].hist(e, bins=40, alpha=0.6, color=color,
+                            label=f"{key}: {conv.mean() * 100:.1f} % converged, median {np.median(err):.1e}")
+            axes[i, 1].hist(it, bins=np.arange(-0.5, max(int(it.max()), 1) + 1.5), alpha=0.6, color=color,
+                            label=f"{key}: mean {it.mean():.1f}")
+        axes[i, 0].set_xlabel("log10 max |x_fk - x_true| (m or rad)")
+        axes[i, 0].set_ylabel(f"{name}: poses")
+        axes[i, 1].set_xlabel("Newton-Raphson iterations")
+        for ax in axes[i]:
+            ax.legend(fontsize=7)
+            ax.grid(True, alpha=0.3)
+    return fig, stats
+
+
+def miss_series(data: ReportData, row) -> tuple[np.ndarray, np.ndarray] | None:
+    """The beam miss distance over time (s, mm) from a run's stored poses.
+
+    The same construction as ``lt.sim.experiment.miss_distance``: the target is where
+    the reference pose's beam reaches at ``metrics.beam_range_m``, the miss is its
+    distance from the actual beam (``lt.tasks.pointing.miss_distance``).
+    """
+    from lt.tasks import pointing
+
+    ts = _series(data, row["run_id"])
+    if ts is None:
+        return None
+    cfg = data.configs.get(row["run_id"], {})
+    names = list(row["pose_names"])
+    if not all(f"x_{n}" in ts for n in ANGLE_NAMES):
+        return None
+    beam_range = float((cfg.get("metrics") or {}).get("beam_range_m", 1.0))
+    axis = np.asarray((cfg.get("task") or {}).get("beam_axis", pointing.E_X), float)
+    home = np.asarray((cfg.get("robot") or {}).get("home_pose", np.zeros(len(names))), float)
+    pos = [n for n in POSITION_NAMES if n in names]
+    ref_ang = ts[[f"ref_{n}" for n in ANGLE_NAMES]].to_numpy(float)
+    act_ang = ts[[f"x_{n}" for n in ANGLE_NAMES]].to_numpy(float)
+    if pos:
+        ref_org = ts[[f"ref_{n}" for n in pos]].to_numpy(float) - home[:3]
+        act_org = ts[[f"x_{n}" for n in pos]].to_numpy(float) - home[:3]
+    else:
+        ref_org = act_org = np.zeros((len(ts), 3))
+    target = ref_org + beam_range * pointing.beam_direction(ref_ang, axis)
+    miss = np.full(len(ts), np.nan)
+    ok = np.all(np.isfinite(act_ang), axis=1) & np.all(np.isfinite(act_org), axis=1)
+    miss[ok] = pointing.miss_distance(act_ang[ok], act_org[ok], target[ok], axis)
+    return ts["t"].to_numpy(float), 1e3 * miss
+
+
+def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Figure | None:
+    """The beam miss distance (mm, log scale) over time for each controller."""
+    present = [t for t in tasks if not data.select(robot=robot, task=t).empty]
+    dists = data.values("disturbance")
+    if not present:
+        return None
+    fig = new_figure(10, 2.6 * len(present) + 0.6, title)
+    axes = fig.subplots(len(present), len(dists), squeeze=False, sharey=True)
+    drawn = False
+    for i, task in enumerate(present):
+        for j, dist in enumerate(dists):
+            ax = axes[i, j]
+            for k, row in enumerate(data.select(robot=robot, task=task, disturbance=dist).to_dict("records")):
+                series = miss_series(data, row)
+                if series is None:
+                    continue
+                t, m = series
+                lab = row["ctrl"] + ("" if row["status"] == "ok" else f" ({row['status']})")
+                ax.semilogy(t, np.clip(m, 1e-6, None), lw=0.8, label=lab, color=f"C{k % 10}")
+                drawn = True
+            ax.set_title(f"{task}, disturbance {dist}", fontsize=9)
+            ax.set_xlabel("t (s)")
+            ax.grid(True, which="both", alpha=0.3)
+            if ax.lines:
+                ax.legend(fontsize=6)
+        axes[i, 0].set_ylabel("beam miss at 1 m (mm)")
+    return fig if drawn else None

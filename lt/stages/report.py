@@ -1,0 +1,45 @@
+"""``lt-report RESULTS_DIR [--out DIR]``: the HTML and PDF report of a results directory.
+
+Writes ``report.html`` (one self-contained page) and ``report.pdf`` (the same content,
+matplotlib's PDF backend) under ``reports/<experiment>/`` by default, where the
+experiment is the results directory's name. Exit codes: 0 done, 2 a results directory
+that does not exist or holds no runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["main", "parser"]
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="lt-report", description="Build the HTML and PDF report of an lt-run results "
+                                                              "directory.")
+    p.add_argument("results_dir", help="a results directory written by lt-run (holds runs/ and timeseries/)")
+    p.add_argument("--out", default=None, help="output directory (default: reports/<name of RESULTS_DIR>)")
+    return p
+
+
+def main(argv=None) -> int:
+    """Console entry point; returns the exit code (the console script exits with it)."""
+    args = parser().parse_args(argv)
+    from lt.report.build import write_report
+    from lt.report.data import NoRunsError
+
+    try:
+        out = write_report(args.results_dir, args.out)
+    except NoRunsError as why:
+        print(f"lt-report: {why}", file=sys.stderr)
+        return 2
+    print(f"wrote {out.html}")
+    print(f"wrote {out.pdf} ({out.pages} pages) in {out.seconds:.1f} s")
+    if out.missing:
+        print(f"{len(out.missing)} grid combinations are missing from the data (listed in the report's Coverage "
+              "section):")
+        for combo in out.missing:
+            print("  missing: " + " / ".join(combo))
+    for what in out.not_drawn:
+        print(f"  not drawn: {what}")
+    return 0
