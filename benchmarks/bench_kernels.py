@@ -20,14 +20,9 @@ when a kernel that a cached function calls has changed.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import statistics
 import sys
-import time
 from pathlib import Path
 
-import numba
 import numpy as np
 from numba import njit
 
@@ -51,6 +46,7 @@ from lt.rotations import (
     skew_one,
 )
 from lt.tasks.references import make_reference
+from common import machine, median_time
 
 AGREEMENT_TOLERANCE = 1e-12
 CONTROLLERS = ("pid", "smc", "fpd", "fsmc", "ctc")
@@ -347,31 +343,6 @@ def _reference_system_timer(name, X, Q, geom):
 
 
 # -- measurements ----------------------------------------------------------------------
-
-
-def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    load = f", load average {os.getloadavg()[0]:.2f}" if hasattr(os, "getloadavg") else ""
-    return (
-        f"{platform.system()} {platform.machine()}, {cpu}, {os.cpu_count()} cores{load}; Python "
-        f"{platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}"
-    )
-
-
-def median_time(fn, repeats: int) -> float:
-    """Median wall time of ``fn()`` in s over ``repeats`` runs, after one warm-up call."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def random_states(robot, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:

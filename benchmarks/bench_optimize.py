@@ -17,30 +17,17 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
-import platform
 import statistics
 import time
 
 import numpy as np
-import scipy
 from scipy.optimize import differential_evolution
 from scipy.stats import qmc
 
 from lt.config import load_group_yaml
 from lt.optimize.design import Objective, OptimizeSettings, evaluate_batch
 from lt.optimize.ga import run_ga
-
-
-def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return (f"{platform.system()} {platform.machine()}, {cpu}, {os.cpu_count()} cores; Python "
-            f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
+from common import machine
 
 
 class Counted:

@@ -11,41 +11,13 @@ inverse kinematics, and SciPy's ``optimize.root`` (MINPACK hybrd) for forward ki
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import statistics
-import time
 
-import numba
 import numpy as np
-import scipy
 from scipy.optimize import root
 
 import lt.robots
 from lt.robots import kernels
-
-
-def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return (
-        f"{platform.system()} {platform.machine()}, {cpu}, {os.cpu_count()} cores; Python "
-        f"{platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, scipy {scipy.__version__}"
-    )
-
-
-def median_time(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+from common import machine, median_time
 
 
 def per_call_us(fn, calls: int, repeats: int) -> float:
@@ -133,7 +105,8 @@ def bench(robot, repeats: int) -> list[tuple[str, str, str, str]]:
     Xd = np.full_like(X, 0.3)
     T = np.ones((X.shape[0], robot.n_act))
     t_batch = median_time(lambda: robot.forward_dynamics(X, Xd, T), repeats) / X.shape[0] * 1e6
-    rows.append((name, f"forward_dynamics ({robot.params.dynamics}), one call", f"{t_fd:.1f} µs",
+    model = getattr(robot.params, "dynamics", "lagrange")
+    rows.append((name, f"forward_dynamics ({model}), one call", f"{t_fd:.1f} µs",
                  f"compiled kernel alone {t_kernel:.2f} µs (M, h, J) from Python; batch of {X.shape[0]}: {t_batch:.2f} µs/pose"))
     return rows
 

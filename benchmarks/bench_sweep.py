@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -30,19 +29,10 @@ from lt.config import load_group_yaml
 from lt.integrate import rk4_step
 from lt.sim import simulate
 from lt.tasks.references import make_reference
+from common import machine
 
 REPO = Path(__file__).resolve().parent.parent
 TASKS = {"3sps": "regulation_scaled", "6pus": "circle"}
-
-
-def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return f"{platform.system()} {platform.machine()}, {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def python_loop_rtf(robot, ctrl, ref, seconds: float = 1.0) -> float:

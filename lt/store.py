@@ -18,9 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import subprocess
-import tempfile
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
@@ -28,6 +26,8 @@ from pathlib import Path
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from lt.io import atomic_open
 
 __all__ = ["run_id", "is_complete", "write_run", "load_runs", "load_runs_row", "load_timeseries", "package_versions",
            "git_commit"]
@@ -80,17 +80,8 @@ def _path(results_dir, table: str, rid: str) -> Path:
 
 
 def _atomic_write(frame: pd.DataFrame, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path) as fh:
+        pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), fh)
 
 
 def is_complete(results_dir, rid: str) -> bool:

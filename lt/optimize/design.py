@@ -29,8 +29,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +37,7 @@ import numpy as np
 
 import lt.robots
 from lt.config import load_group_yaml
+from lt.io import write_bytes_atomic
 from lt.optimize.ga import Bounds, GAConfig
 
 __all__ = [
@@ -53,7 +52,6 @@ __all__ = [
     "preset_mapping",
     "preset_yaml",
     "workspace_frame",
-    "write_bytes_atomic",
     "write_parquet_atomic",
 ]
 
@@ -424,25 +422,6 @@ def _int(value, key: str, minimum: int) -> int:
 
 
 # -- outputs ----------------------------------------------------------------------------
-def write_bytes_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder, fsync and
-    ``os.replace``, so a reader never sees a truncated file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        # mkstemp creates the file private (0600); results and presets are for everyone to read.
-        os.fchmod(fd, 0o644)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_parquet_atomic(frame, path: Path) -> None:
     """``frame.to_parquet`` with the same atomic-replace guarantee."""
     import io

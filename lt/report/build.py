@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import logging
 import math
-import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import lt.robots
+from lt.io import atomic_open
 from lt.report import claims as claims_mod
 from lt.report import figures, setup, tables
 from lt.report.animation import animate
@@ -398,18 +397,8 @@ def build_document(data: ReportData) -> tuple[Document, dict]:
 
 
 def _write_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path, "w") as fh:
+        fh.write(text)
 
 
 def write_report(results_dir, out_dir=None) -> ReportOutputs:

@@ -7,13 +7,11 @@ frames. No system packages are needed.
 
 from __future__ import annotations
 
-import os
-import tempfile
 import textwrap
-from pathlib import Path
 
 from matplotlib.backends.backend_pdf import PdfPages
 
+from lt.io import atomic_open
 from lt.report.document import Animation, Code, Document, Paragraph, Plot, Table
 from lt.report.figures import new_figure
 
@@ -139,12 +137,8 @@ def render_pdf(doc: Document, path) -> int:
     Note: figure pages get their caption added as a super x-label, so render the HTML
     first if both are made from the same document.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".pdf.tmp")
-    os.close(fd)
-    try:
-        with PdfPages(tmp, metadata={"Title": doc.title, "Creator": "lt-report"}) as pdf:
+    with atomic_open(path) as fh:
+        with PdfPages(fh, metadata={"Title": doc.title, "Creator": "lt-report"}) as pdf:
             pages = _Pages(pdf, doc.title)
             pages.need(1.0)
             pages.text(doc.title, size=18, weight="bold")
@@ -171,11 +165,4 @@ def render_pdf(doc: Document, path) -> int:
                         _figure_page(pdf, fig, f"Figure {n_fig}{kind}. {block.caption}")
             pages.flush()
             count = pdf.get_pagecount()
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return count

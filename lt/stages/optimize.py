@@ -36,6 +36,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from lt.config import conf_dir
+from lt.io import write_bytes_atomic
 from lt.optimize.design import (
     Objective,
     OptimizeSettings,
@@ -44,7 +45,6 @@ from lt.optimize.design import (
     preset_mapping,
     preset_yaml,
     workspace_frame,
-    write_bytes_atomic,
     write_parquet_atomic,
 )
 from lt.optimize.ga import run_ga

@@ -40,7 +40,6 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -48,6 +47,7 @@ from typing import Literal
 
 import numpy as np
 
+from lt.io import atomic_open
 from lt.tasks.disturbance import Disturbance, to_plain_dict
 
 __all__ = [
@@ -997,17 +997,8 @@ def _write_cached(path: Path, key: str, traj: ArmTrajectory, record: dict) -> No
             "lt.config": json.dumps(record, sort_keys=True),
         }
     )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            pq.write_table(table, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path) as fh:
+        pq.write_table(table, fh)
 
 
 def smr_trajectory(
