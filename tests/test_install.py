@@ -115,3 +115,20 @@ def test_wheel_in_a_fresh_venv_finds_its_configs(tmp_path):
     assert str(env_dir) in module_file, "the wheel's package must be the one imported"
     assert str(env_dir) in conf and Path(conf, "robot", "3sps.yaml").is_file()
     assert values.split() == ["150.0", "0.2"]
+
+
+@pytest.mark.parametrize("script", ["lt-run", "lt-report", "lt-check", "lt-optimize"])
+def test_every_console_script_starts(script):
+    if shutil.which(script) is None:
+        pytest.skip(f"{script} is not installed (pip install .)")
+    proc = _run([script, "--help"])
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip()
+
+
+@NEEDS_LT_RUN
+def test_lt_run_runs_the_optimised_preset(tmp_path):
+    proc = _run(["lt-run", "robot=3sps_optimized", "ctrl=ctc", "task=regulation_scaled", "task.duration=0.5",
+                 f"results_dir={tmp_path}"], cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert store.load_runs(tmp_path).robot.tolist() == ["3sps_optimized"]
