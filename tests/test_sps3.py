@@ -385,8 +385,10 @@ def test_unknown_robot_lists_the_known_ones():
         (lambda r: r.forward_dynamics([0, 0, 0], [0, 0, 0], [np.nan, 0, 0]), "tau contains NaN"),
         (lambda r: r.forward_dynamics(np.zeros((2, 3)), np.zeros((3, 3)), np.zeros((2, 3))), "leading shape"),
         (lambda r: r.inverse_dynamics([0, 0, 0], [0, 0, 0], "fast"), "xddot must be numeric"),
+        # On the singular locus no leg forces produce a yaw torque: no silent NaN.
+        (lambda r: r.inverse_dynamics([0.3, 0, 0], [0, 0, 0], [0, 0, 1.0]), "inverse dynamics is singular"),
     ],
-    ids=["ik-shape", "ik-nan", "jac-inf", "fk-shape", "fd-nan", "fd-mismatch", "id-type"],
+    ids=["ik-shape", "ik-nan", "jac-inf", "fk-shape", "fd-nan", "fd-mismatch", "id-type", "id-singular"],
 )
 def test_bad_input_raises_a_clear_error(robot, call, message):
     with pytest.raises(ValueError, match=message):

@@ -337,7 +337,7 @@ class ParallelRobot:
             [(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot"), (tau, self.n_act, "tau")]
         )
         out = kernels.forward_dynamics_batch(self.kind_id, self.geom, self.mass, X, Xd, T)
-        return out.reshape(lead + (self.n_dof,))
+        return self._finite(out, X, "forward dynamics").reshape(lead + (self.n_dof,))
 
     def inverse_dynamics(self, x, xdot, xddot) -> np.ndarray:
         """Actuator forces tau (N) that produce xddot at (x, xdot); shape (..., n_act)."""
@@ -345,19 +345,37 @@ class ParallelRobot:
             [(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot"), (xddot, self.n_dof, "xddot")]
         )
         out = kernels.inverse_dynamics_batch(self.kind_id, self.geom, self.mass, X, Xd, Xdd, self.n_act)
-        return out.reshape(lead + (self.n_act,))
+        return self._finite(out, X, "inverse dynamics").reshape(lead + (self.n_act,))
 
     def mass_matrix(self, x) -> np.ndarray:
         """M(x) in pose coordinates (the paper's M_p, Eq. 17), shape (..., n_dof, n_dof)."""
         X, lead = self._flat(x, self.n_dof, "x")
         M, _ = kernels.mass_bias_batch(self.kind_id, self.geom, self.mass, X, np.zeros_like(X))
-        return M.reshape(lead + (self.n_dof, self.n_dof))
+        return self._finite(M, X, "the mass matrix").reshape(lead + (self.n_dof, self.n_dof))
 
     def bias_force(self, x, xdot) -> np.ndarray:
         """h(x, xdot): Coriolis, centrifugal and gravity terms (the paper's K_p, Eq. 17)."""
         (X, Xd), lead = self._flat_same([(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot")])
         _, h = kernels.mass_bias_batch(self.kind_id, self.geom, self.mass, X, Xd)
-        return h.reshape(lead + (self.n_dof,))
+        return self._finite(h, X, "the bias force").reshape(lead + (self.n_dof,))
+
+    def kinetic_energy(self, x, xdot) -> np.ndarray:
+        """xdot^T M_x xdot / 2 in J, shape (...)."""
+        M = self.mass_matrix(x)
+        xd = as_finite_array(xdot, self.n_dof, "xdot")
+        return 0.5 * np.einsum("...i,...ij,...j", xd, M, xd)
+
+    def _raise_unreachable(self, X: np.ndarray) -> None:
+        """Raise a ValueError naming what no pose of X (n, n_dof) can do; robots whose
+        inverse kinematics can fail (the 6-PUS) say which limb. Default: nothing."""
+
+    def _finite(self, out: np.ndarray, X: np.ndarray, what: str) -> np.ndarray:
+        """``out`` (n, ...) if finite; otherwise a ValueError naming the first bad pose."""
+        bad = ~np.all(np.isfinite(out.reshape(len(X), -1)), axis=1)
+        if bad.any():
+            self._raise_unreachable(X[bad])
+            raise ValueError(f"{what} is singular at x = {X[bad][0].tolist()} (det M = 0 or det J = 0)")
+        return out
 
     # -- parameters ------------------------------------------------------------------
     def replace(self, **changes):

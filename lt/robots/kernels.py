@@ -107,11 +107,20 @@ def newton_batch(kind, geom, Q, X0, tol, max_iter):
 
 
 @njit(cache=True)
+def _solve_or_nan(A, b):
+    """A^-1 b, or NaN where A is singular to working precision (the callers raise)."""
+    x, pivots = solve_small(A, b)
+    if not pivots > 1e-12:
+        x[:] = np.nan
+    return x
+
+
+@njit(cache=True)
 def forward_dynamics_batch(kind, geom, mass, X, Xd, Tau):
     out = np.empty_like(X)
     for n in range(X.shape[0]):
         M, h, J = dynamics(kind, X[n], Xd[n], geom, mass)
-        out[n] = solve_small(M, mv(J.T, Tau[n]) - h)[0]
+        out[n] = _solve_or_nan(M, mv(J.T, Tau[n]) - h)
     return out
 
 
@@ -120,7 +129,7 @@ def inverse_dynamics_batch(kind, geom, mass, X, Xd, Xdd, n_act):
     out = np.empty((X.shape[0], n_act))
     for n in range(X.shape[0]):
         M, h, J = dynamics(kind, X[n], Xd[n], geom, mass)
-        out[n] = solve_small(np.ascontiguousarray(J.T), mv(M, Xdd[n]) + h)[0]
+        out[n] = _solve_or_nan(np.ascontiguousarray(J.T), mv(M, Xdd[n]) + h)
     return out
 
 

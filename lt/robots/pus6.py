@@ -662,52 +662,7 @@ class PUS6(ParallelRobot):
         return PUS6SingularityResult(poses, shape, reachable, jq_measure, jx_measure,
                                      jq_g.reshape(-1), jx_g.reshape(-1), float(tolerance))
 
-    # -- dynamics -------------------------------------------------------------------------
-    def _dynamics_failed(self, x, what):
-        self._raise_unreachable(self._flat(x, 6, "x")[0])
-        return ValueError(f"{what} is singular at x = {np.asarray(x).tolist()} (det M_x = 0 or det J = 0)")
-
-    def forward_dynamics(self, x, xdot, tau) -> np.ndarray:
-        try:
-            out = super().forward_dynamics(x, xdot, tau)
-        except np.linalg.LinAlgError as exc:
-            raise self._dynamics_failed(x, "forward dynamics") from exc
-        if not np.all(np.isfinite(out)):
-            raise self._dynamics_failed(x, "forward dynamics")
-        return out
-
-    forward_dynamics.__doc__ = ParallelRobot.forward_dynamics.__doc__
-
-    def inverse_dynamics(self, x, xdot, xddot) -> np.ndarray:
-        try:
-            out = super().inverse_dynamics(x, xdot, xddot)
-        except np.linalg.LinAlgError as exc:
-            raise self._dynamics_failed(x, "inverse dynamics") from exc
-        if not np.all(np.isfinite(out)):
-            raise self._dynamics_failed(x, "inverse dynamics")
-        return out
-
-    inverse_dynamics.__doc__ = ParallelRobot.inverse_dynamics.__doc__
-
-    def mass_matrix(self, x) -> np.ndarray:
-        """M_x(x) in pose coordinates (kg, kg m, kg m^2 blocks), shape (..., 6, 6)."""
-        if self.params.slider_mass > 0:
-            self.inverse_kinematics(x)
-        return super().mass_matrix(x)
-
-    def bias_force(self, x, xdot) -> np.ndarray:
-        """h(x, xdot): Coriolis, centrifugal and gravity terms (N, N m), shape (..., 6)."""
-        if self.params.slider_mass > 0:
-            self.inverse_kinematics(x)
-        return super().bias_force(x, xdot)
-
     # -- energy -------------------------------------------------------------------------
-    def kinetic_energy(self, x, xdot) -> np.ndarray:
-        """xdot^T M_x xdot / 2 in J, shape (...)."""
-        M = self.mass_matrix(x)
-        xd = as_finite_array(xdot, 6, "xdot")
-        return 0.5 * np.einsum("...i,...ij,...j", xd, M, xd)
-
     def potential_energy(self, x) -> np.ndarray:
         """Gravity potential in J (0 with the platform reference point and sliders at the origin)."""
         X, lead = self._flat(x, 6, "x")

@@ -296,12 +296,6 @@ class SPS3(ParallelRobot):
         return SingularityResult(poses, measure, float(tolerance))
 
     # -- energy -------------------------------------------------------------------------
-    def kinetic_energy(self, x, xdot) -> np.ndarray:
-        """xdot^T M_x xdot / 2 in J, shape (...)."""
-        M = self.mass_matrix(x)
-        xd = as_finite_array(xdot, 3, "xdot")
-        return 0.5 * np.einsum("...i,...ij,...j", xd, M, xd)
-
     def potential_energy(self, x) -> np.ndarray:
         """Gravity potential of the platform's centre-of-mass offset in J (0 at P)."""
         X, lead = self._flat(x, 3, "x")
