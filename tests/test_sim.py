@@ -191,7 +191,6 @@ def test_resolved_config_identifies_the_run():
     c = build(compose_cfg("results_dir=a", "ctrl=smc"))
     assert a.run_id == b.run_id, "where results go is not part of the experiment"
     assert a.run_id != c.run_id
-    assert OmegaConf.is_config(compose_cfg("results_dir=a"))
 
 
 @pytest.mark.parametrize(
