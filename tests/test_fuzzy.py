@@ -13,13 +13,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import skfuzzy as fuzz
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numba import njit
-
-import skfuzzy as fuzz
 from skfuzzy import control as ctrl
 from skfuzzy.control.exceptions import EmptyMembershipError
 

@@ -211,8 +211,8 @@ def test_loop_base_motion_force_matches_the_task_model(name, overrides):
 
 
 def test_balanced_wrist_ignores_base_motion(wrist):
-    from lt.tasks.disturbance import disturbance_from_config
     from lt.config import load_group_yaml
+    from lt.tasks.disturbance import disturbance_from_config
 
     ref = _step_reference(wrist, wrist.home_pose + np.array([0.0, 0.1, 0.1]), duration=0.5)
     shaken = disturbance_from_config({**load_group_yaml("disturbance", "base_motion"), "amplitude": 5.0})
@@ -225,8 +225,9 @@ def test_balanced_wrist_ignores_base_motion(wrist):
 
 
 def test_sweep_progress_counts_the_jobs(tmp_path):
-    from lt.stages.run import SweepProgress
     import json
+
+    from lt.stages.run import SweepProgress
 
     cfg = OmegaConf.create({"hydra": {"overrides": {"task": ["robot=3sps,6pus", "ctrl=pid,smc,fpd", "task.duration=2"]},
                                       "sweeper": {"params": {"disturbance": "none,floor_5hz"}},

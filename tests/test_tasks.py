@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
 from lt.rotations import rotation_matrix
+from lt.tasks import arm_sim
 from lt.tasks import measurement as meas
 from lt.tasks import pointing as pt
 from lt.tasks import references as ref
@@ -83,7 +84,7 @@ def test_gravity_is_gradient_of_potential():
 @pytest.mark.parametrize("g", [0.0, arm.GRAVITY], ids=["no_gravity", "gravity"])
 def test_energy_conserved_without_torque(g):
     cfg = arm.ArmConfig(gravity=g)
-    tr = arm.simulate_arm(cfg, 2.0, controller=_zero_ctrl, q0=[0.3, -0.5], qd0=[1.5, -1.0])
+    tr = arm_sim.simulate_arm(cfg, 2.0, controller=_zero_ctrl, q0=[0.3, -0.5], qd0=[1.5, -1.0])
     assert tr.status == "ok"
     e = arm.energy(tr.q, tr.qd, cfg.p, g)
     assert np.ptp(tr.q[:, 1]) > 0.5  # the arm really moves, so M(q) really changes
@@ -134,8 +135,8 @@ def test_end_effector_motion_matches_finite_differences():
 
 def test_demo_controller_makes_the_smr_follow_r():
     cfg = arm.ArmConfig(yaw_amplitude=0.0)
-    tr = arm.simulate_arm(
-        cfg, 4.0, controller=arm.demo_computed_torque_controller(cfg), disturbance=Disturbance(kind="sinusoid")
+    tr = arm_sim.simulate_arm(
+        cfg, 4.0, controller=arm_sim.demo_computed_torque_controller(cfg), disturbance=Disturbance(kind="sinusoid")
     )
     assert tr.status == "ok"
     assert np.abs(tr.q - tr.q_d).max() < 1e-3
@@ -160,7 +161,7 @@ FSMC_RMS_BOUND = 1e-4
 def test_fsmc_arm_tracks_r(disturbance):
     cfg = arm.arm_from_config(OmegaConf.load(CONF / "arm" / "welding.yaml"))
     cfg = dataclasses.replace(cfg, initial_joint_error=(0.05, -0.05))
-    tr = arm.simulate_arm(cfg, 4.0, disturbance=disturbance)
+    tr = arm_sim.simulate_arm(cfg, 4.0, disturbance=disturbance)
     assert tr.status == "ok"
     late = tr.t >= 2.0
     rms = np.sqrt(np.mean(np.sum((tr.q - tr.q_d)[late] ** 2, axis=1)))
@@ -173,9 +174,9 @@ def test_fsmc_arm_tracks_r(disturbance):
 
 def test_fsmc_arm_uses_lt_control_and_clips():
     cfg = arm.ArmConfig(force_limit=20.0)
-    ctrl = arm.arm_controller(cfg)
+    ctrl = arm_sim.arm_controller(cfg)
     assert ctrl.controller.scheme == "fsmc" and ctrl.controller.robot.kind == "arm"
-    tr = arm.simulate_arm(cfg, 0.5, controller=ctrl)
+    tr = arm_sim.simulate_arm(cfg, 0.5, controller=ctrl)
     # 20 N m is below the gravity torque: the drive saturates, the controller records it.
     assert np.abs(tr.tau).max() == pytest.approx(20.0)
     assert ctrl.controller.clipped_samples > 0
@@ -183,7 +184,7 @@ def test_fsmc_arm_uses_lt_control_and_clips():
 
 def test_arm_plant_matches_the_arm_model():
     cfg = arm.ArmConfig()
-    plant = arm.ArmPlant(cfg)
+    plant = arm_sim.ArmPlant(cfg)
     q, qd, qdd = _random_states(7, 20)
     tau = np.einsum("nij,nj->ni", plant.mass_matrix(q), qdd) + plant.bias_force(q, qd)
     np.testing.assert_allclose(tau, arm.inverse_dynamics(q, qd, qdd, cfg.p, cfg.gravity), atol=1e-10)
@@ -200,7 +201,7 @@ def test_welding_yaml_controller_is_the_default():
 
 def test_arm_base_acceleration_is_an_extra_gravity():
     cfg = arm.ArmConfig()
-    plant = arm.ArmPlant(cfg)
+    plant = arm_sim.ArmPlant(cfg)
     q, _, _ = _random_states(8, 50)
     # The base accelerating upwards by g weighs like gravity: Q = -g(q).
     up = plant.base_acceleration_force(0.0, q, [0.0, 0.0, cfg.gravity])
@@ -217,27 +218,27 @@ def test_smr_cache_key_holds_the_controller(tmp_path):
     cfg = arm.ArmConfig()
     other = cfg.controller | {"gains": {**cfg.controller["gains"], "arm": {**cfg.controller["gains"]["arm"], "lam": 5.0}}}
     stiff = arm.ArmConfig(controller=other)
-    k1 = arm.trajectory_key(cfg, 0.5, None, arm.controller_identity(cfg.controller))
-    k2 = arm.trajectory_key(stiff, 0.5, None, arm.controller_identity(stiff.controller))
+    k1 = arm_sim.trajectory_key(cfg, 0.5, None, arm_sim.controller_identity(cfg.controller))
+    k2 = arm_sim.trajectory_key(stiff, 0.5, None, arm_sim.controller_identity(stiff.controller))
     assert k1 != k2
-    a = arm.smr_trajectory(cfg, 0.3, root=tmp_path)
-    b = arm.smr_trajectory(stiff, 0.3, root=tmp_path)
+    a = arm_sim.smr_trajectory(cfg, 0.3, root=tmp_path)
+    b = arm_sim.smr_trajectory(stiff, 0.3, root=tmp_path)
     assert len(list((tmp_path / "arm").glob("smr_*.parquet"))) == 2
     assert not np.array_equal(a.tau, b.tau)
 
 
 def test_floor_disturbance_changes_the_arm_motion():
     cfg = arm.ArmConfig()
-    clean = arm.simulate_arm(cfg, 1.0, controller=_zero_ctrl)
-    shaken = arm.simulate_arm(cfg, 1.0, controller=_zero_ctrl, disturbance=Disturbance(kind="sinusoid"))
+    clean = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl)
+    shaken = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl, disturbance=Disturbance(kind="sinusoid"))
     assert np.abs(clean.q - shaken.q).max() > 1e-5
 
 
 def test_drift_moves_the_true_smr_only():
     nominal = arm.ArmConfig()
     drifted = arm.ArmConfig(drift=arm.ArmDrift((0.0, 0.01, 0.0), (0.005, 0.0)))
-    a = arm.simulate_arm(nominal, 1.0)
-    b = arm.simulate_arm(drifted, 1.0)
+    a = arm_sim.simulate_arm(nominal, 1.0)
+    b = arm_sim.simulate_arm(drifted, 1.0)
     np.testing.assert_allclose(a.q, b.q, atol=1e-12)  # the controller sees no difference
     np.testing.assert_allclose(a.position, a.nominal_position, atol=1e-12)
     np.testing.assert_allclose(b.nominal_position, a.nominal_position, atol=1e-12)
@@ -249,34 +250,34 @@ def test_divergence_is_data():
     def wild(t, q, qd, q_d, qd_d, qdd_d):
         return np.full(2, np.nan) if t > 0.1 else np.zeros(2)
 
-    tr = arm.simulate_arm(arm.ArmConfig(), 0.5, controller=wild)
+    tr = arm_sim.simulate_arm(arm.ArmConfig(), 0.5, controller=wild)
     assert tr.status == "diverged" and tr.message
     assert tr.q.shape == (501, 2) and np.isnan(tr.q[-1]).all()
 
 
 def test_smr_cache_round_trip_and_truncation(tmp_path):
     cfg = arm.ArmConfig()
-    first = arm.smr_trajectory(cfg, 0.5, root=tmp_path)
+    first = arm_sim.smr_trajectory(cfg, 0.5, root=tmp_path)
     files = list((tmp_path / "arm").glob("smr_*.parquet"))
     assert len(files) == 1
-    again = arm.smr_trajectory(cfg, 0.5, root=tmp_path)
+    again = arm_sim.smr_trajectory(cfg, 0.5, root=tmp_path)
     np.testing.assert_array_equal(again.position, first.position)
     np.testing.assert_array_equal(again.qdd, first.qdd)
     data = files[0].read_bytes()
     files[0].write_bytes(data[: len(data) // 2])
-    assert arm._read_cached(files[0], files[0].stem[4:]) is None
-    healed = arm.smr_trajectory(cfg, 0.5, root=tmp_path)
+    assert arm_sim._read_cached(files[0], files[0].stem[4:]) is None
+    healed = arm_sim.smr_trajectory(cfg, 0.5, root=tmp_path)
     np.testing.assert_array_equal(healed.position, first.position)
     assert files[0].read_bytes() == data
-    other = arm.trajectory_key(arm.ArmConfig(amplitude=0.4), 0.5, None, "x")
-    assert other != arm.trajectory_key(cfg, 0.5, None, "x")
+    other = arm_sim.trajectory_key(arm.ArmConfig(amplitude=0.4), 0.5, None, "x")
+    assert other != arm_sim.trajectory_key(cfg, 0.5, None, "x")
 
 
 def test_cache_dir_from_env(monkeypatch, tmp_path):
     monkeypatch.setenv("LT_CACHE_DIR", str(tmp_path))
-    assert arm.cache_dir() == tmp_path
+    assert arm_sim.cache_dir() == tmp_path
     monkeypatch.delenv("LT_CACHE_DIR")
-    assert arm.cache_dir() == Path.home() / ".cache" / "lt"
+    assert arm_sim.cache_dir() == Path.home() / ".cache" / "lt"
 
 
 # -------------------------------------------------------------------------- pointing
@@ -465,7 +466,7 @@ def _assert_derivatives(r, acc_atol=None):
 def test_reference_derivatives_match_finite_differences(name):
     if name == "tracking":
         # A perfectly tracking arm: a smooth SMR path, so the pointing chain is tested exactly.
-        tr = arm.ideal_trajectory(arm.ArmConfig(), 4.0)
+        tr = arm_sim.ideal_trajectory(arm.ArmConfig(), 4.0)
         _assert_derivatives(ref.make_reference(_load_task(name), arm_trajectory=tr))
         tr_pt = ref.make_reference(_load_task(name, psi_source="pointing"), arm_trajectory=tr)
         _assert_derivatives(tr_pt)
@@ -536,7 +537,7 @@ def test_tracking_phi_is_about_half_a_sine():
 
 def test_tracking_psi_pointing_puts_the_beam_on_the_smr():
     task = _load_task("tracking", psi_source="pointing")
-    tr = arm.smr_trajectory(arm.ArmConfig(), 4.0)
+    tr = arm_sim.smr_trajectory(arm.ArmConfig(), 4.0)
     r = ref.make_reference(task, arm_trajectory=tr)
     miss = pt.miss_distance(r.x_d, np.array(task.tracker_origin), tr.position)
     assert miss.max() < 1e-9
@@ -706,13 +707,13 @@ BAD = [
     ("drift", lambda: arm.ArmDrift(joint_offsets=(0.0, 0.1)), "drift.joint_offsets"),
     ("disturbance_freq", lambda: Disturbance(kind="sinusoid", frequency=-5.0), "disturbance.frequency"),
     ("injection", lambda: disturbance_from_config({"injection": "reference"}), "disturbance.injection"),
-    ("sim_duration", lambda: arm.simulate_arm(arm.ArmConfig(), -1.0), "duration"),
+    ("sim_duration", lambda: arm_sim.simulate_arm(arm.ArmConfig(), -1.0), "duration"),
     ("arm_force_limit", lambda: arm.ArmConfig(force_limit=0.0), "arm.force_limit"),
     ("arm_controller_gains", lambda: arm.ArmConfig(controller={"scheme": "fsmc", "gains": {}}), "arm.controller.gains"),
     ("arm_controller_scheme", lambda: arm.arm_from_config({"controller": {"gains": {"arm": {}}}}), "arm.controller.scheme"),
     (
         "arm_controller_lam",
-        lambda: arm.arm_controller(arm.ArmConfig(controller={**arm.DEFAULT_CONTROLLER, "gains": {"arm": {"lam": -1.0}}})),
+        lambda: arm_sim.arm_controller(arm.ArmConfig(controller={**arm.DEFAULT_CONTROLLER, "gains": {"arm": {"lam": -1.0}}})),
         "lam",
     ),
     ("base_motion_direction", lambda: Disturbance(kind="base_motion", direction=(0.0, 0.0, 0.0)), "disturbance.direction"),

@@ -7,6 +7,13 @@ Submodules are imported on demand; this package runs nothing at import time beyo
 binding these names.
 """
 
+from lt.tasks.arm_sim import (
+    ArmPlant,
+    ArmTrajectory,
+    arm_controller,
+    simulate_arm,
+    smr_trajectory,
+)
 from lt.tasks.disturbance import Disturbance, disturbance_from_config
 from lt.tasks.feasibility import Feasibility, check_feasibility
 from lt.tasks.measurement import (
@@ -33,16 +40,7 @@ from lt.tasks.references import (
     make_reference,
     task_from_config,
 )
-from lt.tasks.serial_arm import (
-    ArmConfig,
-    ArmDrift,
-    ArmPlant,
-    ArmTrajectory,
-    arm_controller,
-    arm_from_config,
-    simulate_arm,
-    smr_trajectory,
-)
+from lt.tasks.serial_arm import ArmConfig, ArmDrift, arm_from_config
 
 __all__ = [
     "ArmConfig",

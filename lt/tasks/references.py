@@ -605,7 +605,8 @@ def _analytic_generator(task, names) -> Generator:
 
 
 def _tracking_generator(task: TrackingTask, names, arm_cfg, arm_trajectory, arm_disturbance):
-    from lt.tasks.serial_arm import arm_from_config, smr_trajectory
+    from lt.tasks.arm_sim import smr_trajectory
+    from lt.tasks.serial_arm import arm_from_config
 
     if arm_trajectory is None:
         arm_trajectory = smr_trajectory(arm_from_config(arm_cfg), task.duration, disturbance=arm_disturbance)
