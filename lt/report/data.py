@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from lt import store
+from lt.sim.experiment import matches_rule
 
 __all__ = ["COMBO", "NoRunsError", "ReportData", "combo_label", "load_report_data", "task_kind"]
 
@@ -46,15 +47,6 @@ def task_kind(task_cfg: dict) -> str:
         return str(task_from_config(dict(task_cfg)).kind)
     except (ValueError, TypeError):
         return ""
-
-
-def _matches(rule: dict, names: dict) -> bool:
-    # The same reading of a skip rule as lt.sim.experiment.build.
-    for key, allowed in rule.items():
-        allowed = allowed if isinstance(allowed, (list, tuple)) else [allowed]
-        if names.get(key) not in [str(a) for a in allowed]:
-            return False
-    return True
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,7 +159,7 @@ def _grid_gaps(runs: pd.DataFrame, configs: dict, data: ReportData) -> tuple[lis
         if combo in present:
             continue
         names = dict(zip(COMBO, combo))
-        rule = next((r for r in rules if _matches(r, names)), None)
+        rule = next((r for r in rules if matches_rule(r, names)), None)
         if kind_of_task.get(combo[2]) == "position" and combo[0] not in robots_with_positions:
             left_out.append(combo + (f"task {combo[2]} moves x, y, z: {kind_of_robot.get(combo[0])} has no "
                                      "position axes",))

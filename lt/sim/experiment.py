@@ -26,7 +26,8 @@ from lt.tasks import pointing
 from lt.tasks.disturbance import disturbance_from_config
 from lt.tasks.references import make_reference, task_from_config
 
-__all__ = ["Experiment", "ExperimentOutcome", "build", "run_experiment", "run_built", "SkippedExperiment"]
+__all__ = ["Experiment", "ExperimentOutcome", "build", "run_experiment", "run_built", "SkippedExperiment",
+           "matches_rule"]
 
 log = logging.getLogger(__name__)
 
@@ -68,7 +69,8 @@ class ExperimentOutcome:
     row: dict = field(default_factory=dict)
 
 
-def _matches(rule: dict, names: dict) -> bool:
+def matches_rule(rule: dict, names: dict) -> bool:
+    """Whether a sweep's skip rule ({key: value or list of values}) covers a run's names."""
     for key, allowed in rule.items():
         allowed = allowed if isinstance(allowed, (list, tuple)) else [allowed]
         if names.get(key) not in [str(a) for a in allowed]:
@@ -87,7 +89,7 @@ def build(cfg) -> Experiment:
     names = {"robot": robot_name, "ctrl": str(config["ctrl"].get("scheme")),
              "task": str(config["task"].get("name")), "disturbance": str(config["disturbance"].get("name"))}
     for rule in config.get("skip") or []:
-        if _matches(dict(rule), names):
+        if matches_rule(dict(rule), names):
             raise SkippedExperiment(f"skipped by the sweep's rule {rule}: {names}")
     robot = lt.robots.from_config(robot_cfg)
     task = task_from_config(config["task"])
