@@ -40,5 +40,5 @@ hydra:
     n_jobs: 2
     verbose: 0
   callbacks:
-    progress:
-      _target_: lt.stages.run.SweepProgress
+    check:                 # checks the config before Hydra makes any folder (lt/stages/run.py)
+      _target_: lt.stages.run.ConfigCheck

@@ -6,11 +6,54 @@ as the package ``lt.conf``. ``conf_dir()`` finds whichever is there.
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from pathlib import Path
+
+import numpy as np
 
 from omegaconf import OmegaConf
 
-__all__ = ["conf_dir", "load_group_yaml", "group_options", "compose"]
+__all__ = ["conf_dir", "load_group_yaml", "group_options", "compose", "check_scalar_fields", "number"]
+
+
+def number(value, key: str, *, integer: bool = False) -> float | int:
+    """``value`` as a float (or an int), or ValueError naming ``key``.
+
+    A bool or a string is not a number here, whatever it spells: a config value that
+    arrives as text (``task.duration=abc``) is a typo, not a request to parse it.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        kind = "an integer" if integer else "a number"
+        raise ValueError(f"{key} must be {kind}, got {value!r}")
+    if integer:
+        if int(value) != value:
+            raise ValueError(f"{key} must be an integer, got {value!r}")
+        return int(value)
+    return float(value)
+
+
+def check_scalar_fields(cls, values: dict, where: str) -> dict:
+    """Check the scalar entries of ``values`` against the dataclass ``cls``'s annotations.
+
+    Fields annotated ``float`` or ``int`` must hold numbers and ``bool`` fields booleans;
+    each failure is a ValueError naming ``<where>.<field>``. Returns ``values`` with the
+    numbers converted to the annotated type.
+    """
+    hints = typing.get_type_hints(cls)
+    out = dict(values)
+    for f in dataclasses.fields(cls):
+        if f.name not in out:
+            continue
+        hint = hints.get(f.name)
+        key = f"{where}.{f.name}"
+        if hint is float:
+            out[f.name] = number(out[f.name], key)
+        elif hint is int:
+            out[f.name] = number(out[f.name], key, integer=True)
+        elif hint is bool and not isinstance(out[f.name], (bool, np.bool_)):
+            raise ValueError(f"{key} must be true or false, got {out[f.name]!r}")
+    return out
 
 
 def conf_dir() -> Path:

@@ -25,8 +25,8 @@ Across the actuators: ``tau_rms`` = sqrt(mean over time and actuators of tau^2) 
 ``tau_peak`` = max |tau| (N); ``stroke_used`` = max over actuators of (max q - min q) (m);
 ``clipped_fraction``, the share of samples whose forces were clipped. The beam miss
 distance (``lt.tasks.pointing.miss_distance``): its RMS and maximum in mm
-(``miss_rms_mm``, ``miss_max_mm``) after the transient. ``wall_time_s`` and ``rtf``
-(simulated over wall time).
+(``miss_rms_mm``, ``miss_max_mm``) after the transient. ``wall_time_s`` (the loop's
+simulation, compiling excluded) and ``rtf`` (simulated over that wall time).
 """
 
 from __future__ import annotations

@@ -8,7 +8,9 @@ does ``lt.config.compose``.
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
@@ -57,6 +59,26 @@ class LTConfig:
     skip: list = field(default_factory=list)
 
 
+def expose_sweeper_plugin() -> None:
+    """Make Hydra's plugin scan see ``hydra_plugins.lt_sweeper`` under every install.
+
+    Hydra lists the modules on ``hydra_plugins.__path__``. setuptools' editable install
+    (PEP 660) imports lt's modules through a finder of its own and leaves only a
+    placeholder on that path, so the scan misses the sweeper that ``conf/config.yaml``
+    names (Hydra issues 2359 and 3252). Adding the folder the import system really
+    resolves fixes the scan and changes nothing for a regular install.
+    """
+    spec = importlib.util.find_spec("hydra_plugins.lt_sweeper")
+    if spec is None or not spec.submodule_search_locations:
+        return
+    import hydra_plugins
+
+    folder = str(Path(list(spec.submodule_search_locations)[0]).resolve().parent)
+    if folder not in [str(Path(p).resolve()) for p in hydra_plugins.__path__ if Path(p).is_dir()]:
+        hydra_plugins.__path__.append(folder)
+
+
 def register_schemas() -> None:
-    """Put the schemas in Hydra's ConfigStore (idempotent)."""
+    """Put the schemas in Hydra's ConfigStore and expose lt's sweeper (idempotent)."""
+    expose_sweeper_plugin()
     ConfigStore.instance().store(name="lt_schema", node=LTConfig)

@@ -30,7 +30,7 @@ import pyarrow.parquet as pq
 from lt.io import atomic_open
 
 __all__ = ["run_id", "is_complete", "write_run", "load_runs", "load_runs_row", "load_timeseries", "package_versions",
-           "git_commit"]
+           "git_commit", "source_hash", "CorruptFile", "corrupt_files"]
 
 RUNS, TIMESERIES = "runs", "timeseries"
 
@@ -63,16 +63,42 @@ def package_versions() -> str:
 
 @lru_cache(maxsize=1)
 def git_commit() -> str:
-    """The source tree's git commit (with ``-dirty`` if modified), or "unknown"."""
+    """The git commit lt runs from (``-dirty`` if modified), or "" when it is not a checkout.
+
+    Only a checkout whose ``lt/`` is this very package counts: an installed copy that
+    happens to sit inside some repository (a venv in a clone) is not that repository's code.
+    """
     here = Path(__file__).resolve().parent
+
+    def git(*args) -> str:
+        return subprocess.run(["git", *args], cwd=here, capture_output=True, text=True, timeout=5,
+                              check=True).stdout.strip()
+
     try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
-                                timeout=5, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
-                               capture_output=True, text=True, timeout=5).stdout.strip()
-        return commit + ("-dirty" if dirty else "")
+        top = Path(git("rev-parse", "--show-toplevel")).resolve()
+        if top / "lt" != here:
+            return ""
+        dirty = git("status", "--porcelain", "--untracked-files=no", "--", "lt", "conf")
+        return git("rev-parse", "HEAD") + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
-        return "unknown"
+        return ""
+
+
+@lru_cache(maxsize=1)
+def source_hash() -> str:
+    """``<version>+<hash>``: the package version and a hash of its sources and configs.
+
+    The provenance of code that is not a git checkout (an installed wheel), and a check
+    on one that is: two runs with the same value ran the same code and configs.
+    """
+    from lt.config import conf_dir
+    from lt.jit_cache import sources_hash
+
+    digest = hashlib.sha256(sources_hash().encode())
+    root = conf_dir()
+    for path in sorted(root.rglob("*.yaml")):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return f"{package_version()}+{digest.hexdigest()[:16]}"
 
 
 def _path(results_dir, table: str, rid: str) -> Path:
@@ -87,13 +113,7 @@ def _atomic_write(frame: pd.DataFrame, path: Path) -> None:
 def is_complete(results_dir, rid: str) -> bool:
     """Whether the run's ``runs`` row exists and is a readable Parquet file."""
     path = _path(results_dir, RUNS, rid)
-    if not path.is_file():
-        return False
-    try:
-        pq.read_metadata(path)
-        return True
-    except (OSError, pa.ArrowException):
-        return False
+    return path.is_file() and _readable(path)
 
 
 def write_run(results_dir, rid: str, row: dict, timeseries: pd.DataFrame | None) -> None:
@@ -105,13 +125,35 @@ def write_run(results_dir, rid: str, row: dict, timeseries: pd.DataFrame | None)
     _atomic_write(pd.DataFrame([{"run_id": rid, **row}]), _path(results_dir, RUNS, rid))
 
 
+class CorruptFile(ValueError):
+    """A results file that exists but does not read as Parquet (cut short by a crash)."""
+
+
+def _readable(path: Path) -> bool:
+    try:
+        pq.read_metadata(path)
+        return True
+    except (OSError, pa.ArrowException):
+        return False
+
+
+def corrupt_files(results_dir, table: str = RUNS) -> list[Path]:
+    """The files of one dataset (``runs`` by default) that exist but do not read.
+
+    A sweep treats such a run as not done and redoes it; until then a reader should name
+    it as corrupt, not as missing.
+    """
+    folder = Path(results_dir) / table
+    return [p for p in sorted(folder.glob("*.parquet")) if not _readable(p)]
+
+
 def _read_dir(folder: Path, columns=None, filters=None) -> pd.DataFrame:
     frames = []
     for path in sorted(folder.glob("*.parquet")):
         try:
             frames.append(pq.read_table(path, columns=columns, filters=filters).to_pandas())
         except (OSError, pa.ArrowException):
-            continue  # an unreadable file is a run that did not finish
+            continue  # an unreadable file is a run that did not finish: see corrupt_files
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 

@@ -172,7 +172,7 @@ def test_config_errors_name_the_key(override, message):
 @pytest.mark.parametrize(
     "override, message",
     [
-        ("+ctrl.lam=-1", "lam must be > 0"),
+        ("ctrl.gains={3sps: {lam: -1}}", "lam must be > 0"),
         ("robot.r_b=-0.2", "r_b must be positive"),
         ("task.duration=-1", "duration"),
         ("sim.measurement=camera", "sim.measurement"),

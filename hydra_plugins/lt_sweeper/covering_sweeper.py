@@ -1,20 +1,30 @@
-"""A basic sweeper that checks a covering subset of the jobs before launching them.
+"""A basic sweeper that checks and prepares a sweep before launching any job.
 
 Hydra's ``BasicSweeper`` composes every job's config in the main process before it
-launches any, to catch config errors early. At about 0.2 s per composition that is the
-serial part of a sweep of short runs: a third of the paper grid's wall time on two
-workers. ``CoveringSweeper`` composes one job for every value of every swept key (every
-override string appears in at least one checked job), so a bad value or key still
-fails before anything runs, and the launcher composes the rest in its workers as usual.
+launches any, to catch config errors early, and makes the sweep folder first. At about
+0.2 s per composition that is the serial part of a sweep of short runs, and a sweep
+that fails its check leaves a folder behind. ``CoveringSweeper`` instead, before
+anything is written:
+
+1. composes one job for every value of every swept key (every override string appears
+   in at least one checked job) and builds its experiment, so a bad value or key fails
+   with one line naming it (``lt.stages.run.prepare``);
+2. compiles, in the launcher's workers, the kernels of each distinct robot x controller
+   of the sweep, one job each, so that the jobs then load them from the cache instead
+   of every worker compiling the same kernels (``lt.stages.run.precompile``);
+3. starts the progress record with the number of jobs.
+
+Then the launcher composes and runs every job in its workers as usual.
 """
 
 # No ``from __future__ import annotations``: Hydra loads plugin modules without
 # registering them in sys.modules, and dataclasses then cannot resolve string annotations.
 from dataclasses import dataclass
-from typing import Dict, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.config_store import ConfigStore
+from hydra.core.override_parser.overrides_parser import OverridesParser
 
 
 @dataclass
@@ -22,15 +32,20 @@ class CoveringSweeperConf:
     _target_: str = "hydra_plugins.lt_sweeper.covering_sweeper.CoveringSweeper"
     max_batch_size: Optional[int] = None
     params: Optional[Dict[str, str]] = None
+    # Compile each robot x controller's kernels once before launching (see the module docstring).
+    precompile: bool = True
 
 
 ConfigStore.instance().store(group="hydra/sweeper", name="covering", node=CoveringSweeperConf, provider="lt")
 
+#: The config groups whose choice changes which kernels a run compiles.
+KERNEL_GROUPS = ("robot", "ctrl", "sim")
 
-def covering_jobs(batch: Sequence[Sequence[str]]) -> list[Sequence[str]]:
+
+def covering_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
     """Jobs of ``batch`` such that every override string of the batch is in one of them."""
-    chosen: list[Sequence[str]] = []
-    seen: set[str] = set()
+    chosen: List[Sequence[str]] = []
+    seen: set = set()
     for overrides in batch:
         if not set(overrides) <= seen:
             chosen.append(overrides)
@@ -38,8 +53,45 @@ def covering_jobs(batch: Sequence[Sequence[str]]) -> list[Sequence[str]]:
     return chosen
 
 
+def kernel_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
+    """The first job of each distinct choice of the ``KERNEL_GROUPS`` in ``batch``."""
+    chosen: Dict[tuple, Sequence[str]] = {}
+    for overrides in batch:
+        key = tuple(sorted(o for o in overrides if o.split("=", 1)[0].lstrip("+~") in KERNEL_GROUPS))
+        chosen.setdefault(key, overrides)
+    return list(chosen.values())
+
+
 class CoveringSweeper(BasicSweeper):
-    """``BasicSweeper`` whose early config check composes a covering subset of the jobs."""
+    """``BasicSweeper`` that checks a covering subset of the jobs and compiles before launching."""
+
+    def __init__(self, max_batch_size: Optional[int] = None, precompile: bool = True):
+        super().__init__(max_batch_size=max_batch_size)
+        self.precompile = precompile
+
+    def _compose(self, overrides: Sequence[str]) -> dict:
+        from lt.stages.run import job_config
+
+        loaded = self.hydra_context.config_loader.load_sweep_config(master_config=self.config,
+                                                                     sweep_overrides=list(overrides))
+        return job_config(loaded)
+
+    def sweep(self, arguments: List[str]) -> Any:
+        from lt.stages.run import fail, precompile, prepare, start_progress
+
+        params = self._parse_config()
+        params.extend(arguments)
+        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
+        jobs = [job for batch in self.split_arguments(parser.parse_overrides(params), None) for job in batch]
+        try:
+            for overrides in covering_jobs(jobs):
+                prepare(self._compose(overrides))
+        except ValueError as why:
+            fail(str(why))
+        if self.precompile:
+            precompile([self._compose(o) for o in kernel_jobs(jobs)], n_jobs=self.config.hydra.launcher.get("n_jobs"))
+        start_progress(self.config.hydra.sweep.dir, len(jobs))
+        return super().sweep(arguments)
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
-        super().validate_batch_is_legal(covering_jobs(batch))
+        """Nothing left to check: ``sweep`` checked a covering subset of every batch."""

@@ -6,6 +6,6 @@ exact, compiled Mamdani engine the fuzzy schemes use.
 """
 
 from lt.control.base import ActuatorOutput, Controller
-from lt.control.registry import CONTROLLERS, available, from_config, load_rules, make
+from lt.control.registry import CONTROLLERS, available, from_config, load_rules, make, resolve_config
 
-__all__ = ["make", "from_config", "available", "load_rules", "Controller", "ActuatorOutput", "CONTROLLERS"]
+__all__ = ["make", "from_config", "resolve_config", "available", "load_rules", "Controller", "ActuatorOutput", "CONTROLLERS"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Mapping
 
-from lt.config import conf_dir, group_options, load_group_yaml
+from lt.config import conf_dir, group_options, load_group_yaml, number
 from lt.control.base import Controller
 from lt.control.fuzzy import RuleBase
 from lt.control.schemes import (
@@ -16,7 +16,7 @@ from lt.control.schemes import (
     SMCController,
 )
 
-__all__ = ["make", "from_config", "available", "load_rules", "CONTROLLERS"]
+__all__ = ["make", "from_config", "resolve_config", "known_gains", "available", "load_rules", "CONTROLLERS"]
 
 CONTROLLERS: dict[str, type[Controller]] = {
     "pid": PIDController,
@@ -58,37 +58,77 @@ def make(name: str, robot, **overrides) -> Controller:
 _STRUCTURE = {"scheme", "gains", "rules", *_SETTINGS}
 
 
-def from_config(cfg: Mapping, robot, **overrides) -> Controller:
-    """Build a controller from a ctrl config mapping (the YAML's content).
+def known_gains(scheme: str) -> set[str]:
+    """The gain names of a scheme: every key of a gains table in ``conf/ctrl/<scheme>.yaml``."""
+    tables = (load_group_yaml("ctrl", scheme).get("gains") or {}).values()
+    return {key for table in tables if isinstance(table, Mapping) for key in table}
 
-    Any other top-level key of ``cfg`` is a gain override that applies whatever the
-    robot (``lt-run ctrl=smc +ctrl.lam=0.5``); explicit ``overrides`` come last.
+
+def resolve_config(cfg: Mapping, kind: str, **overrides) -> dict:
+    """The controller config a robot of ``kind`` runs with, holding only the values used.
+
+    ``cfg`` is a ctrl config (a ``conf/ctrl`` file, with command-line changes merged in):
+    its ``gains`` holds a ``default`` table and one table per robot kind, and a gain is
+    set from the command line per kind, ``ctrl.gains={3sps: {lam: 0.5}}``. The result
+    keeps the settings, the merged gains of ``kind`` alone (``gains: {kind: {...}}``) and
+    its rule base, so that a stored config and its hash hold exactly what ran.
+    ``overrides`` (settings or gains by name) come last.
+
+    Raises
+    ------
+    ValueError
+        An unknown scheme, gain or key, a gains entry that is not a table, or no gains
+        for ``kind``; the message names the key.
     """
-    overrides = {**{k: v for k, v in cfg.items() if k not in _STRUCTURE}, **overrides}
     scheme = cfg.get("scheme")
     if scheme not in CONTROLLERS:
         raise ValueError(f"ctrl.scheme must be one of {sorted(CONTROLLERS)}, got {scheme!r}")
-    cls = CONTROLLERS[scheme]
-    kind = robot.kind
+    extra = sorted(set(cfg) - _STRUCTURE)
+    if extra:
+        raise ValueError(f"ctrl.{extra[0]} is not a ctrl key (known: {', '.join(sorted(_STRUCTURE))}); set a "
+                         f"gain per robot kind with ctrl.gains={{{kind}: {{{extra[0]}: ...}}}}")
     table = dict(cfg.get("gains") or {})
+    for key, value in table.items():
+        if not isinstance(value, Mapping):
+            raise ValueError(f"ctrl.gains.{key} must be a table of gains for a robot kind, got {value!r}; set a "
+                             f"gain with ctrl.gains={{{kind}: {{{key}: {value}}}}}")
     if kind not in table:
         raise ValueError(f"ctrl.{scheme}.gains has no entry for robot kind {kind!r}")
     gains = {**dict(table.get("default") or {}), **dict(table[kind] or {})}
+    known = known_gains(scheme)
+    for key in gains:
+        if key not in known:
+            raise ValueError(f"ctrl.gains.{kind}.{key} is not a gain of {scheme} (known: {', '.join(sorted(known))})")
     settings = {k: cfg[k] for k in _SETTINGS if k in cfg}
-    rules = (cfg.get("rules") or {}).get(kind) if cls.needs_rules else None
-    allowed = set(_SETTINGS) | {"rules"} | set(gains)
+    rules = (cfg.get("rules") or {}).get(kind) if CONTROLLERS[scheme].needs_rules else None
     for key, value in overrides.items():
         if key in _SETTINGS:
             settings[key] = value
         elif key == "rules":
             rules = value
-        elif key in gains:
+        elif key in known:
             gains[key] = value
         else:
+            allowed = set(_SETTINGS) | {"rules"} | known
             raise ValueError(f"unknown ctrl.{scheme} key {key!r}; known: {', '.join(sorted(allowed))}")
+    resolved = {"scheme": scheme, **settings, "gains": {kind: gains}}
+    if rules is not None:
+        resolved["rules"] = {kind: rules}
+    return resolved
+
+
+def from_config(cfg: Mapping, robot, **overrides) -> Controller:
+    """Build a controller for ``robot`` from a ctrl config mapping (see ``resolve_config``)."""
+    kind = robot.kind
+    resolved = resolve_config(cfg, kind, **overrides)
+    scheme = resolved["scheme"]
+    cls = CONTROLLERS[scheme]
+    gains = resolved["gains"][kind]
+    rules = (resolved.get("rules") or {}).get(kind)
     rule_base = None
     if cls.needs_rules:
         if rules is None:
             raise ValueError(f"ctrl.{scheme}.rules has no rule base for robot kind {kind!r}")
         rule_base = rules if isinstance(rules, RuleBase) else load_rules(str(rules))
-    return cls(robot, gains, rule_base=rule_base, **{k: float(v) for k, v in settings.items()})
+    settings = {k: number(resolved[k], f"ctrl.{k}") for k in _SETTINGS if k in resolved}
+    return cls(robot, gains, rule_base=rule_base, **settings)

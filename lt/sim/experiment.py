@@ -8,6 +8,7 @@ failed forward kinematics, a singular pose) is recorded in the result.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import time
@@ -20,7 +21,9 @@ from omegaconf import DictConfig, OmegaConf
 import lt.control
 import lt.robots
 from lt import store
+from lt.jit_cache import compile_timer
 from lt.metrics import run_metrics
+from lt.schema import LTConfig
 from lt.sim.simulate import SimResult, SimSettings, home_offset, simulate
 from lt.tasks import pointing
 from lt.tasks.disturbance import disturbance_from_config
@@ -30,6 +33,9 @@ __all__ = ["Experiment", "ExperimentOutcome", "build", "run_experiment", "run_bu
            "matches_rule"]
 
 log = logging.getLogger(__name__)
+
+#: The top-level keys of a composed config: the schema's, and Hydra's own section.
+TOP_LEVEL_KEYS = frozenset({f.name for f in dataclasses.fields(LTConfig)} | {"hydra"})
 
 
 class SkippedExperiment(Exception):
@@ -81,6 +87,9 @@ def matches_rule(rule: dict, names: dict) -> bool:
 def build(cfg) -> Experiment:
     """Build and validate an experiment; raise SkippedExperiment for a senseless one."""
     config = _plain(cfg)
+    unknown = sorted(set(config) - TOP_LEVEL_KEYS)
+    if unknown:
+        raise ValueError(f"unknown config key {unknown[0]!r} (known: {', '.join(sorted(TOP_LEVEL_KEYS))})")
     for key in ("robot", "ctrl", "task", "disturbance", "sim"):
         if not isinstance(config.get(key), dict):
             raise ValueError(f"config needs a '{key}' section, got {config.get(key)!r}")
@@ -95,6 +104,11 @@ def build(cfg) -> Experiment:
     task = task_from_config(config["task"])
     if getattr(task, "kind", "") == "position" and "x" not in robot.pose_names:
         raise SkippedExperiment(f"task {names['task']!r} moves x, y, z: {robot_name} has no position axes")
+    for key in config["ctrl"].get("gains") or {}:
+        if key not in ("default", *lt.robots.KINDS):
+            raise ValueError(f"ctrl.gains.{key}: no robot kind {key!r} (known: {', '.join(lt.robots.KINDS)})")
+    # The stored config (and the run's hash) holds the controller settings this robot ran with.
+    config["ctrl"] = lt.control.resolve_config(config["ctrl"], robot.kind)
     controller = lt.control.from_config(config["ctrl"], robot)
     disturbance = disturbance_from_config(config["disturbance"])
     sim = dict(config["sim"])
@@ -154,10 +168,11 @@ def run_experiment(cfg, *, feasibility: bool = True) -> ExperimentOutcome:
 
 def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome:
     """Check and simulate an experiment from ``build``, and compute its metrics."""
-    record = feasibility_record(exp) if feasibility else {}
     started = time.perf_counter()
-    result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings)
-    metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
+    with compile_timer() as compiled:
+        record = feasibility_record(exp) if feasibility else {}
+        result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings)
+        metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
     config = exp.config
     row = {
         "robot": exp.robot_name,
@@ -172,8 +187,10 @@ def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome
         **record,
         "duration_s": result.duration,
         "rate_hz": exp.controller.rate_hz,
+        "compile_s": compiled.seconds,
         "total_time_s": time.perf_counter() - started,
         "git_commit": store.git_commit(),
+        "source_hash": store.source_hash(),
         "package_versions": store.package_versions(),
         "seed": int(config.get("seed", 0)),
         "config_json": json.dumps(config, sort_keys=True, default=str),

@@ -14,6 +14,7 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
+from lt.jit_cache import compile_timer
 from lt.sim import loop
 
 __all__ = ["SimSettings", "SimResult", "simulate", "home_offset"]
@@ -97,7 +98,9 @@ class SimResult:
     stop_time : float
         Time of the last valid sample, s (the end of the run when status is "ok").
     wall_time_s : float
-        Time the compiled loop took.
+        Time the compiled loop took to simulate, s (compiling excluded).
+    compile_s : float
+        Time numba spent compiling the loop's kernels, or loading them from its cache, s.
     """
 
     t: np.ndarray
@@ -119,6 +122,7 @@ class SimResult:
     message: str
     stop_time: float
     wall_time_s: float
+    compile_s: float = 0.0
     extras: dict = field(default_factory=dict)
 
     @property
@@ -213,15 +217,17 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
     dist = disturbance_vector(robot, disturbance)
     controller.reset()
     started = time.perf_counter()
-    X, XD, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop = loop.closed_loop(
-        robot.kind_id, robot.geom, robot.mass, controller.scheme_id, controller.params, controller.state,
-        controller.rules, controller.model_mismatch, controller.needs_model, controller.force_limit,
-        controller.max_condition, x_d, xd_d, xdd_d, t_c, int(settings.plant_substeps), dist,
-        np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(xd0, dtype=float),
-        settings.measurement == "fk", settings.fk_tolerance, int(settings.fk_max_iterations),
-        settings.error_bounds(robot.pose_names), np.full(robot.n_dof, settings.rate_bound),
-    )
-    wall = time.perf_counter() - started
+    with compile_timer() as compiled:
+        X, XD, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop = loop.closed_loop(
+            robot.kind_id, robot.geom, robot.mass, controller.scheme_id, controller.params, controller.state,
+            controller.rules, controller.model_mismatch, controller.needs_model, controller.force_limit,
+            controller.max_condition, x_d, xd_d, xdd_d, t_c, int(settings.plant_substeps), dist,
+            np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(xd0, dtype=float),
+            settings.measurement == "fk", settings.fk_tolerance, int(settings.fk_max_iterations),
+            settings.error_bounds(robot.pose_names), np.full(robot.n_dof, settings.rate_bound),
+        )
+    # Compiling (or loading compiled kernels) is set-up, not simulation.
+    wall = time.perf_counter() - started - compiled.seconds
     status_name = loop.STATUS[status]
     stop_time = float(t[stop])
     message = {
@@ -234,5 +240,5 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
         t=t, pose_names=tuple(robot.pose_names), actuator_names=tuple(robot.actuator_names), x_d=x_d,
         xdot_d=xd_d, xddot_d=xdd_d, x=X, xdot=XD, x_measured=XM, u=U, tau=TAU, q=Q, clipped=CLIPPED,
         condition=COND, fk_iterations=FK_IT, status=status_name, message=message, stop_time=stop_time,
-        wall_time_s=wall,
+        wall_time_s=wall, compile_s=compiled.seconds,
     )

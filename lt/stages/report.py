@@ -33,6 +33,11 @@ def main(argv=None) -> int:
     except NoRunsError as why:
         print(f"lt-report: {why}", file=sys.stderr)
         return 2
+    from lt import store
+
+    for path in store.corrupt_files(args.results_dir):
+        print(f"lt-report: corrupt: {path} does not read as Parquet (a run cut short; lt-run redoes it); "
+              "the report leaves it out", file=sys.stderr)
     print(f"wrote {out.html}")
     print(f"wrote {out.pdf} ({out.pages} pages) in {out.seconds:.1f} s")
     if out.missing:

@@ -14,15 +14,17 @@ import time
 from pathlib import Path
 
 import hydra
+import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from lt import store
 from lt.config import conf_dir
 from lt.schema import register_schemas
 
-__all__ = ["run", "main", "SweepProgress"]
+__all__ = ["run", "main", "prepare", "summary_line", "check_results_dir", "ConfigCheck", "start_progress", "job_config", "precompile",
+           "progress_line"]
 
 log = logging.getLogger("lt.run")
 
@@ -37,6 +39,108 @@ def _limit_threads() -> None:
         pass
 
 
+def check_results_dir(path) -> Path:
+    """``results_dir`` as a Path, or ValueError when it cannot hold results (a file)."""
+    results = Path(str(path))
+    for parent in (results, *results.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise ValueError(f"results_dir {str(results)!r}: {str(parent)!r} is a file, not a folder")
+            break
+    return results
+
+
+def job_config(cfg: DictConfig) -> dict:
+    """A composed config as its job sees it: resolved, without Hydra's own section."""
+    config = OmegaConf.to_container(cfg, resolve=False)
+    config.pop("hydra", None)
+    return OmegaConf.to_container(OmegaConf.create(config), resolve=True)
+
+
+_PREBUILT: dict[str, object] = {}
+
+
+def _key(config: dict) -> str:
+    return json.dumps(config, sort_keys=True, default=str)
+
+
+def prepare(config: dict):
+    """Check a job's config before Hydra creates any folder for it; the experiment it builds.
+
+    Raises ValueError naming the key for a bad config; returns None for a combination the
+    sweep skips.
+    """
+    from lt.sim.experiment import SkippedExperiment, build
+
+    check_results_dir(config.get("results_dir", "results"))
+    try:
+        return build(config)
+    except SkippedExperiment:
+        return None
+
+
+def _compile_one(config: dict, samples: int) -> float:
+    """Build ``config`` and simulate ``samples`` controller samples of it: the seconds compiling."""
+    from lt.jit_cache import compile_timer
+    from lt.sim.experiment import run_built
+
+    _limit_threads()
+    short = json.loads(json.dumps(config))
+    rate = float(short["ctrl"].get("rate_hz", 1000.0))
+    short["task"]["duration"] = samples / rate
+    with compile_timer() as compiled:
+        exp = prepare(short)
+        if exp is not None:
+            run_built(exp)
+    return compiled.seconds
+
+
+def precompile(configs: list[dict], n_jobs: int | None = None, samples: int = 5) -> list[float]:
+    """Compile the kernels each config's runs need, one config per worker of a joblib pool.
+
+    Run before a sweep's jobs are launched on a pool of the same size, it leaves every
+    kernel compiled once (and cached), instead of once in every worker that meets it.
+    Returns the compile seconds of each config.
+    """
+    from joblib import Parallel, delayed
+
+    if not configs:
+        return []
+    n = max(1, min(int(n_jobs or 1), len(configs)))
+    log.info("compiling the kernels of %d robot x controller combinations on %d worker(s)", len(configs), n)
+    return Parallel(n_jobs=n)(delayed(_compile_one)(c, samples) for c in configs)
+
+
+def fail(message: str) -> None:
+    """End ``lt-run`` with a one-line error and exit status 2."""
+    sys.stderr.write(f"lt-run: error: {message}\n")
+    sys.stderr.flush()
+    raise SystemExit(2)
+
+
+class ConfigCheck(Callback):
+    """Checks the config before Hydra makes its output folders: a bad config leaves nothing.
+
+    A single run is built here (and reused by ``run``); a sweep's jobs are checked by
+    lt's sweeper, which composes one job per swept value before launching.
+    """
+
+    def on_run_start(self, config: DictConfig, **kwargs) -> None:
+        try:
+            plain = job_config(config)
+            exp = prepare(plain)
+        except ValueError as why:
+            fail(str(why))
+        if exp is not None:
+            _PREBUILT[_key(plain)] = exp
+
+    def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        try:
+            check_results_dir(config.results_dir)
+        except ValueError as why:
+            fail(str(why))
+
+
 def run(cfg: DictConfig) -> dict:
     """Run (or skip, if complete) one experiment and store it; returns its ``runs`` row.
 
@@ -45,8 +149,9 @@ def run(cfg: DictConfig) -> dict:
     from lt.sim.experiment import SkippedExperiment, build, run_built
 
     _limit_threads()
+    config = _plain_config(cfg)
     try:
-        exp = build(cfg)
+        exp = _PREBUILT.pop(_key(config), None) or build(config)
     except SkippedExperiment as why:
         log.info("skip: %s", why)
         _progress(cfg, "skipped")
@@ -60,10 +165,30 @@ def run(cfg: DictConfig) -> dict:
     ts = outcome.result.to_frame(every=int(cfg.store.every))
     store.write_run(results, exp.run_id, outcome.row, ts)
     row = outcome.row
-    log.info("%s: %s, %s, rmse_after %s, rtf %.0f", exp.run_id, _label(exp), row["status"],
-             {k[len('rmse_after_'):]: round(v, 5) for k, v in row.items() if k.startswith("rmse_after_")}, row["rtf"])
+    log.info("%s", summary_line(exp, row))
     _progress(cfg, row["status"])
     return {"run_id": exp.run_id, **row}
+
+
+def _plain_config(cfg) -> dict:
+    return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+
+
+def _sig(value: float) -> str:
+    """A number to 3 significant figures."""
+    return "nan" if not np.isfinite(value) else f"{value:.3g}"
+
+
+def summary_line(exp, row: dict) -> str:
+    """The log line of a finished run: status first, errors in mrad or mm, to 3 figures."""
+    errors = []
+    for name in exp.robot.pose_names:
+        value = row.get(f"rmse_after_{name}", np.nan)
+        errors.append(f"{name} {_sig(1e3 * value)}")
+    units = "mrad/mm" if any(n in ("x", "y", "z") for n in exp.robot.pose_names) else "mrad"
+    return (f"{row['status']}: {_label(exp)} [{exp.run_id}]: RMS error after the transient ({units}) "
+            f"{', '.join(errors)}; miss {_sig(row.get('miss_rms_mm', np.nan))} mm; "
+            f"rtf {_sig(row['rtf'])}, compile {_sig(row.get('compile_s', np.nan))} s")
 
 
 def _label(exp) -> str:
@@ -80,47 +205,45 @@ def _sweep_file() -> Path | None:
     return Path(hc.sweep.dir) / "progress.json"
 
 
+def start_progress(sweep_dir, total: int) -> None:
+    """Start a sweep's progress record: ``progress.json`` (jobs, start time) and an empty log."""
+    folder = Path(sweep_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "progress.json").write_text(json.dumps({"total": int(total), "started": time.time()}))
+    (folder / "progress.log").write_text("")
+
+
+def progress_line(statuses: list[str], total: int, elapsed: float) -> str:
+    """``[lt-run] 12/95 jobs (3 skipped, 2 done before), 83 to go, ETA 40 s``.
+
+    Skipped and already-complete jobs take no time, so the ETA is the mean time of the
+    jobs that ran, times the jobs left.
+    """
+    done = len(statuses)
+    free = {s: statuses.count(s) for s in ("skipped", "cached")}
+    ran = done - sum(free.values())
+    left = max(total - done, 0)
+    eta = f"{elapsed / ran * left:.0f} s" if ran else "unknown"
+    return (f"[lt-run] {done}/{total} jobs ({free['skipped']} skipped, {free['cached']} done before), "
+            f"{left} to go, ETA {eta}")
+
+
 def _progress(cfg, status: str) -> None:
-    """One live line per finished job of a sweep: done/total and the ETA (TTY only)."""
+    """One progress line per finished job of a sweep: live on a terminal, a plain line in a log."""
     path = _sweep_file()
     if path is None or not path.is_file():
         return
     with open(path.with_suffix(".log"), "a") as fh:
         fh.write(status + "\n")
-    if not sys.stderr.isatty():
-        return
     info = json.loads(path.read_text())
-    done = sum(1 for _ in open(path.with_suffix(".log")))
-    total = max(int(info["total"]), done)
-    elapsed = time.time() - float(info["started"])
-    eta = elapsed / done * (total - done) if done else float("nan")
-    sys.stderr.write(f"\r[lt-run] {done}/{total} runs, {total - done} to go, ETA {eta:5.0f} s ")
-    if done == total:
-        sys.stderr.write("\n")
+    statuses = path.with_suffix(".log").read_text().split()
+    total = max(int(info["total"]), len(statuses))
+    line = progress_line(statuses, total, time.time() - float(info["started"]))
+    if sys.stderr.isatty():
+        sys.stderr.write("\r" + line + ("\n" if len(statuses) >= total else " "))
+    else:
+        sys.stderr.write(line + "\n")
     sys.stderr.flush()
-
-
-class SweepProgress(Callback):
-    """Counts the jobs of a multirun before it starts, for the progress line."""
-
-    def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-
-        parser = OverridesParser.create()
-        overrides = list(config.hydra.overrides.task)
-        for key, value in (config.hydra.sweeper.get("params") or {}).items():
-            overrides.append(f"{key}={value}")
-        seen: dict[str, int] = {}
-        for ov in parser.parse_overrides(overrides):
-            if ov.is_sweep_override():
-                seen[ov.get_key_element()] = len(list(ov.sweep_string_iterator()))
-        total = 1
-        for n in seen.values():
-            total *= n
-        folder = Path(config.hydra.sweep.dir)
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "progress.json").write_text(json.dumps({"total": total, "started": time.time()}))
-        (folder / "progress.log").write_text("")
 
 
 @hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name="config")
@@ -132,3 +255,7 @@ def main() -> None:
     """Console entry point of ``lt-run``."""
     register_schemas()
     _hydra_main()
+
+
+if __name__ == "__main__":
+    main()

@@ -36,6 +36,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from lt.config import check_scalar_fields
+
 __all__ = [
     "Disturbance",
     "INJECTION_POINTS",
@@ -316,4 +318,4 @@ def disturbance_from_config(cfg) -> Disturbance:
         d["weights"] = {}
     if "direction" in d and isinstance(d["direction"], (list, tuple)):
         d["direction"] = tuple(d["direction"])
-    return Disturbance(**d)
+    return Disturbance(**check_scalar_fields(Disturbance, d, "disturbance"))

@@ -33,6 +33,7 @@ from typing import Literal
 
 import numpy as np
 
+from lt.config import check_scalar_fields
 from lt.tasks.disturbance import Disturbance, to_plain_dict
 from lt.tasks.pointing import E_X, pointing_angles_path, pointing_rates
 
@@ -554,7 +555,7 @@ def task_from_config(cfg):
             raise ValueError(f"task.{key} is not a key of task {name!r} (known: {sorted(known)})")
     if cls is LetterMTask and "waypoints" in d:
         d["waypoints"] = tuple(tuple(w) for w in d["waypoints"])
-    return cls(**d)
+    return cls(**check_scalar_fields(cls, d, "task"))
 
 
 # ------------------------------------------------------------------------- assembling

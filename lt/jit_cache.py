@@ -1,0 +1,152 @@
+"""Where numba keeps lt's compiled kernels: one folder per version of the sources.
+
+numba's own cache sits beside each source file and is keyed by that file alone. That
+has two faults for lt: a kernel that calls a kernel in another file keeps its stale
+machine code when only the callee changes, and a reinstall (or a fresh venv) of the
+same sources starts from nothing. ``SourceTreeLocator`` keys every lt kernel by a
+hash of all of lt's Python sources and stores it under
+``$LT_CACHE_DIR/numba/<hash>/`` (default ``~/.cache/lt``): an edit to any kernel's
+sources gives a new folder, and the same sources, wherever installed, find their kernels. The hash covers the modules that
+use numba and the lt modules they import (``kernel_sources``), so an edit to the report
+or a stage keeps the compiled kernels.
+
+``install()`` must run before the first kernel is decorated, so ``lt/__init__.py``
+calls it; it only registers the locator with numba and reads no source until numba
+asks for a kernel's cache.
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import os
+from contextlib import contextmanager
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from numba.core import caching, event
+
+__all__ = ["install", "cache_root", "sources_hash", "kernel_cache_dir", "SourceTreeLocator", "CompileTime",
+           "compile_timer"]
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def cache_root() -> Path:
+    """``$LT_CACHE_DIR`` (default ``~/.cache/lt``): trained networks and compiled kernels."""
+    return Path(os.environ.get("LT_CACHE_DIR") or Path.home() / ".cache" / "lt")
+
+
+def _lt_imports(path: Path) -> set[Path]:
+    """The lt modules a source file imports (``import lt.x``, ``from lt.x import y``)."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        for name in names:
+            if name == "lt" or not name.startswith("lt."):
+                continue
+            base = PACKAGE_DIR.joinpath(*name.split(".")[1:])
+            for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+                if candidate.is_file():
+                    found.add(candidate)
+    return found
+
+
+def kernel_sources() -> list[Path]:
+    """lt's modules that use numba, and every lt module they import, directly or not.
+
+    A compiled kernel holds the machine code of the kernels it calls and the values of
+    the globals it reads, so these files are what its cache depends on; an edit
+    elsewhere (the report, a stage) leaves the compiled kernels valid.
+    """
+    todo = [p for p in PACKAGE_DIR.rglob("*.py") if b"numba" in p.read_bytes() and p.name != "jit_cache.py"]
+    seen: set[Path] = set()
+    while todo:
+        path = todo.pop()
+        if path not in seen:
+            seen.add(path)
+            todo.extend(_lt_imports(path) - seen)
+    return sorted(seen)
+
+
+@lru_cache(maxsize=1)
+def sources_hash() -> str:
+    """SHA-256 (16 hex digits) over the path and content of ``kernel_sources()``."""
+    digest = hashlib.sha256()
+    for path in kernel_sources():
+        digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
+        digest.update(b"\0")
+        digest.update(path.read_bytes())
+        digest.update(b"\0")
+    return digest.hexdigest()[:16]
+
+
+def kernel_cache_dir() -> Path:
+    """The folder holding the compiled kernels of these sources."""
+    return cache_root() / "numba" / sources_hash()
+
+
+class SourceTreeLocator(caching._CacheLocator):
+    """A numba cache locator for functions defined in lt's own modules."""
+
+    def __init__(self, py_func, py_file):
+        self._lineno = py_func.__code__.co_firstlineno
+        relative = Path(py_file).resolve().relative_to(PACKAGE_DIR)
+        self._cache_path = str(kernel_cache_dir() / relative.parent)
+
+    def get_cache_path(self):
+        return self._cache_path
+
+    def get_source_stamp(self):
+        # The folder already names the sources' hash; the stamp only has to be stable.
+        return sources_hash()
+
+    def get_disambiguator(self):
+        return str(self._lineno)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        try:
+            Path(py_file).resolve().relative_to(PACKAGE_DIR)
+        except (ValueError, OSError):
+            return None  # not one of lt's kernels: numba's own locators decide
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None  # an unwritable cache: numba falls back on its own locators
+        return self
+
+
+def install() -> None:
+    """Put ``SourceTreeLocator`` first among numba's cache locators (idempotent)."""
+    locators = caching.CacheImpl._locator_classes
+    if SourceTreeLocator not in locators:
+        locators.insert(0, SourceTreeLocator)
+
+
+@dataclass
+class CompileTime:
+    """Seconds numba spent compiling, or loading compiled code from its cache, in a ``compile_timer``."""
+
+    seconds: float = 0.0
+
+
+@contextmanager
+def compile_timer():
+    """Measure the time numba spends compiling in the block: ``with compile_timer() as c: ...``.
+
+    It times numba's compiler lock, which numba holds both to compile and to load a
+    kernel from its cache; nested compilations (a kernel compiling the kernels it calls)
+    count once.
+    """
+    measured = CompileTime()
+    listener = event.TimingListener()
+    with event.install_listener("numba:compiler_lock", listener):
+        yield measured
+    measured.seconds = listener.duration if listener.done else 0.0
