@@ -38,48 +38,54 @@ def cache_root() -> Path:
     return Path(os.environ.get("LT_CACHE_DIR") or Path.home() / ".cache" / "lt")
 
 
-def _lt_imports(path: Path) -> set[Path]:
+def _imports(path: Path) -> list[str]:
+    """The absolute module names a source file imports (``from a.b import c`` gives a.b, a.b.c)."""
+    names = []
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names += [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+    return names
+
+
+def _lt_imports(path: Path, root: Path) -> set[Path]:
     """The lt modules a source file imports (``import lt.x``, ``from lt.x import y``)."""
     found = set()
-    for node in ast.walk(ast.parse(path.read_bytes())):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-        for name in names:
-            if name == "lt" or not name.startswith("lt."):
-                continue
-            base = PACKAGE_DIR.joinpath(*name.split(".")[1:])
-            for candidate in (base.with_suffix(".py"), base / "__init__.py"):
-                if candidate.is_file():
-                    found.add(candidate)
+    for name in _imports(path):
+        if name == "lt" or not name.startswith("lt."):
+            continue
+        base = root.joinpath(*name.split(".")[1:])
+        for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+            if candidate.is_file():
+                found.add(candidate)
     return found
 
 
-def kernel_sources() -> list[Path]:
+def kernel_sources(root: Path = PACKAGE_DIR) -> list[Path]:
     """lt's modules that use numba, and every lt module they import, directly or not.
 
     A compiled kernel holds the machine code of the kernels it calls and the values of
     the globals it reads, so these files are what its cache depends on; an edit
     elsewhere (the report, a stage) leaves the compiled kernels valid.
     """
-    todo = [p for p in PACKAGE_DIR.rglob("*.py") if b"numba" in p.read_bytes() and p.name != "jit_cache.py"]
+    todo = [p for p in root.rglob("*.py")
+            if p.name != "jit_cache.py" and any(n.split(".")[0] == "numba" for n in _imports(p))]
     seen: set[Path] = set()
     while todo:
         path = todo.pop()
         if path not in seen:
             seen.add(path)
-            todo.extend(_lt_imports(path) - seen)
+            todo.extend(_lt_imports(path, root) - seen)
     return sorted(seen)
 
 
-@lru_cache(maxsize=1)
-def sources_hash() -> str:
-    """SHA-256 (16 hex digits) over the path and content of ``kernel_sources()``."""
+@lru_cache(maxsize=4)
+def sources_hash(root: Path = PACKAGE_DIR) -> str:
+    """SHA-256 (16 hex digits) over the path and content of ``kernel_sources(root)``."""
     digest = hashlib.sha256()
-    for path in kernel_sources():
-        digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
+    for path in kernel_sources(root):
+        digest.update(str(path.relative_to(root)).encode())
         digest.update(b"\0")
         digest.update(path.read_bytes())
         digest.update(b"\0")

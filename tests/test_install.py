@@ -1,11 +1,13 @@
 """The project as a user gets it: the console scripts, and the configs found from a
 wheel installed into a fresh virtual environment, used outside the repository."""
 
+import json
 import os
 import shutil
 import signal
 import subprocess
 import sys
+import sysconfig
 import time
 import venv
 from pathlib import Path
@@ -82,6 +84,28 @@ def test_lt_run_rejects_an_unknown_robot(tmp_path):
     assert "hexapod" in proc.stderr
 
 
+def _venv_over_this_environment(env_dir: Path) -> Path:
+    """A fresh venv that also sees this interpreter's packages; its python.
+
+    A ``.pth`` file names this environment's site-packages, so nothing is downloaded,
+    and this works from inside a venv too (``system_site_packages`` would expose the
+    base interpreter's packages instead of this venv's).
+    """
+    venv.create(env_dir, with_pip=False)
+    py = env_dir / "bin" / "python"
+    site = _run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).stdout.strip()
+    ours = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    Path(site, "outer_environment.pth").write_text("\n".join(sorted(ours)) + "\n")
+    return py
+
+
+def _pip_into(py: Path, *args, cwd):
+    proc = _run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", *args], cwd=cwd)
+    if proc.returncode != 0 and "no such option: --python" in proc.stderr:
+        pytest.skip("this pip cannot install into another interpreter")
+    return proc
+
+
 @pytest.mark.slow
 def test_wheel_in_a_fresh_venv_finds_its_configs(tmp_path):
     wheels = tmp_path / "wheels"
@@ -92,29 +116,57 @@ def test_wheel_in_a_fresh_venv_finds_its_configs(tmp_path):
     assert build.returncode == 0, build.stderr
     wheel = next(wheels.glob("lt-*.whl"))
     env_dir = tmp_path / "venv"
-    venv.create(env_dir, system_site_packages=True, with_pip=False)
-    py = env_dir / "bin" / "python"
-    install = _run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "--force-reinstall",
-                    str(wheel)], cwd=tmp_path)
-    if install.returncode != 0 and "no such option: --python" in install.stderr:
-        pytest.skip("this pip cannot install into another interpreter")
+    py = _venv_over_this_environment(env_dir)
+    install = _pip_into(py, "--force-reinstall", str(wheel), cwd=tmp_path)
     assert install.returncode == 0, install.stderr
     outside = tmp_path / "elsewhere"
     outside.mkdir()
     script = (
-        "import lt, lt.config, lt.robots\n"
+        "import lt, lt.config, lt.robots, lt.store\n"
         "print(lt.__file__)\n"
         "print(lt.config.conf_dir())\n"
         "cfg = lt.config.compose(['robot=3sps_offset60', 'results_dir=out'])\n"
         "print(cfg.robot.platform_angles_deg[0], lt.robots.make('3sps').params.r_b)\n"
+        "print(repr(lt.store.git_commit()), lt.store.source_hash())\n"
     )
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     proc = _run([str(py), "-c", script], cwd=outside, env=env)
     assert proc.returncode == 0, proc.stderr
-    module_file, conf, values = proc.stdout.strip().splitlines()
+    module_file, conf, values, provenance = proc.stdout.strip().splitlines()
     assert str(env_dir) in module_file, "the wheel's package must be the one imported"
     assert str(env_dir) in conf and Path(conf, "robot", "3sps.yaml").is_file()
     assert values.split() == ["150.0", "0.2"]
+    # An installed wheel is no git checkout: its provenance is the version and a hash of
+    # its sources and configs, the same as this checkout's when the files are the same.
+    commit, source = provenance.split()
+    assert commit == "''" and source.startswith(store.package_version() + "+")
+
+
+@pytest.mark.slow
+def test_editable_install_runs_every_console_script_and_reads_the_clone(tmp_path):
+    if _run(["git", "rev-parse", "HEAD"], cwd=REPO).returncode != 0:
+        pytest.skip("not a git checkout")
+    clone = tmp_path / "clone"
+    assert _run(["git", "clone", "-q", str(REPO), str(clone)], cwd=tmp_path).returncode == 0
+    py = _venv_over_this_environment(tmp_path / "venv")
+    install = _pip_into(py, "-e", str(clone), cwd=tmp_path)
+    assert install.returncode == 0, install.stderr
+    bin_dir = py.parent
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    for script in ("lt-run", "lt-report", "lt-check", "lt-optimize"):
+        proc = _run([str(bin_dir / script), "--help"], cwd=tmp_path, env=env)
+        assert proc.returncode == 0 and proc.stdout.strip(), f"{script}: {proc.stderr}"
+    # An edit to the clone's conf/ takes effect, and the sweeper plugin is found (-m).
+    task = clone / "conf" / "task" / "regulation.yaml"
+    task.write_text(task.read_text().replace("omega: 0.01 ", "omega: 0.02 "))
+    results = tmp_path / "results"
+    proc = _run([str(bin_dir / "lt-run"), "-m", "ctrl=pid", "task.duration=0.05", f"results_dir={results}"],
+                cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stderr
+    row = store.load_runs(results).iloc[0]
+    assert json.loads(row.config_json)["task"]["omega"] == 0.02
+    head = _run(["git", "rev-parse", "HEAD"], cwd=clone).stdout.strip()
+    assert row.git_commit == head + "-dirty", "the edited clone's commit, marked as modified"
 
 
 @pytest.mark.parametrize("script", ["lt-run", "lt-report", "lt-check", "lt-optimize"])

@@ -224,13 +224,14 @@ def test_balanced_wrist_ignores_base_motion(wrist):
     assert np.abs(off.x - simulate(heavy, lt.control.make("pid", heavy), ref).x).max() > 1e-6
 
 
-def test_sweep_progress_counts_the_jobs(tmp_path):
-    import json
+def test_sweeper_compiles_one_job_per_robot_and_controller():
+    import itertools
 
-    from lt.stages.run import SweepProgress
+    from hydra_plugins.lt_sweeper.covering_sweeper import covering_jobs, kernel_jobs
 
-    cfg = OmegaConf.create({"hydra": {"overrides": {"task": ["robot=3sps,6pus", "ctrl=pid,smc,fpd", "task.duration=2"]},
-                                      "sweeper": {"params": {"disturbance": "none,floor_5hz"}},
-                                      "sweep": {"dir": str(tmp_path)}}})
-    SweepProgress().on_multirun_start(cfg)
-    assert json.loads((tmp_path / "progress.json").read_text())["total"] == 12
+    jobs = [[f"robot={r}", f"ctrl={c}", f"disturbance={d}", "task.duration=2"]
+            for r, c, d in itertools.product(["3sps", "6pus"], ["pid", "smc", "fpd"], ["none", "floor_5hz"])]
+    chosen = kernel_jobs(jobs)
+    assert sorted((j[0], j[1]) for j in chosen) == sorted((j[0], j[1]) for j in jobs[::2])
+    covering = covering_jobs(jobs)
+    assert set().union(*map(set, covering)) == set().union(*map(set, jobs)) and len(covering) < len(jobs)

@@ -60,3 +60,7 @@ def main(argv=None) -> int:
     for r in missing:
         print(f"lt-check: threshold {r.name!r} matches no run in {args.results_dir} ({r.run})", file=sys.stderr)
     return 1 if failed or corrupt else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

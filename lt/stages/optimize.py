@@ -223,3 +223,7 @@ def _hydra_main(cfg: DictConfig) -> None:
 def main() -> None:
     """Console entry point of ``lt-optimize``."""
     _hydra_main()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

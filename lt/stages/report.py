@@ -48,3 +48,7 @@ def main(argv=None) -> int:
     for what in out.not_drawn:
         print(f"  not drawn: {what}")
     return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

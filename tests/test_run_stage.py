@@ -1,0 +1,200 @@
+"""What a user meets at the command line: bad input, gains, provenance, timing and progress."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from numba import njit
+
+import lt.control
+from lt import jit_cache, store
+from lt.config import compose, load_group_yaml
+from lt.sim.experiment import build, run_built
+from lt.stages.run import progress_line, summary_line
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def lt_run(*args, cwd):
+    """``lt-run`` from this checkout, as a subprocess (no install needed)."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run([sys.executable, "-m", "lt.stages.run", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=900)
+
+
+@pytest.mark.parametrize(
+    "override, names",
+    [
+        ("task.duration=abc", "task.duration"),
+        ("+nokey=3", "nokey"),
+        ("+ctrl.gains.kpp=5", "ctrl.gains.kpp"),
+        ("+ctrl.lam=0.5", "ctrl.lam"),
+        ("disturbance=floor_5hz disturbance.amplitude=abc", "disturbance.amplitude"),
+    ],
+    ids=["text-duration", "unknown-top-key", "unknown-gain-table", "gain-outside-the-table", "text-amplitude"],
+)
+def test_bad_input_is_one_line_naming_the_key_and_leaves_nothing(tmp_path, override, names):
+    results = tmp_path / "results"
+    proc = lt_run(f"results_dir={results}", *override.split(), cwd=tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("lt-run: error:") and names in lines[0], proc.stderr
+    assert not results.exists(), "a failed start must leave no folder behind"
+
+
+def test_bad_value_in_a_sweep_fails_before_any_folder(tmp_path):
+    results = tmp_path / "results"
+    proc = lt_run("-m", f"results_dir={results}", "ctrl=pid,smc", "task.duration=1,abc", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "task.duration must be a number, got 'abc'" in proc.stderr
+    assert not results.exists()
+
+
+@pytest.mark.parametrize("mode", [[], ["-m", "ctrl=pid,smc"]], ids=["run", "multirun"])
+def test_results_dir_that_is_a_file(tmp_path, mode):
+    target = tmp_path / "results"
+    target.write_text("not a folder")
+    proc = lt_run(*mode, f"results_dir={target}", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [f"lt-run: error: results_dir {str(target)!r}: {str(target)!r} is a "
+                                                "file, not a folder"]
+    assert target.read_text() == "not a folder"
+
+
+def test_gains_per_robot_from_the_command_line_store_only_the_value_used():
+    cfg = compose(["ctrl=smc", "ctrl.gains={3sps: {lam: 0.5}}", "results_dir=unused"])
+    exp = build(cfg)
+    assert exp.controller.gains["lam"] == 0.5
+    stored = exp.config["ctrl"]
+    assert list(stored["gains"]) == ["3sps"], "only the gains of the robot that ran"
+    assert stored["gains"]["3sps"]["lam"] == 0.5 and "lam" not in stored
+    # The same gain set through the file gives the same run: the hash holds what ran.
+    other = build(compose(["ctrl=smc", "ctrl.gains={6pus: {lam: 0.9}}", "results_dir=unused"]))
+    assert other.run_id == build(compose(["ctrl=smc", "results_dir=unused"])).run_id
+
+
+def test_a_gain_the_scheme_does_not_have_is_refused():
+    cfg = load_group_yaml("ctrl", "pid")
+    cfg["gains"]["3sps"]["kpp"] = 1.0
+    with pytest.raises(ValueError, match="ctrl.gains.3sps.kpp is not a gain of pid"):
+        lt.control.resolve_config(cfg, "3sps")
+
+
+def test_compile_timer_counts_compiling_only():
+    @njit
+    def fresh(x):
+        return np.sin(x) + 1.0
+
+    with jit_cache.compile_timer() as first:
+        fresh(0.5)
+    with jit_cache.compile_timer() as second:
+        fresh(0.7)
+    assert first.seconds > 0.0 and second.seconds == 0.0
+
+
+def test_rows_time_the_simulation_apart_from_compiling():
+    exp = build(compose(["task.duration=0.5", "results_dir=unused"]))
+    outcome = run_built(exp, feasibility=False)
+    row, result = outcome.row, outcome.result
+    assert row["compile_s"] >= 0.0 and np.isfinite(row["compile_s"])
+    assert row["wall_time_s"] == pytest.approx(result.wall_time_s)
+    assert row["rtf"] == pytest.approx(result.duration / result.wall_time_s)
+    assert row["total_time_s"] >= row["wall_time_s"] + row["compile_s"] - 1e-6
+
+
+def test_lt_kernels_are_cached_under_the_cache_dir_by_source_hash():
+    from lt.sim import loop
+
+    folder = Path(loop.closed_loop._cache._cache_path)
+    assert folder.is_relative_to(jit_cache.kernel_cache_dir())
+    assert jit_cache.kernel_cache_dir().parent == jit_cache.cache_root() / "numba"
+
+
+def test_source_hash_follows_kernel_sources_only(tmp_path):
+    import shutil
+
+    copy = tmp_path / "lt"
+    shutil.copytree(jit_cache.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    before = jit_cache.sources_hash(copy)
+    names = {str(p.relative_to(copy)) for p in jit_cache.kernel_sources(copy)}
+    assert {"sim/loop.py", "robots/kernels.py", "rotations.py"} <= names
+    assert not any(n.startswith(("report/", "stages/")) for n in names)
+    (copy / "report" / "build.py").write_text((copy / "report" / "build.py").read_text() + "\n# edited\n")
+    jit_cache.sources_hash.cache_clear()
+    assert jit_cache.sources_hash(copy) == before
+    (copy / "rotations.py").write_text((copy / "rotations.py").read_text() + "\n# edited\n")
+    jit_cache.sources_hash.cache_clear()
+    assert jit_cache.sources_hash(copy) != before
+
+
+def test_provenance_of_a_checkout():
+    commit = store.git_commit()
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True)
+    if head.returncode != 0:
+        pytest.skip("not a git checkout")
+    assert commit.removesuffix("-dirty") == head.stdout.strip()
+    version, _, digest = store.source_hash().partition("+")
+    assert version == store.package_version() and len(digest) == 16
+
+
+def test_summary_line_puts_the_status_first_to_three_figures():
+    exp = build(compose(["results_dir=unused"]))
+    row = {"status": "diverged", "rmse_after_omega": 7.1234e-10, "rmse_after_phi": 0.0123456, "rmse_after_psi": np.nan,
+           "miss_rms_mm": 4.56789, "rtf": 152.345, "compile_s": 12.345}
+    line = summary_line(exp, row)
+    assert line.startswith("diverged: 3sps pid regulation none")
+    assert "omega 7.12e-07, phi 12.3, psi nan" in line and "(mrad)" in line
+    assert "miss 4.57 mm" in line and "rtf 152" in line and "compile 12.3 s" in line
+
+
+def test_progress_line_counts_only_work_for_the_eta():
+    line = progress_line(["skipped", "cached", "ok", "ok"], total=10, elapsed=20.0)
+    # Two runs took 20 s: 6 jobs left at 10 s each.
+    assert line == "[lt-run] 4/10 jobs (1 skipped, 1 done before), 6 to go, ETA 60 s"
+    assert progress_line(["skipped"], total=3, elapsed=1.0).endswith("ETA unknown")
+
+
+def test_sweep_progress_is_written_to_a_log(tmp_path):
+    proc = lt_run("-m", f"results_dir={tmp_path / 'r'}", "ctrl=pid,ctc", "task=regulation,circle",
+                  "task.duration=0.05", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    progress = [line for line in proc.stderr.splitlines() if line.startswith("[lt-run]")]
+    assert len(progress) == 4 and progress[-1].startswith("[lt-run] 4/4 jobs (2 skipped, 0 done before)")
+    again = lt_run("-m", f"results_dir={tmp_path / 'r'}", "ctrl=pid,ctc", "task=regulation,circle",
+                   "task.duration=0.05", cwd=tmp_path)
+    assert "[lt-run] 4/4 jobs (2 skipped, 2 done before), 0 to go" in again.stderr
+
+
+def _results_with_a_corrupt_run(tmp_path) -> Path:
+    results = tmp_path / "r"
+    proc = lt_run("-m", f"results_dir={results}", "ctrl=pid,ctc", "task.duration=0.2", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    files = sorted((results / "runs").glob("*.parquet"))
+    files[0].write_bytes(files[0].read_bytes()[:100])
+    return files[0]
+
+
+def test_lt_check_names_a_truncated_file_as_corrupt(tmp_path, capsys):
+    from lt.stages import check
+
+    broken = _results_with_a_corrupt_run(tmp_path)
+    assert store.corrupt_files(tmp_path / "r") == [broken]
+    thresholds = tmp_path / "t.yaml"
+    thresholds.write_text("thresholds:\n  - name: pid runs\n    select: {ctrl: pid}\n    status: ok\n")
+    code = check.main([str(tmp_path / "r"), "--thresholds", str(thresholds)])
+    err = capsys.readouterr().err
+    assert code == 1 and f"corrupt: {broken}" in err
+
+
+def test_lt_report_names_a_truncated_file_as_corrupt(tmp_path):
+    broken = _results_with_a_corrupt_run(tmp_path)
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run([sys.executable, "-m", "lt.stages.report", str(tmp_path / "r"), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True, env=env, timeout=900)
+    assert f"corrupt: {broken}" in proc.stderr, proc.stderr
+    pq.read_table(sorted((tmp_path / "r" / "runs").glob("*.parquet"))[-1])
