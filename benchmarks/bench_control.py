@@ -2,10 +2,10 @@
 
     python benchmarks/bench_control.py [--repeats 5]
 
-Three costs per scheme: the compiled law alone called from compiled code (what the
-simulation loop pays), the law plus the actuator stage tau = J^-T u from compiled code,
-and the Python ``Controller.__call__`` (which also computes the model for SMC, F-SMC and
-CTC). The fuzzy engine's speed against scikit-fuzzy is in ``bench_fuzzy.py``.
+Three costs per scheme: the compiled law alone called from compiled code, the whole
+controller step (``lt.control.step.controller_step``: hold, the model for SMC, F-SMC and
+CTC, law, tau = J^-T u, clipping) from compiled code, what the simulation loop pays, and
+the Python ``Controller.__call__``, which calls that step. The fuzzy engine's speed against scikit-fuzzy is in ``bench_fuzzy.py``.
 """
 
 from __future__ import annotations
@@ -21,12 +21,13 @@ from numba import njit
 
 import lt.control
 import lt.robots
-from lt.control.laws import actuator_stage, control_law
+from lt.control.laws import control_law
+from lt.control.step import controller_step
 from lt.robots import kernels
 
 
 @njit(cache=True)
-def _law_loop(n, scheme, p, state, rules, x, xd, xr, kind, geom, mass, needs_model, limit, with_stage):
+def _law_loop(n, ctrl, model, state, x, xd, xr):
     acc = 0.0
     d = x.shape[0]
     M = np.zeros((d, d))
@@ -34,14 +35,21 @@ def _law_loop(n, scheme, p, state, rules, x, xd, xr, kind, geom, mass, needs_mod
     z = np.zeros(d)
     for k in range(n):
         xk = x + 1e-6 * (k % 7)
-        if needs_model:
-            M, h, J = kernels.dynamics(kind, xk, xd, geom, mass)
-        u = control_law(scheme, p, state, rules, 1e-3, k * 1e-3, xk, xd, xr, z, z, M, h)
-        if with_stage:
-            J = kernels.system(kind, xk, z, geom)[1]
-            tau, clipped, cond = actuator_stage(J, u, limit, 1e4)
-            acc += tau[0]
+        u = control_law(ctrl.gains, state.memory, 1e-3, k * 1e-3, xk, xd, xr, z, z, M, h)
         acc += u[0]
+    return acc
+
+
+@njit(cache=True)
+def _step_loop(n, ctrl, model, state, x, xd, xr):
+    acc = 0.0
+    z = np.zeros(x.shape[0])
+    m = ctrl.force_limit.shape[0]
+    for k in range(n):
+        xk = x + 1e-6 * (k % 7)
+        J = kernels.system(model, xk, np.zeros(m))[1]
+        controller_step(ctrl, model, state, k * ctrl.sample_time, xk, xd, xr, z, z, J)
+        acc += state.tau[0]
     return acc
 
 
@@ -61,7 +69,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"Machine: {platform.system()} {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}. Median of {args.repeats} runs.\n")
-    print("| robot | scheme | law, compiled (µs) | law + model + tau = J^-T u, compiled (µs) | Controller.__call__ from Python (µs) |")
+    print("| robot | scheme | law, compiled (µs) | controller step (hold, model, law, tau = J^-T u, clip), compiled (µs) | Controller.__call__ from Python (µs) |")
     print("|---|---|---|---|---|")
     for name in sorted(lt.robots.KINDS):
         robot = lt.robots.make(name)
@@ -72,12 +80,13 @@ def main() -> None:
         for scheme in lt.control.available():
             c = lt.control.make(scheme, robot)
 
-            def law(n, stage, c=c):
-                return _law_loop(n, c.scheme_id, c.params, c.state, c.rules, x, xd, xr, robot.kind_id, robot.geom,
-                                 robot.mass, c.needs_model and stage, c.force_limit, stage)
+            def law(n, loop, c=c):
+                c.reset()
+                return loop(n, c.record, robot.model, c.state, x, xd, xr)
 
-            law_only = median_us(lambda n: law(n, False), 100_000, args.repeats)
-            full = median_us(lambda n: law(n, True), 100_000, args.repeats)
+            law_only = median_us(lambda n: law(n, _law_loop), 100_000, args.repeats)
+            full = median_us(lambda n: law(n, _step_loop), 100_000, args.repeats)
+            c.reset()
             k = iter(range(10**9))
             py = median_us(lambda n: [c(next(k) * 1e-3, x, xd, xr, z, z) for _ in range(n)], 2000, args.repeats)
             print(f"| {name} | {scheme} | {law_only:.2f} | {full:.2f} | {py:.1f} |")

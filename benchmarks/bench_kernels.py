@@ -272,11 +272,24 @@ def _dynamics_reference_6pus(x, xd, geom, mass):
 # -- timing loops ------------------------------------------------------------------------
 
 
-@njit(cache=False)
-def _time_dynamics(kind, X, XD, geom, mass):
+def _packed(robot) -> tuple:
+    """The positional (geom, mass) tuples the reference kernels above were written for."""
+    m = robot.model
+    if robot.kind == "3sps":
+        geom = (m.base_joints, m.platform_joints, np.zeros((3, 3)), m.center)
+        mass = (m.platform_inertia, m.leg_inertia, m.mass_moment, m.gravity,
+                np.array([1.0 if m.paper_dynamics else 0.0]))
+    else:
+        geom = (m.slider_origins, m.platform_joints, m.slider_axes, np.concatenate([[m.rod_length], m.branches]))
+        mass = (m.platform_inertia, np.array([m.platform_mass]), m.com_offset, m.gravity, np.array([m.slider_mass]))
+    return geom, mass
+
+
+@njit(cache=True)
+def _time_dynamics(model, X, XD):
     acc = 0.0
     for n in range(X.shape[0]):
-        M, h, J = kernels.dynamics(kind, X[n], XD[n], geom, mass)
+        M, h, J = kernels.dynamics(model, X[n], XD[n])
         acc += M[0, 0] + h[0] + J[0, 0]
     return acc
 
@@ -300,10 +313,10 @@ def _time_dynamics_reference_6pus(X, XD, geom, mass):
 
 
 @njit(cache=False)
-def _time_system(kind, X, Q, geom):
+def _time_system(model, X, Q):
     acc = 0.0
     for n in range(X.shape[0]):
-        r, J = kernels.system(kind, X[n], Q[n], geom)
+        r, J = kernels.system(model, X[n], Q[n])
         acc += r[0] + J[0, 0]
     return acc
 
@@ -349,7 +362,7 @@ def random_states(robot, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """n workspace poses (n, n_dof) and normal rates (rad/s, m/s: scale 1 and 0.3)."""
     rng = np.random.default_rng(seed)
     x = np.ascontiguousarray(robot.sample_workspace(n, seed=seed), dtype=float)
-    scale = 1.0 if robot.kind_id == kernels.SPS3 else 0.3
+    scale = 1.0 if robot.kind == "3sps" else 0.3
     return x, np.ascontiguousarray(rng.normal(scale=scale, size=x.shape))
 
 
@@ -367,21 +380,22 @@ def case_rows(label: str, name: str, overrides: dict, with_system: bool, n_state
               repeats: int) -> tuple[list, bool]:
     """Table rows of one robot variant, and whether new and previous kernels agree."""
     robot = lt.robots.make(name, **overrides)
-    kind, geom, mass = robot.kind_id, robot.geom, robot.mass
+    model = robot.model
+    geom, mass = _packed(robot)
     X, XD = random_states(robot, n_states, seed=1)
     m = min(1000, n_states)  # states for the agreement check
-    t_new = median_time(lambda: _time_dynamics(kind, X, XD, geom, mass), repeats) / n_states * 1e6
+    t_new = median_time(lambda: _time_dynamics(model, X, XD), repeats) / n_states * 1e6
     t_old = median_time(_reference_dynamics_timer(name, X, XD, geom, mass), repeats) / n_states * 1e6
-    rel = agreement(lambda x, xd: kernels.dynamics(kind, x, xd, geom, mass),
+    rel = agreement(lambda x, xd: kernels.dynamics_one(model, x, xd),
                     lambda x, xd: REFERENCE_DYNAMICS[name](x, xd, geom, mass), zip(X[:m], XD[:m]))
     ok = bool(np.all(rel < AGREEMENT_TOLERANCE))
     rows = [(label, "`kernels.dynamics` (M_x, h, J)", f"{t_new:.2f} µs", f"{t_old:.2f} µs",
              f"{t_old / t_new:.1f}x", f"M {rel[0]:.0e}, h {rel[1]:.0e}, J {rel[2]:.0e}")]
     if with_system:
         Q = np.ascontiguousarray(robot.inverse_kinematics(X) + 1e-3)
-        t_new = median_time(lambda: _time_system(kind, X, Q, geom), repeats) / n_states * 1e6
+        t_new = median_time(lambda: _time_system(model, X, Q), repeats) / n_states * 1e6
         t_old = median_time(_reference_system_timer(name, X, Q, geom), repeats) / n_states * 1e6
-        rel = agreement(lambda x, q: kernels.system(kind, x, q, geom),
+        rel = agreement(lambda x, q: kernels.system_one(model, x, q),
                         lambda x, q: REFERENCE_SYSTEM[name](x, q, geom), zip(X[:m], Q[:m]))
         ok &= bool(np.all(rel < AGREEMENT_TOLERANCE))
         rows.append((name, "`kernels.system` (IK - q, J)", f"{t_new:.2f} µs", f"{t_old:.2f} µs",

@@ -99,8 +99,8 @@ def bench(robot, repeats: int) -> list[tuple[str, str, str, str]]:
     tau = np.ones(robot.n_act)
     x0 = x[0]
     t_fd = per_call_us(lambda: robot.forward_dynamics(x0, xd, tau), 2000, repeats)
-    kind, geom, mass = robot.kind_id, robot.geom, robot.mass
-    t_kernel = per_call_us(lambda: kernels.dynamics(kind, x0, xd, geom, mass), 2000, repeats)
+    model = robot.model
+    t_kernel = per_call_us(lambda: kernels.dynamics_one(model, x0, xd), 2000, repeats)
     X = np.ascontiguousarray(np.tile(x, (50, 1)))
     Xd = np.full_like(X, 0.3)
     T = np.ones((X.shape[0], robot.n_act))

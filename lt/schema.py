@@ -8,24 +8,32 @@ does ``lt.config.compose``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import typing
+from dataclasses import dataclass, field, fields, make_dataclass
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
-__all__ = ["LTConfig", "SimConfig", "StoreConfig", "MetricsConfig", "register_schemas"]
+from lt.sim.simulate import SimSettings
+
+__all__ = ["LTConfig", "SimConfig", "StoreConfig", "MetricsConfig", "register_schemas", "schema_of"]
 
 
-@dataclass
-class SimConfig:
-    plant_substeps: int = 1
-    measurement: str = "fk"
-    fk_tolerance: float = 1e-10
-    fk_max_iterations: int = 20
-    angle_error_bound: float = 10.0
-    position_error_bound: float = 0.5
-    rate_bound: float = 1000.0
+def schema_of(settings_cls) -> type:
+    """The Hydra schema of a frozen settings dataclass: the same fields and defaults,
+    mutable (Hydra merges into it), closed option sets (``Literal``) as ``str``; the
+    dataclass's ``__post_init__`` checks the values when the run builds it."""
+    hints = typing.get_type_hints(settings_cls)
+    spec = []
+    for f in fields(settings_cls):
+        kind = hints[f.name]
+        spec.append((f.name, str if typing.get_origin(kind) is typing.Literal else kind, field(default=f.default)))
+    return make_dataclass(settings_cls.__name__.replace("Settings", "Config"), spec)
+
+
+#: ``sim``: ``lt.sim.SimSettings`` as a schema; its defaults are the ``sim=default`` option.
+SimConfig = schema_of(SimSettings)
 
 
 @dataclass
@@ -59,4 +67,6 @@ class LTConfig:
 
 def register_schemas() -> None:
     """Put the schemas in Hydra's ConfigStore (idempotent)."""
-    ConfigStore.instance().store(name="lt_schema", node=LTConfig)
+    store = ConfigStore.instance()
+    store.store(name="lt_schema", node=LTConfig)
+    store.store(group="sim", name="default", node=SimConfig)

@@ -59,7 +59,7 @@ def test_reset_leaves_no_trace(robot, name):
     ctrl = lt.control.make(name, robot)
     first = _run(ctrl, robot)
     ctrl.reset()
-    assert not ctrl.state.any() and ctrl.samples == 0
+    assert not ctrl.state.memory.any() and not ctrl.state.u.any() and ctrl.samples == 0
     np.testing.assert_array_equal(_run(ctrl, robot), first)
 
 
@@ -75,7 +75,11 @@ def test_force_clipping_is_respected_and_recorded(robot, name):
     out = ctrl.actuator_forces(x, np.full(robot.n_dof, 1e6))
     assert out.clipped and not out.singular
     assert np.all(np.abs(out.tau) <= robot.force_limit + 1e-12)
-    assert ctrl.clipped_samples == 1
+    # A sample of the controller step clips and counts; 1 mN is far below any law's output here.
+    weak = robot.replace(force_limit=1e-3)
+    sampled = lt.control.make(name, weak)
+    sampled(0.0, x, np.zeros(robot.n_dof), x + 0.05, np.zeros(robot.n_dof), np.zeros(robot.n_dof))
+    assert sampled.clipped_samples == 1 and np.all(np.abs(sampled.state.tau) <= 1e-3 + 1e-15)
     small = ctrl.actuator_forces(x, np.full(robot.n_dof, 1e-3))
     assert not small.clipped
     np.testing.assert_allclose(robot.jacobian(x).T @ small.tau, np.full(robot.n_dof, 1e-3), atol=1e-12)
@@ -171,21 +175,21 @@ def test_pid_anti_windup_holds_the_integral_while_clipped():
     ctrl = lt.control.make("pid", robot)
     x, e = _pose(robot), np.full(3, 0.2)
     ctrl(0.0, x, np.zeros(3), x + e, np.zeros(3), np.zeros(3))
-    held = ctrl.state[:3].copy()
+    held = ctrl.state.memory[:3].copy()
     ctrl.actuator_forces(x, np.full(3, 1e6))  # clipped: the flag is set
     ctrl(1e-3, x, np.zeros(3), x + e, np.zeros(3), np.zeros(3))
-    np.testing.assert_array_equal(ctrl.state[:3], held)
+    np.testing.assert_array_equal(ctrl.state.memory[:3], held)
     ctrl(2e-3, x, np.zeros(3), x - e, np.zeros(3), np.zeros(3))  # the error unwinds it
-    assert np.all(ctrl.state[:3] < held)
+    assert np.all(ctrl.state.memory[:3] < held)
 
 
 def test_fpd_is_the_scaled_rule_surface():
     robot = lt.robots.make("3sps")
     ctrl = lt.control.make("fpd", robot)
     x, xd, x_d, xd_d, xdd_d = _inputs(robot, 3)
-    p = ctrl.params
-    z = np.stack([p[:3] * (x_d - x), p[3:6] * (xd_d - xd)], -1)
-    expected = p[6:9] * evaluate(ctrl.rule_base.compiled, z)
+    g = ctrl.params
+    z = np.stack([g.ke * (x_d - x), g.kde * (xd_d - xd)], -1)
+    expected = g.ku * evaluate(ctrl.rule_base.compiled, z)
     np.testing.assert_allclose(ctrl(0.0, x, xd, x_d, xd_d, xdd_d), expected, rtol=1e-12)
 
 
@@ -285,13 +289,33 @@ def test_printed_reaching_law_can_chatter_outside_the_boundary_layer():
     assert np.any(np.einsum("ni,ni->n", s[late], sdot[late])[outside] >= 0)
 
 
-def test_kernel_and_controller_agree():
+def test_smc_is_the_mass_weighted_closed_form():
     robot = lt.robots.make("3sps")
-    ctrl = lt.control.make("smc", robot)
+    ctrl = lt.control.make("smc", robot, k=[1.0, 2.0, 3.0])
     x, xd, x_d, xd_d, xdd_d = _inputs(robot, 6)
-    M, h = ctrl.model(x, xd)
-    u = laws.control_law(laws.SMC, ctrl.params, np.zeros(7), ctrl.rules, 1e-3, 0.0, x, xd, x_d, xd_d, xdd_d, M, h)
-    np.testing.assert_array_equal(ctrl(0.0, x, xd, x_d, xd_d, xdd_d), u)
+    g = ctrl.params
+    e, ed = x_d - x, xd_d - xd
+    reach = g.k * np.clip((ed + g.lam * e) / g.boundary_layer, -1.0, 1.0)
+    M, h = robot.mass_matrix(x), robot.bias_force(x, xd)
+    np.testing.assert_allclose(ctrl(0.0, x, xd, x_d, xd_d, xdd_d), M @ (xdd_d + g.lam * ed + reach) + h, rtol=1e-12)
+
+
+def test_an_unknown_gains_record_fails_at_typing():
+    from typing import NamedTuple
+
+    from numba.core.errors import TypingError
+
+    from lt.control.step import controller_step
+
+    class PDGains(NamedTuple):
+        kp: np.ndarray
+
+    robot = lt.robots.make("3sps")
+    ctrl = lt.control.make("pid", robot)
+    x = robot.home_pose
+    with pytest.raises(TypingError, match="no control law for gains of type PDGains"):
+        controller_step(ctrl.record._replace(gains=PDGains(np.ones(3))), robot.model, ctrl.state, 0.0, x, x, x, x,
+                        x, robot.jacobian(x))
 
 
 # -- gain tuning ----------------------------------------------------------------------
@@ -314,7 +338,7 @@ def test_shipped_gains_are_what_the_tuning_procedure_gives(kind):
 def test_fuzzy_pd_can_hold_the_static_load(kind):
     robot = lt.robots.make(kind)
     ctrl = lt.control.make("fpd", robot)
-    ku = ctrl.params[2 * robot.n_dof:]
+    ku = ctrl.params.ku
     f_max = np.abs(evaluate(ctrl.rule_base.compiled, np.array([[1.0, 1.0]])))[0]
     static = np.abs(robot.bias_force(robot.home_pose, np.zeros(robot.n_dof)))
     assert np.all(ku * f_max >= static)

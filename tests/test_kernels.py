@@ -66,8 +66,8 @@ def _potential_3sps(robot, x):
 
 def _slider_positions(robot, x):
     """Eq. 10 for general slider axes, for real or complex poses."""
-    A, Bp, U, geo = robot.geom
-    r, branch = geo[0], geo[1:]
+    m = robot.model
+    A, Bp, U, r, branch = m.slider_origins, m.platform_joints, m.slider_axes, m.rod_length, m.branches
     R = _rot(x[3:])
     q = []
     for i in range(6):
@@ -90,17 +90,17 @@ def _kinetic_6pus(robot, x, xd):
 def _potential_6pus(robot, x):
     p = robot.params
     g = np.array(p.gravity)
-    A, _, U, _ = robot.geom
+    A, U = robot.model.slider_origins, robot.model.slider_axes
     q = _slider_positions(robot, x)
     sliders = sum(g @ (A[i] + q[i] * U[i]) for i in range(6))
     return -p.platform_mass * g @ (x[:3] + _rot(x[3:]) @ np.array(p.com_offset)) - p.slider_mass * sliders
 
 
-MODELS = {kernels.SPS3: (_kinetic_3sps, _potential_3sps), kernels.PUS6: (_kinetic_6pus, _potential_6pus)}
+MODELS = {"3sps": (_kinetic_3sps, _potential_3sps), "6pus": (_kinetic_6pus, _potential_6pus)}
 
 
 def _mass_matrix(robot, x):
-    kinetic = MODELS[robot.kind_id][0]
+    kinetic = MODELS[robot.kind][0]
     n = x.shape[0]
     eye = np.eye(n)
     diag = np.array([kinetic(robot, x, eye[i]) for i in range(n)])
@@ -118,7 +118,7 @@ def _derivative(f, x, direction):
 
 
 def _lagrange_bias(robot, x, xd):
-    potential = MODELS[robot.kind_id][1]
+    potential = MODELS[robot.kind][1]
     h = _derivative(lambda y: _mass_matrix(robot, y), x, xd) @ xd
     for j, e in enumerate(np.eye(x.shape[0])):
         dT = _derivative(lambda y: 0.5 * xd @ _mass_matrix(robot, y) @ xd, x, e)
@@ -157,7 +157,7 @@ def _printed_bias(robot, x, xd):
 
 
 def _actuator_jacobian(robot, x):
-    if robot.kind_id == kernels.SPS3:
+    if robot.kind == "3sps":
         lengths = lambda y: np.sqrt(np.sum((robot.center + (_rot(y) @ robot.platform_joints.T).T
                                             - robot.base_joints) ** 2, axis=-1))
     else:
@@ -183,7 +183,7 @@ SEEDS = (1, 2, 3)
 def _state(robot, seed):
     rng = np.random.default_rng(seed)
     x = robot.sample_workspace(1, seed=seed)[0]
-    scale = 1.0 if robot.kind_id == kernels.SPS3 else np.array([0.1, 0.1, 0.1, 0.5, 0.5, 0.5])
+    scale = 1.0 if robot.kind == "3sps" else np.array([0.1, 0.1, 0.1, 0.5, 0.5, 0.5])
     return x, scale * rng.normal(size=x.shape)
 
 
@@ -200,10 +200,10 @@ def robot(request):
 @pytest.mark.parametrize("seed", SEEDS)
 def test_dynamics_match_the_reference_formulas(robot, seed):
     x, xd = _state(robot, seed)
-    M, h, J = kernels.dynamics(robot.kind_id, x, xd, robot.geom, robot.mass)
+    M, h, J = kernels.dynamics_one(robot.model, x, xd)
     assert _relative(M, _mass_matrix(robot, x)) < 1e-10
     assert _relative(J, _actuator_jacobian(robot, x)) < 1e-10
-    if robot.kind_id == kernels.SPS3 and robot.params.dynamics == "paper":
+    if robot.kind == "3sps" and robot.params.dynamics == "paper":
         reference = _printed_bias(robot, x, xd)
     else:
         reference = _lagrange_bias(robot, x, xd)
@@ -214,7 +214,7 @@ def test_dynamics_match_the_reference_formulas(robot, seed):
 def test_system_is_the_ik_residual_and_its_jacobian(robot, seed):
     x, _ = _state(robot, seed)
     q = robot.inverse_kinematics(x) + 1e-3
-    r, J = kernels.system(robot.kind_id, x, q, robot.geom)
+    r, J = kernels.system_one(robot.model, x, q)
     np.testing.assert_allclose(r, np.full(robot.n_act, -1e-3), rtol=1e-9)
     assert _relative(J, _actuator_jacobian(robot, x)) < 1e-10
 

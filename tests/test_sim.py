@@ -193,20 +193,43 @@ def test_resolved_config_identifies_the_run():
     assert a.run_id != c.run_id
 
 
+def _platform_base_acceleration_force(robot, x, a) -> np.ndarray:
+    """Q = -(dr_com/dx)^T m a with r_com = p + R e, in numpy (an independent reference);
+    the 6-PUS sliders add -J^T (m_s u_i . a). x (..., n_dof), a (3,) m/s^2."""
+    from lt.rotations import euler_rate_matrix, rotation_matrix
+
+    kind = robot.kind
+    x = np.asarray(x, dtype=float)
+    a = np.asarray(a, dtype=float)
+    p = robot.params
+    m = float(p.platform_mass)
+    ang = x[..., -3:]
+    Re = np.einsum("...ij,j->...i", rotation_matrix(ang), np.asarray(p.com_offset, dtype=float))
+    moment = np.cross(Re, -m * a)
+    q_ang = np.einsum("...ji,...j->...i", euler_rate_matrix(ang), moment)
+    if kind == "3sps":
+        return q_ang
+    q = np.concatenate([np.broadcast_to(-m * a, x.shape[:-1] + (3,)), q_ang], axis=-1)
+    m_s = float(getattr(p, "slider_mass", 0.0))
+    if m_s > 0:
+        f = -m_s * (np.asarray(robot.slider_axes) @ a)
+        q = q + np.einsum("...ij,i->...j", robot.jacobian(x), f)
+    return q
+
+
 @pytest.mark.parametrize(
     "name, overrides",
     [("3sps", {"com_offset": (0.01, -0.02, 0.03)}), ("6pus", {}), ("6pus", {"slider_mass": 0.614})],
     ids=["wrist-offset-com", "6pus", "6pus-sliders"],
 )
-def test_loop_base_motion_force_matches_the_task_model(name, overrides):
-    from lt.sim import loop
-    from lt.tasks.disturbance import platform_base_acceleration_force
+def test_loop_base_motion_force_matches_a_numpy_reference(name, overrides):
+    from lt.robots import kernels
 
     robot = lt.robots.make(name, **overrides)
     x = robot.home_pose + 0.02
     a = np.array([0.1, -0.2, 0.3])
-    Q = loop._base_motion_force(robot.kind_id, x, robot.geom, robot.mass, robot.jacobian(x), a)
-    np.testing.assert_allclose(Q, platform_base_acceleration_force(robot, x, a), rtol=1e-9, atol=1e-12)
+    Q = kernels.base_force_one(robot.model, 0.0, x, robot.jacobian(x), a)
+    np.testing.assert_allclose(Q, _platform_base_acceleration_force(robot, x, a), rtol=1e-9, atol=1e-12)
     assert np.abs(Q).max() > 0
 
 
@@ -234,3 +257,22 @@ def test_sweep_progress_counts_the_jobs(tmp_path):
                                       "sweep": {"dir": str(tmp_path)}}})
     SweepProgress().on_multirun_start(cfg)
     assert json.loads((tmp_path / "progress.json").read_text())["total"] == 12
+
+
+def test_an_unregistered_robot_record_runs_no_other_robots_code(wrist):
+    from typing import NamedTuple
+
+    from numba.core.errors import TypingError
+
+    from lt.robots import kernels
+
+    class GimbalModel(NamedTuple):
+        base_joints: np.ndarray
+
+    stranger = lt.robots.make("3sps")
+    stranger.__dict__["model"] = GimbalModel(wrist.base_joints)
+    ref = _step_reference(wrist, wrist.home_pose, duration=0.01)
+    with pytest.raises(ValueError, match="GimbalModel has no compiled kernels"):
+        simulate(stranger, lt.control.make("pid", wrist), ref)
+    with pytest.raises(TypingError, match="no robot kernels registered for GimbalModel"):
+        kernels.ik_batch(stranger.model, np.zeros((1, 3)))

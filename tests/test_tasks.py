@@ -38,8 +38,9 @@ def _random_states(seed, n=200):
     )
 
 
-def _zero_ctrl(t, q, qd, q_d, qd_d, qdd_d):
-    return np.zeros(2)
+def _zero_ctrl(cfg):
+    """A PID with every gain zero: tau = 0 exactly, the arm moves freely."""
+    return arm_sim.arm_controller(cfg, {"scheme": "pid", "gains": {"arm": {"kp": 0.0, "ki": 0.0, "kd": 0.0}}})
 
 
 # ------------------------------------------------------------------------------- arm
@@ -84,7 +85,7 @@ def test_gravity_is_gradient_of_potential():
 @pytest.mark.parametrize("g", [0.0, arm.GRAVITY], ids=["no_gravity", "gravity"])
 def test_energy_conserved_without_torque(g):
     cfg = arm.ArmConfig(gravity=g)
-    tr = arm_sim.simulate_arm(cfg, 2.0, controller=_zero_ctrl, q0=[0.3, -0.5], qd0=[1.5, -1.0])
+    tr = arm_sim.simulate_arm(cfg, 2.0, controller=_zero_ctrl(cfg), q0=[0.3, -0.5], qd0=[1.5, -1.0])
     assert tr.status == "ok"
     e = arm.energy(tr.q, tr.qd, cfg.p, g)
     assert np.ptp(tr.q[:, 1]) > 0.5  # the arm really moves, so M(q) really changes
@@ -175,11 +176,11 @@ def test_fsmc_arm_tracks_r(disturbance):
 def test_fsmc_arm_uses_lt_control_and_clips():
     cfg = arm.ArmConfig(force_limit=20.0)
     ctrl = arm_sim.arm_controller(cfg)
-    assert ctrl.controller.scheme == "fsmc" and ctrl.controller.robot.kind == "arm"
+    assert ctrl.scheme == "fsmc" and ctrl.robot.kind == "arm"
     tr = arm_sim.simulate_arm(cfg, 0.5, controller=ctrl)
     # 20 N m is below the gravity torque: the drive saturates, the controller records it.
     assert np.abs(tr.tau).max() == pytest.approx(20.0)
-    assert ctrl.controller.clipped_samples > 0
+    assert ctrl.clipped_samples > 0
 
 
 def test_arm_plant_matches_the_arm_model():
@@ -229,8 +230,8 @@ def test_smr_cache_key_holds_the_controller(tmp_path):
 
 def test_floor_disturbance_changes_the_arm_motion():
     cfg = arm.ArmConfig()
-    clean = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl)
-    shaken = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl, disturbance=Disturbance(kind="sinusoid"))
+    clean = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl(cfg))
+    shaken = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl(cfg), disturbance=Disturbance(kind="sinusoid"))
     assert np.abs(clean.q - shaken.q).max() > 1e-5
 
 
@@ -247,12 +248,14 @@ def test_drift_moves_the_true_smr_only():
 
 
 def test_divergence_is_data():
-    def wild(t, q, qd, q_d, qd_d, qdd_d):
-        return np.full(2, np.nan) if t > 0.1 else np.zeros(2)
-
-    tr = arm_sim.simulate_arm(arm.ArmConfig(), 0.5, controller=wild)
+    # Unpowered, the arm falls from rest under gravity and passes 1 rad/s within 0.5 s.
+    cfg = arm.ArmConfig()
+    tr = arm_sim.simulate_arm(cfg, 0.5, controller=_zero_ctrl(cfg), q0=[0.3, -0.5], qd0=[0.0, 0.0],
+                              max_joint_rate=1.0)
     assert tr.status == "diverged" and tr.message
     assert tr.q.shape == (501, 2) and np.isnan(tr.q[-1]).all()
+    last = np.flatnonzero(np.isfinite(tr.q[:, 0]))[-1]
+    assert 0 < last < 500 and np.abs(tr.qd[last]).max() <= 1.0
 
 
 def test_smr_cache_round_trip_and_truncation(tmp_path):
@@ -713,7 +716,7 @@ BAD = [
     ("arm_controller_scheme", lambda: arm.arm_from_config({"controller": {"gains": {"arm": {}}}}), "arm.controller.scheme"),
     (
         "arm_controller_lam",
-        lambda: arm_sim.arm_controller(arm.ArmConfig(controller={**arm.DEFAULT_CONTROLLER, "gains": {"arm": {"lam": -1.0}}})),
+        lambda: arm_sim.arm_controller(arm.ArmConfig(controller={**arm.ArmConfig().controller, "gains": {"arm": {"lam": -1.0}}})),
         "lam",
     ),
     ("base_motion_direction", lambda: Disturbance(kind="base_motion", direction=(0.0, 0.0, 0.0)), "disturbance.direction"),
@@ -723,7 +726,6 @@ BAD = [
         "disturbance.injection",
     ),
     ("disturbance_kind", lambda: disturbance_from_config({"kind": "earthquake"}), "disturbance.kind"),
-    ("scaled_off", lambda: ref.task_from_config(dict(_with("regulation"), name="regulation_scaled", scaled=False)), "task.scaled"),
     (
         "allow_singular_start",
         lambda: ref.task_from_config(_with("tracking", allow_singular_start="yes")),

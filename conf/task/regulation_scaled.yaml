@@ -17,6 +17,7 @@ defaults:
   - regulation
   - _self_
 name: regulation_scaled
+type: regulation             # the task this preset sets
 scaled: true
 scaled_phi_scale: 0.25      # phi step, rad
 scaled_psi_amplitude: 0.25  # psi plateau, rad

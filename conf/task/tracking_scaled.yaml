@@ -16,6 +16,7 @@ defaults:
   - tracking
   - _self_
 name: tracking_scaled
+type: tracking             # the task this preset sets
 scaled: true
 scaled_phi_scale: 0.5       # factor on the geometric phi
 scaled_psi_amplitude: 0.25  # psi plateau, rad

@@ -1,10 +1,11 @@
 """The digital controller shared by every scheme (template method).
 
-``Controller`` owns what all schemes share: the sample rate and zero-order hold, the
-internal state and its reset, the plant model a model-based law needs (with an optional
-mismatch factor), and the actuator stage tau = J^-T u with its condition check and
-force clipping. A scheme supplies only its id, which gains it takes and how they are
-checked; its law is a compiled kernel in ``lt.control.laws``.
+``Controller`` owns what all schemes share: the sample rate, the state and its reset,
+the model mismatch factor and the force limits. Its behaviour, the zero-order hold, the
+law, the actuator stage tau = J^-T u with its condition check and the force clipping, is
+the compiled ``lt.control.step.controller_step``, the very code the simulation loop
+runs. A scheme supplies only which gains it takes, how they are checked and packed into
+its gains record (``lt.control.laws``).
 """
 
 from __future__ import annotations
@@ -15,7 +16,9 @@ from typing import ClassVar, Mapping
 import numpy as np
 
 from lt.control import laws
-from lt.control.fuzzy import CompiledRuleBase, RuleBase
+from lt.control.fuzzy import RuleBase
+from lt.control.step import ControllerRecord, controller_step, new_state
+from lt.robots import kernels
 
 __all__ = ["Controller", "ActuatorOutput", "axis_gain"]
 
@@ -76,7 +79,6 @@ class Controller:
     """
 
     scheme: ClassVar[str]
-    needs_model: ClassVar[bool] = False
     needs_rules: ClassVar[bool] = False
 
     def __init__(self, robot, gains: Mapping, *, rate_hz: float = 1000.0, model_mismatch: float = 1.0,
@@ -96,35 +98,44 @@ class Controller:
         self.max_condition = float(max_condition)
         self.rule_base = rule_base
         self.gains = dict(gains)
-        self.params = self._pack(self.gains, robot.n_dof, where)
         self.force_limit = np.asarray(robot.force_limit, dtype=float)
+        self.record = ControllerRecord(self._pack(self.gains, robot.n_dof, where), self.sample_time,
+                                       self.model_mismatch, self.force_limit, self.max_condition)
         self.reset()
 
     # -- what a scheme supplies ---------------------------------------------------------
-    def _pack(self, gains: Mapping, n: int, where: str) -> np.ndarray:
+    def _pack(self, gains: Mapping, n: int, where: str) -> tuple:
+        """The scheme's gains record (``lt.control.laws``), checked; ValueError naming the key."""
         raise NotImplementedError
 
-    @property
-    def scheme_id(self) -> int:
-        return laws.SCHEMES[self.scheme]
-
-    @property
-    def rules(self) -> CompiledRuleBase:
-        """The compiled rule base the kernel receives (a placeholder for crisp schemes)."""
-        return (self.rule_base or _placeholder_rule_base()).compiled
-
     # -- shared behaviour -------------------------------------------------------------
+    @property
+    def params(self) -> tuple:
+        """The gains record the compiled law reads."""
+        return self.record.gains
+
+    @property
+    def needs_model(self) -> bool:
+        """Whether the law reads the plant model (M, h)."""
+        return laws.needs_model(self.record.gains)
+
     @property
     def sample_time(self) -> float:
         return 1.0 / self.rate_hz
 
+    @property
+    def samples(self) -> int:
+        """Samples taken since the last reset."""
+        return int(self.state.counters[1])
+
+    @property
+    def clipped_samples(self) -> int:
+        """Samples whose actuator forces were clipped since the last reset."""
+        return int(self.state.counters[2])
+
     def reset(self) -> None:
-        """Forget everything of the previous run: state, held output, counters."""
-        self.state = np.zeros(laws.state_size(self.robot.n_dof))
-        self._held = np.zeros(self.robot.n_dof)
-        self._samples_taken = 0
-        self.samples = 0
-        self.clipped_samples = 0
+        """Forget everything of the previous run: memory, held output, counters."""
+        self.state = new_state(self.robot.n_dof, len(self.force_limit))
 
     def model(self, x, xdot) -> tuple[np.ndarray, np.ndarray]:
         """The controller's plant model (M, h), scaled by ``model_mismatch``."""
@@ -132,40 +143,22 @@ class Controller:
         return f * self.robot.mass_matrix(x), f * self.robot.bias_force(x, xdot)
 
     def __call__(self, t, x, xdot, x_d, xdot_d, xddot_d) -> np.ndarray:
-        n = self.robot.n_dof
-        if t + 1e-9 * self.sample_time >= self._samples_taken * self.sample_time:
-            x, xdot = np.asarray(x, float), np.asarray(xdot, float)
-            if self.needs_model:
-                M, h = self.model(x, xdot)
-            else:
-                M, h = np.zeros((n, n)), np.zeros(n)
-            self._held = laws.control_law(
-                self.scheme_id, self.params, self.state, self.rules, self.sample_time, float(t), x, xdot,
-                np.asarray(x_d, float), np.asarray(xdot_d, float), np.asarray(xddot_d, float), M, h,
-            )
-            self._samples_taken = int(np.floor(t / self.sample_time + 1e-9)) + 1
-            self.samples += 1
-        return self._held.copy()
+        """u at time t (s) for the measured pose and rate and the reference: a new sample
+        when t reaches the next sample instant, otherwise the held one."""
+        x, xdot = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(xdot, dtype=float)
+        J = kernels.jacobian_batch(self.robot.model, x[None])[0]
+        controller_step(self.record, self.robot.model, self.state, float(t), x, xdot,
+                        np.ascontiguousarray(x_d, dtype=float), np.ascontiguousarray(xdot_d, dtype=float),
+                        np.ascontiguousarray(xddot_d, dtype=float), J)
+        return self.state.u.copy()
 
     def actuator_forces(self, x, u) -> ActuatorOutput:
-        """tau = J^-T u clipped to the robot's force limits; records the clipping.
+        """tau = J^-T u clipped to the robot's force limits; sets the law's clipped flag.
 
         At a pose whose cond(J) exceeds ``max_condition`` no force is applied and the
         output reports the condition: the simulation ends such a run as singular.
         """
         J = self.robot.jacobian(x)
         tau, clipped, cond = laws.actuator_stage(J, np.asarray(u, float), self.force_limit, self.max_condition)
-        self.state[2 * self.robot.n_dof] = 1.0 if clipped else 0.0
-        self.clipped_samples += int(clipped)
+        self.state.memory[2 * self.robot.n_dof] = 1.0 if clipped else 0.0
         return ActuatorOutput(tau, bool(clipped), float(cond), not cond <= self.max_condition)
-
-
-_PLACEHOLDER: list[RuleBase] = []
-
-
-def _placeholder_rule_base() -> RuleBase:
-    from lt.control.registry import load_rules
-
-    if not _PLACEHOLDER:
-        _PLACEHOLDER.append(load_rules("fsmc_3sps"))
-    return _PLACEHOLDER[0]

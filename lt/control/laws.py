@@ -1,49 +1,90 @@
-"""The control laws as compiled kernels, one per scheme, behind one switch.
+"""The control laws as compiled kernels, one per scheme, chosen by the type of the gains.
 
-Every law has the same signature, so that a compiled simulation loop and the Python
-``Controller`` call the very same code:
+Every law has the same signature, so that the compiled controller step
+(``lt.control.step``) serves the simulation loop and the Python ``Controller`` alike:
 
-    u = control_law(scheme, p, state, rules, dt, t, x, xd, x_d, xd_d, xdd_d, M, h)
+    u = control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h)
 
-``p`` packs the gains (layouts below, n = number of pose coordinates), ``state`` holds
-what the law remembers between samples and is updated in place, ``rules`` is a
-``CompiledRuleBase`` (ignored by the crisp schemes), ``dt`` the sample period in s, and
-``M``, ``h`` the controller's model of the plant M xdd + h = u (ignored by PID and F-PD).
+``gains`` is the scheme's NamedTuple below (its type selects the law while numba types
+the caller, so a loop compiled for PID holds PID's code only), ``memory`` (2n + 1,) what
+the law remembers between samples, updated in place, ``dt`` the sample period in s, and
+``M``, ``h`` the controller's model of the plant M xdd + h = u (read only by the laws
+whose ``needs_model`` is true). n is the number of pose coordinates.
 
 Errors follow the paper's Eq. 14: e = x_d - x, and ed = xd_d - xd.
 
-=======  ==================================================================
-scheme   p
-=======  ==================================================================
-PID      Kp (n), Ki (n), Kd (n), derivative filter time constant (1)
-SMC      lambda (n), k (n), boundary layer Phi (n), disturbance amplitude,
-         frequency (Hz) and switch (3): the paper's p(t) K_p term, then the
-         reaching form (1): 1 = mass-weighted, 0 = as printed
-F-PD     Ke (n), Kde (n), Ku (n)
-F-SMC    the SMC layout, then Ks (n), Kw (n)
-CTC      Kp (n), Kd (n), both in 1/s^2 and 1/s (acceleration gains)
-=======  ==================================================================
-
-The PID state is [integral of e (n), filtered ed (n), saturated flag (1)]; the other
-schemes keep only the flag (index 2n), which the actuator stage sets when it clipped.
+The PID memory is [integral of e (n), filtered ed (n), saturated flag (1)]; the other
+schemes use only the flag (index 2n), which the actuator stage sets when it clipped.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
+from numba.core.errors import TypingError
+from numba.extending import overload
 
-from lt.control.fuzzy import evaluate_one
+from lt.control.fuzzy_inference import CompiledRuleBase, evaluate_one
 from lt.rotations import condition_number, mv, solve_small
 
-__all__ = ["PID", "SMC", "FPD", "FSMC", "CTC", "SCHEMES", "control_law", "actuator_stage", "state_size"]
-
-PID, SMC, FPD, FSMC, CTC = 0, 1, 2, 3, 4
-SCHEMES = {"pid": PID, "smc": SMC, "fpd": FPD, "fsmc": FSMC, "ctc": CTC}
+__all__ = ["PIDGains", "SMCGains", "FPDGains", "FSMCGains", "CTCGains", "control_law", "needs_model",
+           "actuator_stage", "memory_size"]
 
 
-def state_size(n: int) -> int:
-    """Length of the state vector of every scheme for n pose coordinates."""
+class PIDGains(NamedTuple):
+    """Eq. 14 with a filtered derivative: kp, ki, kd (n,) per axis, and the filter's time
+    constant derivative_filter_s (s)."""
+
+    kp: np.ndarray
+    ki: np.ndarray
+    kd: np.ndarray
+    derivative_filter_s: float
+
+
+class SMCGains(NamedTuple):
+    """Eq. 15-18: lam (n,) 1/s, k (n,) and boundary_layer Phi (n,); the paper's p(t) K_p
+    term (disturbance_amplitude, disturbance_frequency_hz, used when
+    paper_disturbance_term); mass_weighted: the reaching term goes through M."""
+
+    lam: np.ndarray
+    k: np.ndarray
+    boundary_layer: np.ndarray
+    disturbance_amplitude: float
+    disturbance_frequency_hz: float
+    paper_disturbance_term: bool
+    mass_weighted: bool
+
+
+class FPDGains(NamedTuple):
+    """Section 5.4.2: input scalings ke, kde (n,), output scaling ku (n,), two-input rules."""
+
+    ke: np.ndarray
+    kde: np.ndarray
+    ku: np.ndarray
+    rules: CompiledRuleBase
+
+
+class FSMCGains(NamedTuple):
+    """Eq. 20: the SMC's gains plus the fuzzy term's input and output scalings ks, kw (n,)
+    and its one-input rules."""
+
+    smc: SMCGains
+    ks: np.ndarray
+    kw: np.ndarray
+    rules: CompiledRuleBase
+
+
+class CTCGains(NamedTuple):
+    """Computed torque: kp (n,) 1/s^2, kd (n,) 1/s, acceleration gains."""
+
+    kp: np.ndarray
+    kd: np.ndarray
+
+
+def memory_size(n: int) -> int:
+    """Length of every scheme's memory for n pose coordinates."""
     return 2 * n + 1
 
 
@@ -53,9 +94,9 @@ def _sat(v):
 
 
 @njit(cache=True)
-def _pid(p, state, dt, e, ed):
+def _pid(g, state, dt, e, ed):
     n = e.shape[0]
-    tf = p[3 * n]
+    tf = g.derivative_filter_s
     # A first-order filter on the measured error rate: the "filtered derivative".
     alpha = dt / (tf + dt)
     u = np.empty(n)
@@ -66,22 +107,22 @@ def _pid(p, state, dt, e, ed):
         # are clipped, unless the error would unwind it.
         if not saturated or e[i] * state[i] < 0:
             state[i] += e[i] * dt
-        u[i] = p[i] * e[i] + p[n + i] * state[i] + p[2 * n + i] * state[n + i]
+        u[i] = g.kp[i] * e[i] + g.ki[i] * state[i] + g.kd[i] * state[n + i]
     return u
 
 
 @njit(cache=True)
-def _reaching(p, e, ed):
+def _reaching(g, e, ed):
     """The SMC's switching term k sat(s / Phi), per axis."""
     n = e.shape[0]
     reach = np.empty(n)
     for i in range(n):
-        reach[i] = p[n + i] * _sat((ed[i] + p[i] * e[i]) / p[2 * n + i])
+        reach[i] = g.k[i] * _sat((ed[i] + g.lam[i] * e[i]) / g.boundary_layer[i])
     return reach
 
 
 @njit(cache=True)
-def _smc(p, t, ed, xdd_d, M, h, reach):
+def _smc(g, t, ed, xdd_d, M, h, reach):
     """Eq. 18 in the sign convention e = x_d - x, s = ed + lambda e.
 
     Mass-weighted reaching: u = M (xdd_d + lambda ed + reach) + h, so that with the exact
@@ -91,51 +132,106 @@ def _smc(p, t, ed, xdd_d, M, h, reach):
     w of Eq. 20 for the F-SMC.
     """
     n = ed.shape[0]
-    weighted = p[3 * n + 3] > 0.5
+    weighted = g.mass_weighted
     a = np.empty(n)
     for i in range(n):
-        a[i] = xdd_d[i] + p[i] * ed[i] + (reach[i] if weighted else 0.0)
+        a[i] = xdd_d[i] + g.lam[i] * ed[i] + (reach[i] if weighted else 0.0)
     u = mv(M, a)
-    amp, freq, use_p = p[3 * n], p[3 * n + 1], p[3 * n + 2]
+    amp, freq = g.disturbance_amplitude, g.disturbance_frequency_hz
     # The paper's p(t) K_p term: only when the controller is told the disturbance.
-    scale = 1.0 + (amp * np.sin(2 * np.pi * freq * t) if use_p > 0.5 else 0.0)
+    scale = 1.0 + (amp * np.sin(2 * np.pi * freq * t) if g.paper_disturbance_term else 0.0)
     for i in range(n):
         u[i] += scale * h[i] + (0.0 if weighted else reach[i])
     return u
 
 
 @njit(cache=True)
-def control_law(scheme, p, state, rules, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
-    """The generalised force u (N or N m per pose coordinate) of one sample."""
+def _pid_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
+    return _pid(g, state, dt, x_d - x, xd_d - xd)
+
+
+@njit(cache=True)
+def _smc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
+    e = x_d - x
+    ed = xd_d - xd
+    return _smc(g, t, ed, xdd_d, M, h, _reaching(g, e, ed))
+
+
+@njit(cache=True)
+def _fpd_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     n = x.shape[0]
     e = x_d - x
     ed = xd_d - xd
-    if scheme == PID:
-        return _pid(p, state, dt, e, ed)
-    if scheme == SMC:
-        return _smc(p, t, ed, xdd_d, M, h, _reaching(p, e, ed))
-    if scheme == FPD:
-        u = np.empty(n)
-        z = np.empty(2)
-        for i in range(n):
-            z[0] = p[i] * e[i]
-            z[1] = p[n + i] * ed[i]
-            u[i] = p[2 * n + i] * evaluate_one(rules, z)
-        return u
-    if scheme == FSMC:
-        reach = _reaching(p, e, ed)
-        base = 3 * n + 4
-        z = np.empty(1)
-        for i in range(n):
-            # The rule base reads the paper's s, built on x - x_d (Eq. 15, 18 signs).
-            z[0] = -p[base + i] * (ed[i] + p[i] * e[i])
-            reach[i] += p[base + n + i] * evaluate_one(rules, z)
-        return _smc(p, t, ed, xdd_d, M, h, reach)
-    # CTC: inverse dynamics plus PD on the error.
+    u = np.empty(n)
+    z = np.empty(2)
+    for i in range(n):
+        z[0] = g.ke[i] * e[i]
+        z[1] = g.kde[i] * ed[i]
+        u[i] = g.ku[i] * evaluate_one(g.rules, z)
+    return u
+
+
+@njit(cache=True)
+def _fsmc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
+    n = x.shape[0]
+    e = x_d - x
+    ed = xd_d - xd
+    smc = g.smc
+    reach = _reaching(smc, e, ed)
+    z = np.empty(1)
+    for i in range(n):
+        # The rule base reads the paper's s, built on x - x_d (Eq. 15, 18 signs).
+        z[0] = -g.ks[i] * (ed[i] + smc.lam[i] * e[i])
+        reach[i] += g.kw[i] * evaluate_one(g.rules, z)
+    return _smc(smc, t, ed, xdd_d, M, h, reach)
+
+
+@njit(cache=True)
+def _ctc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
+    """Inverse dynamics plus PD on the error."""
+    n = x.shape[0]
+    e = x_d - x
+    ed = xd_d - xd
     a = np.empty(n)
     for i in range(n):
-        a[i] = xdd_d[i] + p[n + i] * ed[i] + p[i] * e[i]
+        a[i] = xdd_d[i] + g.kd[i] * ed[i] + g.kp[i] * e[i]
     return mv(M, a) + h
+
+
+#: gains type -> (law, whether it reads the model M, h)
+_LAWS = {PIDGains: (_pid_law, False), SMCGains: (_smc_law, True), FPDGains: (_fpd_law, False),
+         FSMCGains: (_fsmc_law, True), CTCGains: (_ctc_law, True)}
+
+
+def _law_of(gains_type):
+    cls = getattr(gains_type, "instance_class", None)
+    if cls not in _LAWS:
+        known = ", ".join(c.__name__ for c in _LAWS)
+        raise TypingError(f"lt.control.laws: no control law for gains of type {gains_type}; known: {known}")
+    return _LAWS[cls]
+
+
+def control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
+    """The generalised force u (N or N m per pose coordinate) of one sample (compiled callers)."""
+    raise NotImplementedError("lt.control.laws.control_law is called from compiled code (lt.control.step)")
+
+
+def needs_model(gains) -> bool:
+    """Whether the law of ``gains`` reads the model (M, h)."""
+    return _LAWS[type(gains)][1]
+
+
+@overload(control_law)
+def _control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
+    law = _law_of(gains)[0]
+    return lambda gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h: law(
+        gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h)
+
+
+@overload(needs_model)
+def _needs_model(gains):
+    flag = _law_of(gains)[1]
+    return lambda gains: flag
 
 
 @njit(cache=True)
@@ -146,8 +242,9 @@ def actuator_stage(J, u, force_limit, max_condition):
     ``max_condition`` the step is not taken (tau = 0) and the caller must treat the pose
     as singular: J^-T would turn a bounded u into unbounded forces.
     """
-    cond = condition_number(J)
     m = J.shape[0]
+    # A pose where J is not finite (a 6-PUS rod that cannot reach) is as singular as it gets.
+    cond = condition_number(J) if np.all(np.isfinite(J)) else np.inf
     if not cond <= max_condition:
         return np.zeros(m), False, cond
     tau = solve_small(np.ascontiguousarray(J.T), u)[0]

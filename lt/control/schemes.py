@@ -1,4 +1,4 @@
-"""The five schemes: which gains each takes, checked and packed for its kernel.
+"""The five schemes: which gains each takes, checked and packed into its gains record.
 
 PID (Eq. 14), SMC (Eq. 15-18), F-PD (section 5.4.2), F-SMC (Eq. 20) and the
 computed-torque baseline the paper lacks (CTC). The laws are in ``lt.control.laws``.
@@ -11,6 +11,7 @@ from typing import Mapping
 import numpy as np
 
 from lt.control.base import Controller, axis_gain
+from lt.control.laws import CTCGains, FPDGains, FSMCGains, PIDGains, SMCGains
 
 __all__ = ["PIDController", "SMCController", "FPDController", "FSMCController", "CTCController"]
 
@@ -26,14 +27,14 @@ class PIDController(Controller):
 
     scheme = "pid"
 
-    def _pack(self, gains: Mapping, n: int, where: str) -> np.ndarray:
+    def _pack(self, gains: Mapping, n: int, where: str) -> PIDGains:
         tf = float(gains.get("derivative_filter_s", 0.0))
         if not (np.isfinite(tf) and tf >= 0):
             raise ValueError(f"{where}.derivative_filter_s must be >= 0, got {tf}")
-        return np.concatenate([axis_gain(gains, k, n, where=where) for k in ("kp", "ki", "kd")] + [[tf]])
+        return PIDGains(*(axis_gain(gains, k, n, where=where) for k in ("kp", "ki", "kd")), tf)
 
 
-def _smc_params(gains: Mapping, n: int, where: str) -> np.ndarray:
+def _smc_params(gains: Mapping, n: int, where: str) -> SMCGains:
     disturbance = gains.get("disturbance", {}) or {}
     use = bool(gains.get("paper_disturbance_term", False))
     amp = float(disturbance.get("amplitude", 0.0))
@@ -43,12 +44,13 @@ def _smc_params(gains: Mapping, n: int, where: str) -> np.ndarray:
     reaching = gains.get("reaching", "mass_weighted")
     if reaching not in ("mass_weighted", "paper"):
         raise ValueError(f"{where}.reaching must be 'mass_weighted' or 'paper', got {reaching!r}")
-    return np.concatenate([
-        axis_gain(gains, "lam", n, positive=True, where=where),
-        axis_gain(gains, "k", n, positive=True, where=where),
-        axis_gain(gains, "boundary_layer", n, positive=True, where=where),
-        [amp, freq, 1.0 if use else 0.0, 1.0 if reaching == "mass_weighted" else 0.0],
-    ])
+    return SMCGains(
+        lam=axis_gain(gains, "lam", n, positive=True, where=where),
+        k=axis_gain(gains, "k", n, positive=True, where=where),
+        boundary_layer=axis_gain(gains, "boundary_layer", n, positive=True, where=where),
+        disturbance_amplitude=amp, disturbance_frequency_hz=freq, paper_disturbance_term=use,
+        mass_weighted=reaching == "mass_weighted",
+    )
 
 
 class SMCController(Controller):
@@ -67,9 +69,8 @@ class SMCController(Controller):
     """
 
     scheme = "smc"
-    needs_model = True
 
-    def _pack(self, gains: Mapping, n: int, where: str) -> np.ndarray:
+    def _pack(self, gains: Mapping, n: int, where: str) -> SMCGains:
         return _smc_params(gains, n, where)
 
 
@@ -83,10 +84,11 @@ class FPDController(Controller):
     scheme = "fpd"
     needs_rules = True
 
-    def _pack(self, gains: Mapping, n: int, where: str) -> np.ndarray:
+    def _pack(self, gains: Mapping, n: int, where: str) -> FPDGains:
         if len(self.rule_base.inputs) != 2:
             raise ValueError(f"{where}.rules: F-PD needs a two-input rule base, got {len(self.rule_base.inputs)}")
-        return np.concatenate([axis_gain(gains, k, n, positive=True, where=where) for k in ("ke", "kde", "ku")])
+        return FPDGains(*(axis_gain(gains, k, n, positive=True, where=where) for k in ("ke", "kde", "ku")),
+                        self.rule_base.compiled)
 
 
 class FSMCController(Controller):
@@ -99,17 +101,13 @@ class FSMCController(Controller):
     """
 
     scheme = "fsmc"
-    needs_model = True
     needs_rules = True
 
-    def _pack(self, gains: Mapping, n: int, where: str) -> np.ndarray:
+    def _pack(self, gains: Mapping, n: int, where: str) -> FSMCGains:
         if len(self.rule_base.inputs) != 1:
             raise ValueError(f"{where}.rules: F-SMC needs a one-input rule base, got {len(self.rule_base.inputs)}")
-        return np.concatenate([
-            _smc_params(gains, n, where),
-            axis_gain(gains, "ks", n, positive=True, where=where),
-            axis_gain(gains, "kw", n, where=where),
-        ])
+        return FSMCGains(_smc_params(gains, n, where), axis_gain(gains, "ks", n, positive=True, where=where),
+                         axis_gain(gains, "kw", n, where=where), self.rule_base.compiled)
 
 
 class CTCController(Controller):
@@ -120,7 +118,6 @@ class CTCController(Controller):
     """
 
     scheme = "ctc"
-    needs_model = True
 
-    def _pack(self, gains: Mapping, n: int, where: str) -> np.ndarray:
-        return np.concatenate([axis_gain(gains, k, n, positive=True, where=where) for k in ("kp", "kd")])
+    def _pack(self, gains: Mapping, n: int, where: str) -> CTCGains:
+        return CTCGains(*(axis_gain(gains, k, n, positive=True, where=where) for k in ("kp", "kd")))

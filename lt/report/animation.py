@@ -16,7 +16,6 @@ import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 
 from lt.report.figures import new_figure
-from lt.rotations import rotation_matrix
 
 __all__ = ["animate", "pose_samples", "robot_lines"]
 
@@ -24,33 +23,8 @@ _BEAM_LENGTH = 0.25  # m: long enough to see where it points, short enough to ke
 
 
 def robot_lines(robot, x: np.ndarray, beam_axis=(1.0, 0.0, 0.0)) -> list[tuple[np.ndarray, str]]:
-    """Segments of one pose: a list of (points of shape (k, 3) in m, colour)."""
-    x = np.asarray(x, float)
-    axis = np.asarray(beam_axis, float) / np.linalg.norm(beam_axis)
-    lines = []
-    if robot.kind == "3sps":
-        R = rotation_matrix(x)
-        A = robot.base_joints
-        P = robot.center
-        B = P + robot.platform_joints @ R.T
-        lines.append((np.vstack([A, A[:1]]), "0.5"))
-        for a, b in zip(A, B):
-            lines.append((np.vstack([a, b]), "C0"))
-        lines.append((np.vstack([np.zeros(3), P]), "C2"))
-        lines.append((np.vstack([B, B[:1]]), "C1"))
-        lines.append((np.vstack([P, P + _BEAM_LENGTH * (R @ axis)]), "C3"))
-    else:
-        R = rotation_matrix(x[3:])
-        U, S = robot.rod_points(x)
-        a, u = robot.base_joints, robot.slider_axes
-        lo, hi = robot.params.d_min, robot.params.d_max
-        for k in range(len(a)):
-            lines.append((np.vstack([a[k] + lo * u[k], a[k] + hi * u[k]]), "0.6"))
-            lines.append((np.vstack([U[k], S[k]]), "C0"))
-        lines.append((np.vstack([a, a[:1]]), "0.5"))
-        lines.append((np.vstack([S, S[:1]]), "C1"))
-        lines.append((np.vstack([x[:3], x[:3] + _BEAM_LENGTH * (R @ axis)]), "C3"))
-    return lines
+    """Segments of one pose: a list of (points of shape (k, 3) in m, colour) (``robot.drawing``)."""
+    return robot.drawing(np.asarray(x, float), beam_axis, _BEAM_LENGTH)
 
 
 def pose_samples(ts, pose_names, frames: int) -> tuple[np.ndarray, np.ndarray]:

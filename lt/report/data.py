@@ -106,7 +106,9 @@ class ReportData:
 def _pose_names(row: pd.Series) -> tuple[str, ...]:
     names = [n for n in POSITION_NAMES + ANGLE_NAMES if f"rmse_{n}" in row and pd.notna(row[f"rmse_{n}"])]
     if not names:
-        names = list(ANGLE_NAMES) if row.get("robot_kind") == "3sps" else list(POSITION_NAMES + ANGLE_NAMES)
+        from lt.robots import KINDS
+
+        names = list(KINDS[row["robot_kind"]][0].pose_names)
     return tuple(names)
 
 

@@ -128,8 +128,17 @@ def _baseline_top() -> dict:
     for group in ("sim", "arm"):
         default = next((e[group] for e in base.get("defaults", []) if isinstance(e, dict) and group in e), None)
         if default:
-            out[group] = load_group_yaml(group, default)
+            out[group] = _group_default(group, default)
     return out
+
+
+def _group_default(group: str, name: str) -> dict:
+    """A group option's values: its YAML, or the schema's defaults for ``sim=default``."""
+    if group == "sim" and name == "default":
+        from lt.schema import SimConfig
+
+        return OmegaConf.to_container(OmegaConf.structured(SimConfig))
+    return load_group_yaml(group, name)
 
 
 def _overrides(cfg: dict, baseline_top: dict, group_cache: dict) -> tuple[str, ...]:

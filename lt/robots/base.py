@@ -1,8 +1,8 @@
 """The contract every robot satisfies, and the machinery the robots share.
 
 A concrete robot binds a frozen parameter dataclass to its compiled kernels in
-``lt.robots.kernels`` (selected by ``kind_id``) through the packed arrays ``geom`` and
-``mass``. The kernels compute inverse kinematics, the Jacobian, the Newton-Raphson
+``lt.robots.kernels`` through its model record ``model``, a NamedTuple whose type selects
+the kernels. The kernels compute inverse kinematics, the Jacobian, the Newton-Raphson
 system of forward kinematics and the equations of motion M(x) xddot + h(x, xdot) = J^T tau;
 the public methods here validate input, handle leading axes and turn failures into
 clear errors.
@@ -96,12 +96,12 @@ class ParallelRobot:
     """
 
     kind: ClassVar[str]
-    #: The robot's branch in the compiled kernels (``lt.robots.kernels``).
-    kind_id: ClassVar[int]
     pose_names: ClassVar[tuple[str, ...]]
     actuator_names: tuple[str, ...]
     #: Parameter fields that the forward-kinematics warm start depends on.
     kinematic_fields: ClassVar[tuple[str, ...]]
+    #: Axis labels of the workspace plots (``lt-optimize``).
+    workspace_labels: ClassVar[tuple[str, str, str]]
     fk_tolerance: ClassVar[float] = 1e-11
     fk_max_iterations: ClassVar[int] = 50
 
@@ -111,21 +111,18 @@ class ParallelRobot:
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.params!r})"
 
-    # -- kernels and packed arrays, provided by the subclass --------------------------
+    # -- the model record, provided by the subclass ---------------------------------
     @cached_property
-    def geom(self) -> tuple:
-        raise NotImplementedError
-
-    @cached_property
-    def mass(self) -> tuple:
+    def model(self):
+        """The NamedTuple the compiled kernels read (``lt.robots.kernels``)."""
         raise NotImplementedError
 
     def _ik_raw(self, X: np.ndarray) -> np.ndarray:
         """IK of a contiguous (n, n_dof) batch, unchecked (NaN where unreachable)."""
-        return kernels.ik_batch(self.kind_id, np.ascontiguousarray(X, dtype=float), self.geom)
+        return kernels.ik_batch(self.model, np.ascontiguousarray(X, dtype=float))
 
     def _jacobian_raw(self, X: np.ndarray) -> np.ndarray:
-        return kernels.jacobian_batch(self.kind_id, np.ascontiguousarray(X, dtype=float), self.geom)
+        return kernels.jacobian_batch(self.model, np.ascontiguousarray(X, dtype=float))
 
     # -- basic facts --------------------------------------------------------------
     @property
@@ -205,10 +202,9 @@ class ParallelRobot:
         checks = self.workspace_checks()
         return np.stack([~fn(poses) for fn in checks.values()], axis=1)
 
-    def _newton(self, qf, x0, tol=None, max_iter=None, kind=None):
+    def _newton(self, qf, x0, tol=None, max_iter=None, model=None):
         return kernels.newton_batch(
-            self.kind_id if kind is None else kind,
-            self.geom,
+            self.model if model is None else model,
             np.ascontiguousarray(qf, dtype=float),
             np.ascontiguousarray(x0, dtype=float),
             tol or self.fk_tolerance,
@@ -336,7 +332,7 @@ class ParallelRobot:
         (X, Xd, T), lead = self._flat_same(
             [(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot"), (tau, self.n_act, "tau")]
         )
-        out = kernels.forward_dynamics_batch(self.kind_id, self.geom, self.mass, X, Xd, T)
+        out = kernels.forward_dynamics_batch(self.model, X, Xd, T)
         return self._finite(out, X, "forward dynamics").reshape(lead + (self.n_dof,))
 
     def inverse_dynamics(self, x, xdot, xddot) -> np.ndarray:
@@ -344,20 +340,39 @@ class ParallelRobot:
         (X, Xd, Xdd), lead = self._flat_same(
             [(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot"), (xddot, self.n_dof, "xddot")]
         )
-        out = kernels.inverse_dynamics_batch(self.kind_id, self.geom, self.mass, X, Xd, Xdd, self.n_act)
+        out = kernels.inverse_dynamics_batch(self.model, X, Xd, Xdd, self.n_act)
         return self._finite(out, X, "inverse dynamics").reshape(lead + (self.n_act,))
 
     def mass_matrix(self, x) -> np.ndarray:
         """M(x) in pose coordinates (the paper's M_p, Eq. 17), shape (..., n_dof, n_dof)."""
         X, lead = self._flat(x, self.n_dof, "x")
-        M, _ = kernels.mass_bias_batch(self.kind_id, self.geom, self.mass, X, np.zeros_like(X))
+        M, _ = kernels.mass_bias_batch(self.model, X, np.zeros_like(X))
         return self._finite(M, X, "the mass matrix").reshape(lead + (self.n_dof, self.n_dof))
 
     def bias_force(self, x, xdot) -> np.ndarray:
         """h(x, xdot): Coriolis, centrifugal and gravity terms (the paper's K_p, Eq. 17)."""
         (X, Xd), lead = self._flat_same([(x, self.n_dof, "x"), (xdot, self.n_dof, "xdot")])
-        _, h = kernels.mass_bias_batch(self.kind_id, self.geom, self.mass, X, Xd)
+        _, h = kernels.mass_bias_batch(self.model, X, Xd)
         return self._finite(h, X, "the bias force").reshape(lead + (self.n_dof,))
+
+    def base_acceleration_force(self, t: float, x, a) -> np.ndarray:
+        """Generalised force (..., n_dof) of the base accelerating uniformly by a (3,) m/s^2
+        at time t (s): Q = -(d r_com / dx)^T m a, from the compiled kernel the loop uses.
+
+        N on positions, N m on angles.
+        """
+        X, lead = self._flat(x, self.n_dof, "x")
+        a = np.ascontiguousarray(as_finite_array(a, 3, "a"))
+        J = self._jacobian_raw(X)
+        out = np.array([kernels.base_force_one(self.model, float(t), X[n], J[n], a) for n in range(len(X))])
+        return out.reshape(lead + (self.n_dof,))
+
+    def drawing(self, x, beam_axis=(1.0, 0.0, 0.0), beam_length: float = 0.25) -> list[tuple[np.ndarray, str]]:
+        """Segments to draw the robot at pose x: a list of (points (k, 3) in m, matplotlib colour).
+
+        The beam leaves along ``beam_axis`` (platform frame) for ``beam_length`` m.
+        """
+        raise NotImplementedError
 
     def kinetic_energy(self, x, xdot) -> np.ndarray:
         """xdot^T M_x xdot / 2 in J, shape (...)."""

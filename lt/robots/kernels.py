@@ -1,83 +1,172 @@
-"""Compiled kernels of every robot behind one switch on the robot kind.
+"""Compiled kernels of every robot, chosen by the type of the robot's model record.
 
-Every robot packs its geometry and mass properties into tuples of the same types
-(``geom = (2-D, 2-D, 2-D, 1-D)``, ``mass = (2-D, 1-D, 1-D, 1-D, 1-D)`` float arrays), so
-that one compiled function can serve them all by branching on an integer kind. That
-keeps every kernel cacheable by numba (a function passed as an argument is not), and
-lets a compiled simulation loop call any robot's model.
+Each robot describes its geometry and mass properties as one ``NamedTuple`` (its
+*model record*, e.g. ``lt.robots.sps3_kernels.SPS3Model``) and registers the compiled
+functions that implement the operations below for that type (``register``). A compiled
+caller, such as the closed loop, calls ``dynamics(model, x, xd)``; numba picks the
+implementation from the record's type while typing, so a loop compiled for one robot
+contains that robot's code only, and a record of a type nobody registered fails at
+typing with an error naming it. There is no default branch.
+
+Operations (``model`` first; one pose x (n_dof,) unless the name ends in ``_batch``):
+
+=====================  ===========================================================
+``ik(model, X)``        actuator coordinates (n, n_act) of poses X (n, n_dof), m or
+                        rad; NaN where unreachable
+``system(model, x, q)`` (IK(x) - q, dIK/dx): the Newton-Raphson system of forward
+                        kinematics
+``jacobian(model, X)``  actuator Jacobians (n, n_act, n_dof), qdot = J xdot
+``dynamics(model, x, xd)`` (M, h, J) with M xdd + h = J^T tau
+``potential(model, X)`` gravity potential energy (n,), J
+``base_force(model, t, x, J, a)`` generalised force of the base accelerating by a
+                        (3,) m/s^2 at time t (s)
+``measure(model, q, x0, tol, max_iter)`` forward kinematics from x0 for the loop's
+                        sensor: (x, iterations, |residual|, status)
+=====================  ===========================================================
+
+``measure`` defaults to Newton-Raphson on ``system`` (``newton_one``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.core.errors import TypingError
+from numba.extending import overload
 
-from lt.robots import pus6_kernels as k6
-from lt.robots import sps3_kernels as k3
-from lt.rotations import mv, solve_small
+from lt.rotations import mv, rot_derivatives_one, solve_small
 
 __all__ = [
-    "SPS3", "PUS6", "PUS6_RODS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES",
-    "ik_batch", "system", "jacobian_batch", "dynamics", "potential_batch", "newton_one", "newton_batch",
-    "forward_dynamics_batch", "inverse_dynamics_batch", "mass_bias_batch",
+    "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
+    "ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "newton_one", "ik_batch",
+    "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch", "inverse_dynamics_batch",
+    "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force",
 ]
 
-#: Robot kinds. PUS6_RODS is the 6-PUS closure written as rod-length errors, which is
-#: defined at every pose (its forward kinematics falls back on it).
-SPS3, PUS6, PUS6_RODS = 0, 1, 2
+OPERATIONS = ("ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure")
 CONVERGED, MAX_ITER, SINGULAR, NOT_FINITE = 0, 1, 2, 3
 STATUS_NAMES = ("converged", "max_iterations", "singular", "not_finite")
 
+_KERNELS: dict[type, dict] = {}
+
+
+def register(record_type: type, **operations) -> None:
+    """Make the compiled ``operations`` (name -> njit function) the kernels of ``record_type``.
+
+    A record type may register a subset (a closure used only by forward kinematics
+    registers ``system``); ``measure`` defaults to ``newton_one``.
+    """
+    unknown = sorted(set(operations) - set(OPERATIONS))
+    if unknown:
+        raise ValueError(f"unknown kernel operation(s) {unknown} for {record_type.__name__}; known: {OPERATIONS}")
+    _KERNELS[record_type] = dict(operations)
+
+
+def registered(record) -> tuple[str, ...]:
+    """The operations registered for the type of ``record`` (empty for an unknown type)."""
+    ops = _KERNELS.get(type(record), {})
+    return tuple(op for op in OPERATIONS if op in ops or (op == "measure" and "system" in ops))
+
+
+def _kernel(op: str, record_type):
+    cls = getattr(record_type, "instance_class", None)
+    table = _KERNELS.get(cls)
+    if table is None:
+        known = ", ".join(c.__name__ for c in _KERNELS)
+        raise TypingError(f"lt.robots.kernels.{op}: no robot kernels registered for {record_type}; known: {known}")
+    if op not in table:
+        if op == "measure" and "system" in table:
+            return None
+        raise TypingError(f"lt.robots.kernels.{op}: {cls.__name__} registers no {op!r} kernel")
+    return table[op]
+
+
+def ik(model, X):
+    """Actuator coordinates of a batch of poses (compiled callers only)."""
+    raise NotImplementedError("lt.robots.kernels.ik is called from compiled code; use ik_batch")
+
+
+def system(model, x, q):
+    """(IK(x) - q, dIK/dx) at one pose (compiled callers only)."""
+    raise NotImplementedError("lt.robots.kernels.system is called from compiled code")
+
+
+def jacobian(model, X):
+    """Actuator Jacobians of a batch of poses (compiled callers only)."""
+    raise NotImplementedError("lt.robots.kernels.jacobian is called from compiled code; use jacobian_batch")
+
+
+def dynamics(model, x, xd):
+    """(M, h, J) at one state (compiled callers only)."""
+    raise NotImplementedError("lt.robots.kernels.dynamics is called from compiled code; use mass_bias_batch")
+
+
+def potential(model, X):
+    """Gravity potential energy of a batch of poses (compiled callers only)."""
+    raise NotImplementedError("lt.robots.kernels.potential is called from compiled code; use potential_batch")
+
+
+def base_force(model, t, x, J, a):
+    """Generalised force of a base acceleration (compiled callers only)."""
+    raise NotImplementedError("lt.robots.kernels.base_force is called from compiled code; use base_force_one")
+
+
+def measure(model, q, x0, tol, max_iter):
+    """Forward kinematics for the loop's sensor (compiled callers only)."""
+    raise NotImplementedError("lt.robots.kernels.measure is called from compiled code")
+
+
+@overload(ik)
+def _ik(model, X):
+    f = _kernel("ik", model)
+    return lambda model, X: f(model, X)
+
+
+@overload(system)
+def _system(model, x, q):
+    f = _kernel("system", model)
+    return lambda model, x, q: f(model, x, q)
+
+
+@overload(jacobian)
+def _jacobian(model, X):
+    f = _kernel("jacobian", model)
+    return lambda model, X: f(model, X)
+
+
+@overload(dynamics)
+def _dynamics(model, x, xd):
+    f = _kernel("dynamics", model)
+    return lambda model, x, xd: f(model, x, xd)
+
+
+@overload(potential)
+def _potential(model, X):
+    f = _kernel("potential", model)
+    return lambda model, X: f(model, X)
+
+
+@overload(base_force)
+def _base_force(model, t, x, J, a):
+    f = _kernel("base_force", model)
+    return lambda model, t, x, J, a: f(model, t, x, J, a)
+
+
+@overload(measure)
+def _measure(model, q, x0, tol, max_iter):
+    f = _kernel("measure", model)
+    if f is None:
+        return lambda model, q, x0, tol, max_iter: newton_one(model, q, x0, tol, max_iter)
+    return lambda model, q, x0, tol, max_iter: f(model, q, x0, tol, max_iter)
+
 
 @njit(cache=True)
-def ik_batch(kind, X, geom):
-    """Actuator coordinates for a batch of poses X (n, n_dof); NaN where unreachable."""
-    if kind == SPS3:
-        return k3._ik(X, geom)
-    return k6._ik(X, geom)
-
-
-@njit(cache=True)
-def system(kind, x, q, geom):
-    """(IK(x) - q, dIK/dx) at one pose: the Newton-Raphson system of forward kinematics."""
-    if kind == SPS3:
-        return k3._system(x, q, geom)
-    if kind == PUS6:
-        return k6._system(x, q, geom)
-    return k6._rod_system(x, q, geom)
-
-
-@njit(cache=True)
-def jacobian_batch(kind, X, geom):
-    """The actuator Jacobians (n, n_act, n_dof) with qdot = J xdot."""
-    if kind == SPS3:
-        return k3._jacobian(X, geom)
-    return k6._jacobian(X, geom)
-
-
-@njit(cache=True)
-def dynamics(kind, x, xd, geom, mass):
-    """(M, h, J) at one state: M(x) xdd + h(x, xd) = J^T tau in pose coordinates."""
-    if kind == SPS3:
-        return k3._dynamics(x, xd, geom, mass)
-    return k6._dynamics(x, xd, geom, mass)
-
-
-@njit(cache=True)
-def potential_batch(kind, X, geom, mass):
-    """Gravity potential energy (J) of a batch of poses."""
-    if kind == SPS3:
-        return k3._potential(X, geom, mass)
-    return k6._potential(X, geom, mass)
-
-
-@njit(cache=True)
-def newton_one(kind, geom, q, x0, tol, max_iter):
-    """Newton-Raphson on system(kind) from x0: (x, iterations, |residual| in m, status)."""
+def newton_one(model, q, x0, tol, max_iter):
+    """Newton-Raphson on ``system(model)`` from x0: (x, iterations, |residual| in m, status)."""
     x = x0.copy()
     res = np.inf
     for it in range(max_iter + 1):
-        r, jac = system(kind, x, q, geom)
+        r, jac = system(model, x, q)
         res = np.sqrt(np.sum(r * r))
         if not np.isfinite(res):
             return x, it, res, NOT_FINITE
@@ -94,7 +183,53 @@ def newton_one(kind, geom, q, x0, tol, max_iter):
 
 
 @njit(cache=True)
-def newton_batch(kind, geom, Q, X0, tol, max_iter):
+def add_moment_base_force(Q, x, first_moment, a):
+    """Q[-3:] -= (dR/dx_k c) . a for the Euler angles x[-3:], c = m e (kg m, platform frame).
+
+    The rotational part of -(d r_com / dx)^T m a, the inertial force of a base
+    accelerating by a (m/s^2), with r_com = p + R e.
+    """
+    n = x.shape[0]
+    dR = rot_derivatives_one(x[n - 3:])
+    for k in range(3):
+        Q[n - 3 + k] -= np.sum(mv(dR[k], first_moment) * a)
+
+
+# -- entry points from Python ---------------------------------------------------------
+
+
+@njit(cache=True)
+def ik_batch(model, X):
+    return ik(model, X)
+
+
+@njit(cache=True)
+def jacobian_batch(model, X):
+    return jacobian(model, X)
+
+
+@njit(cache=True)
+def potential_batch(model, X):
+    return potential(model, X)
+
+
+@njit(cache=True)
+def base_force_one(model, t, x, J, a):
+    return base_force(model, t, x, J, a)
+
+
+@njit(cache=True)
+def dynamics_one(model, x, xd):
+    return dynamics(model, x, xd)
+
+
+@njit(cache=True)
+def system_one(model, x, q):
+    return system(model, x, q)
+
+
+@njit(cache=True)
+def newton_batch(model, Q, X0, tol, max_iter):
     """``newton_one`` for each row of Q (n, n_act) from X0 (n, n_dof)."""
     n = Q.shape[0]
     X = np.empty_like(X0)
@@ -102,7 +237,7 @@ def newton_batch(kind, geom, Q, X0, tol, max_iter):
     resid = np.empty(n)
     status = np.empty(n, dtype=np.int64)
     for k in range(n):
-        X[k], iters[k], resid[k], status[k] = newton_one(kind, geom, Q[k], X0[k], tol, max_iter)
+        X[k], iters[k], resid[k], status[k] = newton_one(model, Q[k], X0[k], tol, max_iter)
     return X, iters, resid, status
 
 
@@ -116,28 +251,28 @@ def _solve_or_nan(A, b):
 
 
 @njit(cache=True)
-def forward_dynamics_batch(kind, geom, mass, X, Xd, Tau):
+def forward_dynamics_batch(model, X, Xd, Tau):
     out = np.empty_like(X)
     for n in range(X.shape[0]):
-        M, h, J = dynamics(kind, X[n], Xd[n], geom, mass)
+        M, h, J = dynamics(model, X[n], Xd[n])
         out[n] = _solve_or_nan(M, mv(J.T, Tau[n]) - h)
     return out
 
 
 @njit(cache=True)
-def inverse_dynamics_batch(kind, geom, mass, X, Xd, Xdd, n_act):
+def inverse_dynamics_batch(model, X, Xd, Xdd, n_act):
     out = np.empty((X.shape[0], n_act))
     for n in range(X.shape[0]):
-        M, h, J = dynamics(kind, X[n], Xd[n], geom, mass)
+        M, h, J = dynamics(model, X[n], Xd[n])
         out[n] = _solve_or_nan(np.ascontiguousarray(J.T), mv(M, Xdd[n]) + h)
     return out
 
 
 @njit(cache=True)
-def mass_bias_batch(kind, geom, mass, X, Xd):
+def mass_bias_batch(model, X, Xd):
     d = X.shape[1]
     Ms = np.empty((X.shape[0], d, d))
     hs = np.empty((X.shape[0], d))
     for n in range(X.shape[0]):
-        Ms[n], hs[n], _ = dynamics(kind, X[n], Xd[n], geom, mass)
+        Ms[n], hs[n], _ = dynamics(model, X[n], Xd[n])
     return Ms, hs

@@ -71,7 +71,7 @@ from lt.robots import fk as _fk
 from lt.robots import kernels
 from lt.robots.base import ParallelRobot, as_finite_array
 from lt.robots.params import _vec, check_inertia
-from lt.robots.pus6_kernels import _screw_jacobians
+from lt.robots.pus6_kernels import PUS6Model, PUS6RodClosure, _screw_jacobians
 from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
 from lt.rotations import (
     rotation_matrix,
@@ -278,6 +278,7 @@ class PUS6(ParallelRobot):
 
     kind = "6pus"
     pose_names = ("x", "y", "z", "omega", "phi", "psi")
+    workspace_labels = ("x (m)", "y (m)", "z (m)")
     actuator_names = ("d1", "d2", "d3", "d4", "d5", "d6")
     kinematic_fields = ("base_radius", "base_pair_angle_deg", "platform_radius", "platform_pair_angle_deg",
                         "pair_centers_deg", "rod_length", "slider_axes", "slider_branch", "d_min", "d_max",
@@ -287,7 +288,6 @@ class PUS6(ParallelRobot):
     #: 3**6 = 729 starts (the base class's 5 per axis would be 15,625 in six dimensions).
     fk_starts_per_axis = 3
 
-    kind_id = kernels.PUS6
 
     # -- geometry -----------------------------------------------------------------------
     @cached_property
@@ -318,16 +318,14 @@ class PUS6(ParallelRobot):
         return self.home_pose[:3].copy()
 
     @cached_property
-    def geom(self) -> tuple:
+    def model(self) -> PUS6Model:
         p = self.params
-        return (self.base_joints, self.platform_joints, self.slider_axes,
-                np.concatenate([[float(p.rod_length)], np.array(p.slider_branch, dtype=float)]))
-
-    @cached_property
-    def mass(self) -> tuple:
-        p = self.params
-        return (np.array(p.platform_inertia), np.array([p.platform_mass]), np.array(p.com_offset),
-                np.array(p.gravity), np.array([p.slider_mass]))
+        return PUS6Model(
+            slider_origins=self.base_joints, platform_joints=self.platform_joints, slider_axes=self.slider_axes,
+            rod_length=float(p.rod_length), branches=np.array(p.slider_branch, dtype=float),
+            platform_inertia=np.array(p.platform_inertia), platform_mass=float(p.platform_mass),
+            com_offset=np.array(p.com_offset), gravity=np.array(p.gravity), slider_mass=float(p.slider_mass),
+        )
 
     @property
     def force_limit(self) -> np.ndarray:
@@ -387,7 +385,7 @@ class PUS6(ParallelRobot):
 
     def _screw(self, x):
         flat, lead = self._flat(x, self.n_dof, "x")
-        Jx, jq = _screw_jacobians(flat, self.geom)
+        Jx, jq = _screw_jacobians(self.model, flat)
         if not np.all(np.isfinite(jq)):
             self._raise_unreachable(flat)
         return Jx.reshape(lead + (6, 6)), jq.reshape(lead + (6,))
@@ -415,6 +413,23 @@ class PUS6(ParallelRobot):
         q = self.inverse_kinematics(x)
         S = x[..., None, :3] + np.einsum("...jk,ik->...ij", rotation_matrix(x[..., 3:]), self.platform_joints)
         return self.base_joints + q[..., :, None] * self.slider_axes, S
+
+    def drawing(self, x, beam_axis=(1.0, 0.0, 0.0), beam_length: float = 0.25) -> list[tuple[np.ndarray, str]]:
+        """Slider strokes, rods U_i S_i, base and platform polygons and the beam."""
+        x = as_finite_array(x, 6, "x")
+        axis = np.asarray(beam_axis, float) / np.linalg.norm(beam_axis)
+        R = rotation_matrix(x[3:])
+        U, S = self.rod_points(x)
+        a, u = self.base_joints, self.slider_axes
+        lo, hi = self.params.d_min, self.params.d_max
+        lines = []
+        for k in range(len(a)):
+            lines.append((np.vstack([a[k] + lo * u[k], a[k] + hi * u[k]]), "0.6"))
+            lines.append((np.vstack([U[k], S[k]]), "C0"))
+        lines.append((np.vstack([a, a[:1]]), "0.5"))
+        lines.append((np.vstack([S, S[:1]]), "C1"))
+        lines.append((np.vstack([x[:3], x[:3] + beam_length * (R @ axis)]), "C3"))
+        return lines
 
     # -- forward kinematics --------------------------------------------------------------
     def fk_search_box(self) -> tuple[np.ndarray, np.ndarray]:
@@ -450,7 +465,7 @@ class PUS6(ParallelRobot):
             if rows.size == 0:
                 break
             Qb = np.ascontiguousarray(qf[rows])
-            x1, it1, _, _ = self._newton(Qb, x0[rows], tol, max_iter, kind=kernels.PUS6_RODS)
+            x1, it1, _, _ = self._newton(Qb, x0[rows], tol, max_iter, model=PUS6RodClosure(self.model))
             x2, it2, res2, st2 = self._newton(Qb, x1, tol, max_iter)
             good = st2 == kernels.CONVERGED
             if b is not None and good.any():
@@ -558,7 +573,7 @@ class PUS6(ParallelRobot):
     def condition_number(self, x) -> np.ndarray:
         """cond(J_q^-1 J_x') (see check 5) for poses (n, 6); inf where a rod cannot reach."""
         x = np.ascontiguousarray(x, dtype=float)
-        Jx, jq = _screw_jacobians(x, self.geom)
+        Jx, jq = _screw_jacobians(self.model, x)
         cond = np.full(x.shape[0], np.inf)
         ok = np.all(np.isfinite(jq), axis=1) & np.all(np.abs(jq) > 1e-12, axis=1)
         if ok.any():
@@ -631,7 +646,7 @@ class PUS6(ParallelRobot):
             raise ValueError(f"n must give at least 2 points on every axis with lower < upper, got {n}")
         axes = [np.linspace(a, b, k) for a, b, k in zip(lo, hi, counts)]
         poses = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 6)
-        Jx, jq = _screw_jacobians(np.ascontiguousarray(poses), self.geom)
+        Jx, jq = _screw_jacobians(self.model, np.ascontiguousarray(poses))
         reachable = np.all(np.isfinite(jq), axis=1)
         jq_measure = np.where(reachable, np.abs(np.prod(np.where(reachable[:, None], jq, 0.0), axis=1)), 0.0)
         Jx = np.where(reachable[:, None, None], Jx, 0.0)
@@ -668,5 +683,5 @@ class PUS6(ParallelRobot):
         X, lead = self._flat(x, 6, "x")
         if self.params.slider_mass > 0:
             self.inverse_kinematics(X)
-        return kernels.potential_batch(self.kind_id, X, self.geom, self.mass).reshape(lead)
+        return kernels.potential_batch(self.model, X).reshape(lead)
 

@@ -1,11 +1,7 @@
 """Compiled kernels of the 6-PUS platform (see ``lt.robots.pus6`` for the model).
 
-geom = (A (6, 3) slider zero points, Bp (6, 3) platform joints in the platform frame,
-U (6, 3) slider axes, (r, branch_1..6) (7,): rod length and the +-1 root of each limb);
-mass = (I (3, 3) about the centre of mass in the platform frame, (m,) (1,), e (3,) the
-centre-of-mass offset in the platform frame, g (3,), (m_s,) (1,) the slider mass). The
-layout is the one every robot shares (``lt.robots.kernels``). An unreachable limb gives
-NaN here; the Python wrappers raise.
+The robot's data is one ``PUS6Model`` record; ``lt.robots.kernels`` dispatches on its
+type. An unreachable limb gives NaN here; the Python wrappers raise.
 
 The kernels work on 3-tuples (``lt.rotations.dot3`` and friends), not small arrays:
 they run several times per controller sample inside the compiled closed loop, where each
@@ -15,8 +11,12 @@ with a_k the k-th column of E (``lt.rotations.euler_axes_one``).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
+
+from lt.robots import kernels
 
 from lt.rotations import (
     add3,
@@ -34,25 +34,54 @@ from lt.rotations import (
 )
 
 
+class PUS6Model(NamedTuple):
+    """The 6-PUS as the compiled kernels see it (SI units, base frame unless noted).
+
+    slider_origins : (6, 3) A_i, the sliders' zero points, m; platform_joints : (6, 3)
+    B_i in the platform frame, m; slider_axes : (6, 3) unit u_i; rod_length : r, m;
+    branches : (6,) the +-1 root of each limb's Eq. 10; platform_inertia : (3, 3) I about
+    the centre of mass in the platform frame, kg m^2; platform_mass : m, kg; com_offset :
+    (3,) e in the platform frame, m; gravity : (3,) m/s^2; slider_mass : m_s, kg.
+    """
+
+    slider_origins: np.ndarray
+    platform_joints: np.ndarray
+    slider_axes: np.ndarray
+    rod_length: float
+    branches: np.ndarray
+    platform_inertia: np.ndarray
+    platform_mass: float
+    com_offset: np.ndarray
+    gravity: np.ndarray
+    slider_mass: float
+
+
+class PUS6RodClosure(NamedTuple):
+    """The 6-PUS closure written as rod-length errors (``_rod_system``), for forward
+    kinematics only: it registers ``system`` and nothing else."""
+
+    model: PUS6Model
+
+
 @njit(cache=True, inline="always")
 def _angles(x):
     return (x[3], x[4], x[5])
 
 
 @njit(cache=True, inline="always")
-def _limb(i, p, R, geom):
+def _limb(model, i, p, R):
     """Limb i at platform position p and rotation rows R: (q_i, rho_i, R b_i), 3-tuples.
 
     q_i is NaN (and so is rho_i) when the rod cannot reach the platform point.
     """
-    A, Bp, U, s_ = geom
-    r = s_[0]
+    A, Bp, U = model.slider_origins, model.platform_joints, model.slider_axes
+    r = model.rod_length
     b = rows_mv3(R, (Bp[i, 0], Bp[i, 1], Bp[i, 2]))
     v = (p[0] + b[0] - A[i, 0], p[1] + b[1] - A[i, 1], p[2] + b[2] - A[i, 2])
     u = (U[i, 0], U[i, 1], U[i, 2])
     uv = dot3(u, v)
     disc = uv * uv - dot3(v, v) + r * r
-    q = uv + s_[1 + i] * np.sqrt(disc) if disc >= 0.0 else np.nan
+    q = uv + model.branches[i] * np.sqrt(disc) if disc >= 0.0 else np.nan
     return q, sub3(v, scale3(q, u)), b
 
 
@@ -71,9 +100,9 @@ def _jacobian_row(J, i, rho, b, u, a0, a1, a2):
 
 
 @njit(cache=True)
-def _limbs(x, geom):
+def _limbs(model, x):
     """Slider positions q (6,), rods rho (6, 3), R b_i (6, 3) and dq/dx (6, 6) for one pose."""
-    U = geom[2]
+    U = model.slider_axes
     ang = _angles(x)
     R = rot_rows_one(ang)
     a0, a1, a2 = euler_axes_one(ang)
@@ -82,7 +111,7 @@ def _limbs(x, geom):
     Rb = np.empty((6, 3))
     J = np.empty((6, 6))
     for i in range(6):
-        qi, rh, b = _limb(i, x, R, geom)
+        qi, rh, b = _limb(model, i, x, R)
         q[i] = qi
         for k in range(3):
             rho[i, k] = rh[k]
@@ -95,27 +124,27 @@ def _limbs(x, geom):
 
 
 @njit(cache=True)
-def _ik(X, geom):
+def _ik(model, X):
     Q = np.empty((X.shape[0], 6))
     for n in range(X.shape[0]):
         x = X[n]
         R = rot_rows_one(_angles(x))
         for i in range(6):
-            Q[n, i] = _limb(i, x, R, geom)[0]
+            Q[n, i] = _limb(model, i, x, R)[0]
     return Q
 
 
 @njit(cache=True)
-def _system(x, q, geom):
+def _system(model, x, q):
     """(IK(x) - q, dIK/dx) at one pose."""
-    U = geom[2]
+    U = model.slider_axes
     ang = _angles(x)
     R = rot_rows_one(ang)
     a0, a1, a2 = euler_axes_one(ang)
     f = np.empty(6)
     J = np.empty((6, 6))
     for i in range(6):
-        qi, rh, b = _limb(i, x, R, geom)
+        qi, rh, b = _limb(model, i, x, R)
         f[i] = qi - q[i]
         if np.isnan(qi):
             J[i] = np.nan
@@ -125,12 +154,13 @@ def _system(x, q, geom):
 
 
 @njit(cache=True)
-def _rod_system(x, q, geom):
+def _rod_system(closure, x, q):
     """The closure written as rod-length errors, (|rho_i|^2 - r^2) / 2r in m, and its
     Jacobian. Unlike IK(x) - q it is defined at every pose, so Newton steps that leave
     the reachable set can come back; it does not know the slider branch."""
-    A, Bp, U, s_ = geom
-    r = s_[0]
+    model = closure.model
+    A, Bp, U = model.slider_origins, model.platform_joints, model.slider_axes
+    r = model.rod_length
     ang = _angles(x)
     R = rot_rows_one(ang)
     a0, a1, a2 = euler_axes_one(ang)
@@ -152,21 +182,21 @@ def _rod_system(x, q, geom):
 
 
 @njit(cache=True)
-def _jacobian(X, geom):
+def _jacobian(model, X):
     out = np.empty((X.shape[0], 6, 6))
     for n in range(X.shape[0]):
-        out[n] = _limbs(X[n], geom)[3]
+        out[n] = _limbs(model, X[n])[3]
     return out
 
 
 @njit(cache=True)
-def _screw_jacobians(X, geom):
+def _screw_jacobians(model, X):
     """J_x (n, 6, 6), rows (n_i, R b_i x n_i), and the diagonal of J_q (n, 6), n_i . u_i."""
-    U, r = geom[2], geom[3][0]
+    U, r = model.slider_axes, model.rod_length
     Jx = np.empty((X.shape[0], 6, 6))
     jq = np.empty((X.shape[0], 6))
     for n in range(X.shape[0]):
-        _, rho, Rb, _ = _limbs(X[n], geom)
+        _, rho, Rb, _ = _limbs(model, X[n])
         for i in range(6):
             s = rho[i] / r
             Jx[n, i, :3] = s
@@ -176,7 +206,7 @@ def _screw_jacobians(X, geom):
 
 
 @njit(cache=True)
-def _dynamics(x, xd, geom, mass):
+def _dynamics(model, x, xd):
     """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring).
 
     Lagrange's equations of the platform in pose coordinates are T^T times its
@@ -190,9 +220,9 @@ def _dynamics(x, xd, geom, mass):
     which needs no derivative of M_x. The sliders add m_s (J^T J xdd + J^T Jdot xd) and
     their weight.
     """
-    U = geom[2]
-    Ib, a_, e, g, c_ = mass
-    m, ms = a_[0], c_[0]
+    U = model.slider_axes
+    Ib, e, g = model.platform_inertia, model.com_offset, model.gravity
+    m, ms = model.platform_mass, model.slider_mass
     ang = _angles(x)
     R = rot_rows_one(ang)
     a0, a1, a2 = euler_axes_one(ang)
@@ -230,7 +260,7 @@ def _dynamics(x, xd, geom, mass):
     J = np.empty((6, 6))
     pd = (xd[0], xd[1], xd[2])
     for i in range(6):
-        qi, rho, b = _limb(i, x, R, geom)
+        qi, rho, b = _limb(model, i, x, R)
         u = (U[i, 0], U[i, 1], U[i, 2])
         if np.isnan(qi):
             J[i] = np.nan
@@ -263,15 +293,54 @@ def _dynamics(x, xd, geom, mass):
 
 
 @njit(cache=True)
-def _potential(X, geom, mass):
-    _, a_, e, g, c_ = mass
-    m, ms = a_[0], c_[0]
-    A, U = geom[0], geom[2]
+def _potential(model, X):
+    e, g = model.com_offset, model.gravity
+    m, ms = model.platform_mass, model.slider_mass
+    A, U = model.slider_origins, model.slider_axes
     out = np.empty(X.shape[0])
     for n in range(X.shape[0]):
         out[n] = -m * dot(g, X[n, :3] + mv(rot_one(X[n, 3:]), e))
         if ms > 0.0:
-            q = _limbs(X[n], geom)[0]
+            q = _limbs(model, X[n])[0]
             for i in range(6):
                 out[n] -= ms * dot(g, A[i] + q[i] * U[i])
     return out
+
+
+@njit(cache=True)
+def _base_force(model, t, x, J, a):
+    """Q = -(d r_com / dx)^T m a for a base accelerating by a (m/s^2), r_com = p + R e,
+    plus -J^T (m_s u_i . a) for the sliders."""
+    Q = np.zeros(6)
+    m = model.platform_mass
+    me = m * model.com_offset
+    for i in range(3):
+        Q[i] = -m * a[i]
+    ms = model.slider_mass
+    if ms > 0.0:
+        U = model.slider_axes
+        f = np.empty(U.shape[0])
+        for i in range(U.shape[0]):
+            f[i] = -ms * (U[i, 0] * a[0] + U[i, 1] * a[1] + U[i, 2] * a[2])
+        Q += mv(J.T, f)
+    kernels.add_moment_base_force(Q, x, me, a)
+    return Q
+
+
+@njit(cache=True)
+def _measure(model, q, x0, tol, max_iter):
+    """Newton-Raphson on IK(x) - q; if that fails, on the rod-length closure from the same
+    start and then polished on IK(x) - q (as ``PUS6.solve_forward_kinematics``)."""
+    x, it, res, status = kernels.newton_one(model, q, x0, tol, max_iter)
+    if status == kernels.CONVERGED:
+        return x, it, res, status
+    x1, it1, _, _ = kernels.newton_one(PUS6RodClosure(model), q, x0, tol, max_iter)
+    x2, it2, res2, status2 = kernels.newton_one(model, q, x1, tol, max_iter)
+    if status2 != kernels.CONVERGED:
+        return x, it, res, status
+    return x2, it + it1 + it2, res2, status2
+
+
+kernels.register(PUS6Model, ik=_ik, system=_system, jacobian=_jacobian, dynamics=_dynamics, potential=_potential,
+                 base_force=_base_force, measure=_measure)
+kernels.register(PUS6RodClosure, system=_rod_system)

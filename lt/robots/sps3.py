@@ -36,6 +36,7 @@ import numpy as np
 
 from lt.robots import kernels
 from lt.robots.base import ParallelRobot, as_finite_array
+from lt.robots.sps3_kernels import SPS3Model
 from lt.robots.params import _positive, _vec, check_inertia
 from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
 from lt.rotations import rotation_matrix
@@ -141,12 +142,12 @@ class SPS3(ParallelRobot):
 
     kind = "3sps"
     pose_names = ("omega", "phi", "psi")
+    workspace_labels = ("omega (rad)", "phi (rad)", "psi (rad)")
     actuator_names = ("d1", "d2", "d3")
     kinematic_fields = ("r_b", "r_p", "h", "base_angles_deg", "platform_angles_deg", "d_min", "d_max",
                         "leg_diameter", "central_leg_diameter", "base_cone_deg", "platform_cone_deg",
                         "center_cone_deg", "euler_lower", "euler_upper", "max_condition")
 
-    kind_id = kernels.SPS3
 
     # -- geometry -----------------------------------------------------------------------
     @cached_property
@@ -167,24 +168,33 @@ class SPS3(ParallelRobot):
         return np.array([0.0, 0.0, self.params.h])
 
     @cached_property
-    def geom(self) -> tuple:
-        return (self.base_joints, self.platform_joints, np.zeros((3, 3)), self.center)
-
-    @cached_property
-    def mass(self) -> tuple:
+    def model(self) -> SPS3Model:
         p = self.params
-        return (
-            np.array(p.platform_inertia),
-            np.array(p.leg_inertia),
-            p.platform_mass * np.array(p.com_offset),
-            np.array(p.gravity),
-            np.array([1.0 if p.dynamics == "paper" else 0.0]),
+        return SPS3Model(
+            base_joints=self.base_joints, platform_joints=self.platform_joints, center=self.center,
+            platform_inertia=np.array(p.platform_inertia), leg_inertia=np.array(p.leg_inertia),
+            mass_moment=p.platform_mass * np.array(p.com_offset), gravity=np.array(p.gravity),
+            paper_dynamics=p.dynamics == "paper",
         )
 
     @property
     def force_limit(self) -> np.ndarray:
         """Largest |tau| each actuator can give, N."""
         return np.full(3, self.params.force_limit)
+
+    def drawing(self, x, beam_axis=(1.0, 0.0, 0.0), beam_length: float = 0.25) -> list[tuple[np.ndarray, str]]:
+        """Base triangle, legs A_i B_i, the central post to P, platform triangle and beam."""
+        x = as_finite_array(x, 3, "x")
+        axis = np.asarray(beam_axis, float) / np.linalg.norm(beam_axis)
+        R = rotation_matrix(x)
+        A, P = self.base_joints, self.center
+        B = P + self.platform_joints @ R.T
+        lines = [(np.vstack([A, A[:1]]), "0.5")]
+        lines += [(np.vstack([a, b]), "C0") for a, b in zip(A, B)]
+        lines.append((np.vstack([np.zeros(3), P]), "C2"))
+        lines.append((np.vstack([B, B[:1]]), "C1"))
+        lines.append((np.vstack([P, P + beam_length * (R @ axis)]), "C3"))
+        return lines
 
     # -- kinematics helpers -------------------------------------------------------------
     def leg_vectors(self, x) -> tuple[np.ndarray, np.ndarray]:
@@ -299,4 +309,4 @@ class SPS3(ParallelRobot):
     def potential_energy(self, x) -> np.ndarray:
         """Gravity potential of the platform's centre-of-mass offset in J (0 at P)."""
         X, lead = self._flat(x, 3, "x")
-        return kernels.potential_batch(self.kind_id, X, self.geom, self.mass).reshape(lead)
+        return kernels.potential_batch(self.model, X).reshape(lead)

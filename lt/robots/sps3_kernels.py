@@ -1,9 +1,6 @@
 """Compiled kernels of the 3-SPS-1S wrist (see ``lt.robots.sps3`` for the model).
 
-geom = (A (3, 3) base joints, Bp (3, 3) platform joints in the platform frame, an unused
-(3, 3) slot, P (3,) the centre); mass = (I_p (3, 3), J_legs (3,), m e (3,), g (3,),
-flags (1,): 1 for the printed model). The layout is the one every robot shares, so that
-``lt.robots.kernels`` can dispatch on the robot kind inside compiled code.
+The robot's data is one ``SPS3Model`` record; ``lt.robots.kernels`` dispatches on its type.
 
 The kernels work on 3-tuples (``lt.rotations.dot3`` and friends), not small arrays:
 they run several times per controller sample inside the compiled closed loop, where each
@@ -13,8 +10,12 @@ with a_k the k-th column of E (``lt.rotations.euler_axes_one``).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
+
+from lt.robots import kernels
 
 from lt.rotations import (
     add3,
@@ -32,9 +33,29 @@ from lt.rotations import (
 )
 
 
+class SPS3Model(NamedTuple):
+    """The 3-SPS-1S as the compiled kernels see it (SI units, base frame unless noted).
+
+    base_joints : (3, 3) A_i, m; platform_joints : (3, 3) B_i in the platform frame, m;
+    center : (3,) P, the central spherical joint, m; platform_inertia : (3, 3) I_p about
+    P in the platform frame, kg m^2; leg_inertia : (3,) J_i, kg m^2; mass_moment : (3,)
+    m e, the platform's first moment about P in the platform frame, kg m; gravity : (3,)
+    m/s^2; paper_dynamics : True for Eq. 3 as printed, False for the Lagrangian model.
+    """
+
+    base_joints: np.ndarray
+    platform_joints: np.ndarray
+    center: np.ndarray
+    platform_inertia: np.ndarray
+    leg_inertia: np.ndarray
+    mass_moment: np.ndarray
+    gravity: np.ndarray
+    paper_dynamics: bool
+
+
 @njit(cache=True)
-def _ik(X, geom):
-    A, Bp, _, P = geom
+def _ik(model, X):
+    A, Bp, P = model.base_joints, model.platform_joints, model.center
     Q = np.empty((X.shape[0], 3))
     for n in range(X.shape[0]):
         R = rot_one(X[n])
@@ -48,9 +69,9 @@ def _ik(X, geom):
 
 
 @njit(cache=True)
-def _ik_and_jacobian(x, geom):
+def _ik_and_jacobian(model, x):
     """Leg lengths q (3,) in m and J = dq/dx (3, 3), J_ik = s_i . (a_k x R b_i)."""
-    A, Bp, _, P = geom
+    A, Bp, P = model.base_joints, model.platform_joints, model.center
     R = rot_rows_one(x)
     a0, a1, a2 = euler_axes_one(x)
     q = np.empty(3)
@@ -68,18 +89,18 @@ def _ik_and_jacobian(x, geom):
 
 
 @njit(cache=True)
-def _system(x, q, geom):
-    qx, J = _ik_and_jacobian(x, geom)
+def _system(model, x, q):
+    qx, J = _ik_and_jacobian(model, x)
     for i in range(3):
         qx[i] -= q[i]
     return qx, J
 
 
 @njit(cache=True)
-def _jacobian(X, geom):
+def _jacobian(model, X):
     out = np.empty((X.shape[0], 3, 3))
     for n in range(X.shape[0]):
-        out[n] = _ik_and_jacobian(X[n], geom)[1]
+        out[n] = _ik_and_jacobian(model, X[n])[1]
     return out
 
 
@@ -97,7 +118,7 @@ def _leg_energy_gradient(beta, b, s, d, c, u, su, quad, w):
 
 
 @njit(cache=True)
-def _dynamics(x, xd, geom, mass):
+def _dynamics(model, x, xd):
     """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring).
 
     M = R I_p R^T + sum_i c_i b_i*^T Pi_i b_i* with c_i = J_i / d_i^2 and
@@ -110,9 +131,9 @@ def _dynamics(x, xd, geom, mass):
     Mdot w = w x (I_w w) + sum_i d/dt(c_i b_i*^T Pi_i b_i*) w and
     w^T dI_w/dx_k w = 2 a_k . ((I_w w) x w): vectors only, no derivative matrices.
     """
-    A, Bp, _, P = geom
-    Ib, Jl, me, g, flags = mass
-    paper = flags[0] > 0.5
+    A, Bp, P = model.base_joints, model.platform_joints, model.center
+    Ib, Jl, me, g = model.platform_inertia, model.leg_inertia, model.mass_moment, model.gravity
+    paper = model.paper_dynamics
     R = rot_rows_one(x)
     a0, a1, a2 = euler_axes_one(x)
     da1_0, da2_0, da2_1 = euler_axis_derivatives_one(x)
@@ -202,9 +223,21 @@ def _dynamics(x, xd, geom, mass):
 
 
 @njit(cache=True)
-def _potential(X, geom, mass):
-    me, g = mass[2], mass[3]
+def _potential(model, X):
+    me, g = model.mass_moment, model.gravity
     out = np.empty(X.shape[0])
     for n in range(X.shape[0]):
         out[n] = -dot(g, mv(rot_one(X[n]), me))
     return out
+
+
+@njit(cache=True)
+def _base_force(model, t, x, J, a):
+    """Q = -(d r_com / dx)^T m a for a base accelerating by a (m/s^2); r_com = P + R e."""
+    Q = np.zeros(3)
+    kernels.add_moment_base_force(Q, x, model.mass_moment, a)
+    return Q
+
+
+kernels.register(SPS3Model, ik=_ik, system=_system, jacobian=_jacobian, dynamics=_dynamics, potential=_potential,
+                 base_force=_base_force)

@@ -14,9 +14,10 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
+from lt.robots import kernels
 from lt.sim import loop
 
-__all__ = ["SimSettings", "SimResult", "simulate", "home_offset"]
+__all__ = ["SimSettings", "SimResult", "simulate", "home_offset", "disturbance_record", "loop_settings", "run_loop"]
 
 POSITION_NAMES = ("x", "y", "z")
 
@@ -165,22 +166,38 @@ def home_offset(robot) -> np.ndarray:
     return offset
 
 
-def disturbance_vector(robot, disturbance) -> np.ndarray:
-    """The loop's packed disturbance (``lt.sim.loop.closed_loop``, argument ``dist``)."""
-    dist = np.zeros(4 + robot.n_dof)
+def disturbance_record(robot, disturbance) -> loop.DisturbanceRecord:
+    """The loop's disturbance record (``lt.sim.loop.DisturbanceRecord``) for ``robot``."""
     if disturbance is None or disturbance.kind == "none":
-        return dist
-    dist[:3] = [disturbance.amplitude, disturbance.frequency, disturbance.phase]
+        return loop.DisturbanceRecord(0.0, 0.0, 0.0, loop.INJECT_POSE, np.zeros(robot.n_dof))
     if disturbance.kind == "base_motion":
-        dist[3] = loop.INJECT_BASE_MOTION
-        dist[4:7] = disturbance.direction
+        injection, weights = loop.INJECT_BASE_MOTION, np.array(disturbance.direction, dtype=float)
     elif disturbance.injection == "actuator_force":
-        dist[3] = loop.INJECT_ACTUATORS
-        dist[4:] = disturbance.axis_weights(robot.actuator_names)
+        injection, weights = loop.INJECT_ACTUATORS, disturbance.axis_weights(robot.actuator_names)
     else:
-        dist[3] = loop.INJECT_POSE
-        dist[4:] = disturbance.axis_weights(robot.pose_names)
-    return dist
+        injection, weights = loop.INJECT_POSE, disturbance.axis_weights(robot.pose_names)
+    return loop.DisturbanceRecord(float(disturbance.amplitude), float(disturbance.frequency),
+                                  float(disturbance.phase), injection, np.ascontiguousarray(weights, dtype=float))
+
+
+def loop_settings(robot, settings: SimSettings) -> loop.LoopSettings:
+    """The loop's settings record for ``robot``."""
+    return loop.LoopSettings(int(settings.plant_substeps), settings.measurement == "fk", float(settings.fk_tolerance),
+                             int(settings.fk_max_iterations), settings.error_bounds(robot.pose_names),
+                             np.full(robot.n_dof, float(settings.rate_bound)))
+
+
+def run_loop(robot, controller, x_d, xd_d, xdd_d, dist: loop.DisturbanceRecord, x0, xd0, settings: loop.LoopSettings):
+    """Reset the controller and run the compiled loop; returns its outputs and the wall time (s)."""
+    unsupported = [op for op in ("system", "dynamics", "measure") if op not in kernels.registered(robot.model)]
+    if unsupported:
+        raise ValueError(f"robot {type(robot).__name__}: its model record {type(robot.model).__name__} has no "
+                         f"compiled kernels for {unsupported} (lt.robots.kernels.register)")
+    controller.reset()
+    started = time.perf_counter()
+    out = loop.closed_loop(robot.model, controller.robot.model, controller.record, controller.state, x_d, xd_d, xdd_d, dist,
+                           np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(xd0, dtype=float), settings)
+    return out, time.perf_counter() - started
 
 
 def simulate(robot, controller, reference, disturbance=None, settings: SimSettings | None = None,
@@ -210,18 +227,9 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
     x_d = np.ascontiguousarray(x_d + offset)
     x0 = robot.home_pose if x0 is None else np.asarray(x0, float)
     xd0 = np.zeros(robot.n_dof) if xdot0 is None else np.asarray(xdot0, float)
-    dist = disturbance_vector(robot, disturbance)
-    controller.reset()
-    started = time.perf_counter()
-    X, XD, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop = loop.closed_loop(
-        robot.kind_id, robot.geom, robot.mass, controller.scheme_id, controller.params, controller.state,
-        controller.rules, controller.model_mismatch, controller.needs_model, controller.force_limit,
-        controller.max_condition, x_d, xd_d, xdd_d, t_c, int(settings.plant_substeps), dist,
-        np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(xd0, dtype=float),
-        settings.measurement == "fk", settings.fk_tolerance, int(settings.fk_max_iterations),
-        settings.error_bounds(robot.pose_names), np.full(robot.n_dof, settings.rate_bound),
-    )
-    wall = time.perf_counter() - started
+    dist = disturbance_record(robot, disturbance)
+    (X, XD, _, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop), wall = run_loop(
+        robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, loop_settings(robot, settings))
     status_name = loop.STATUS[status]
     stop_time = float(t[stop])
     message = {

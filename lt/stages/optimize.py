@@ -180,8 +180,7 @@ def run_optimize(cfg: DictConfig) -> dict:
 
     frame = workspace_frame({"conventional": ws0, "optimized": ws1}, conventional.pose_names)
     write_parquet_atomic(frame, out_dir / "workspaces.parquet")
-    labels = ("omega (rad)", "phi (rad)", "psi (rad)") if space.kind == "3sps" else ("x (m)", "y (m)", "z (m)")
-    fig = plot_workspaces(ws0, ws1, labels=labels)
+    fig = plot_workspaces(ws0, ws1, labels=conventional.workspace_labels)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     write_bytes_atomic(out_dir / "workspaces.png", buf.getvalue())

@@ -3,12 +3,12 @@ geometry, the tracker's measurement model, reference generators, the floor
 disturbance and the check that a reference lies inside a robot's workspace (paper
 sections 2, 3.1, 4.2 and 6.4.1).
 
-Submodules are imported on demand; this package runs nothing at import time beyond
-binding these names.
+Importing the package imports its submodules to bind these names; nothing runs at import
+time beyond that (the compiled kernels compile on first call).
 """
 
+from lt.tasks.arm_plant import ArmPlant
 from lt.tasks.arm_sim import (
-    ArmPlant,
     ArmTrajectory,
     arm_controller,
     simulate_arm,

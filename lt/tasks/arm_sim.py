@@ -1,11 +1,11 @@
 """Simulating the welding arm under its controller, and caching the SMR trajectory.
 
-``simulate_arm`` integrates the arm of ``lt.tasks.serial_arm`` with fixed-step RK4 under
-a controller from ``lt.control`` (the paper's F-SMC by default, through ``ArmPlant``,
-which presents the arm to it: kind "arm", the actuators are the joints, so J = I and
-tau = u) or any callable ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau``; the built-in
-``demo_computed_torque_controller`` exists only for tests and demos. ``smr_trajectory``
-caches the result as Parquet keyed by everything it depends on.
+``simulate_arm`` runs the arm (``lt.tasks.arm_plant.ArmPlant``) in the compiled closed
+loop of the parallel robots (``lt.sim.loop``: RK4 plant, zero-order hold, the controller
+step of ``lt.control``) under a controller from ``lt.control``, the paper's F-SMC by
+default; ``demo_computed_torque_controller`` (a computed-torque law on the nominal
+model) exists only for tests and demos. ``smr_trajectory`` caches the result as Parquet
+keyed by everything it depends on.
 """
 
 from __future__ import annotations
@@ -21,26 +21,19 @@ from pathlib import Path
 import numpy as np
 
 from lt.io import atomic_open
+from lt.tasks.arm_plant import ArmPlant
 from lt.tasks.disturbance import Disturbance
 from lt.tasks.serial_arm import (
-    JOINT_NAMES,
     ArmConfig,
-    Controller,
-    _accel,
     _controller_config,
-    _q,
-    coriolis,
     end_effector_motion,
     end_effector_position,
-    gravity_torque,
     inverse_dynamics,
     joint_reference,
-    mass_matrix,
     yaw_trajectory,
 )
 
 __all__ = [
-    "ArmPlant",
     "ArmTrajectory",
     "arm_controller",
     "controller_identity",
@@ -53,115 +46,8 @@ __all__ = [
 ]
 
 # 2: the default controller became the F-SMC, the disturbance record gained "direction".
-_CACHE_FORMAT = 2
-
-
-# ------------------------------------------------------------------------- simulation
-
-
-def _rk4_step(f, t, h, y, a0, u1, u2):
-    """One classical RK4 step of (q1, q2, qd1, qd2) with the torque (u1, u2) held.
-
-    ``a0`` is f at the start of the step, already computed for the log.
-    """
-
-    def deriv(tt, s, acc=None):
-        acc = acc if acc is not None else f(tt, s[0], s[1], s[2], s[3], u1, u2)
-        return (s[2], s[3], acc[0], acc[1])
-
-    def shift(c, k):
-        return tuple(yi + c * ki for yi, ki in zip(y, k))
-
-    k1 = deriv(t, y, a0)
-    k2 = deriv(t + h / 2, shift(h / 2, k1))
-    k3 = deriv(t + h / 2, shift(h / 2, k2))
-    k4 = deriv(t + h, shift(h, k3))
-    return tuple(
-        yi + h / 6 * (d1 + 2 * d2 + 2 * d3 + d4) for yi, d1, d2, d3, d4 in zip(y, k1, k2, k3, k4)
-    )
-
-
-
-
-class ArmPlant:
-    """The arm as a plant of ``lt.control``: M(q) qdd + h(q, qd) = tau (+ disturbance).
-
-    Satisfies what ``lt.control.Controller`` needs of a robot: ``kind`` ("arm", the key
-    of the controller's gains and rules), ``n_dof = n_act = 2``, ``force_limit`` (N m),
-    ``mass_matrix``, ``bias_force`` and ``jacobian``. The actuators are the joints, so
-    J = I and the generalised force u is the joint torque tau.
-
-    Parameters
-    ----------
-    cfg : ArmConfig
-    """
-
-    kind = "arm"
-    pose_names = JOINT_NAMES
-    actuator_names = ("tau1", "tau2")
-
-    def __init__(self, cfg: ArmConfig):
-        self.cfg = cfg
-
-    def __repr__(self) -> str:
-        return f"ArmPlant({self.cfg!r})"
-
-    @property
-    def n_dof(self) -> int:
-        return 2
-
-    @property
-    def n_act(self) -> int:
-        return 2
-
-    @property
-    def force_limit(self) -> np.ndarray:
-        """Largest |tau| per joint, N m."""
-        return np.full(2, self.cfg.force_limit)
-
-    @property
-    def home_pose(self) -> np.ndarray:
-        """q_d(0), rad."""
-        return joint_reference(np.zeros(1), self.cfg)[0][0]
-
-    def mass_matrix(self, x) -> np.ndarray:
-        """M(q), shape (..., 2, 2), kg m^2."""
-        return mass_matrix(x, self.cfg.p)
-
-    def bias_force(self, x, xdot) -> np.ndarray:
-        """h = C(q, qd) qd + g(q), shape (..., 2), N m."""
-        C = coriolis(x, xdot, self.cfg.p)
-        return np.einsum("...ij,...j->...i", C, _q(xdot)) + gravity_torque(x, self.cfg.p, self.cfg.gravity)
-
-    def jacobian(self, x) -> np.ndarray:
-        """The identity, shape (..., 2, 2): qdot_actuator = qd."""
-        return np.broadcast_to(np.eye(2), _q(x).shape[:-1] + (2, 2)).copy()
-
-    def base_acceleration_force(self, t: float, x, a) -> np.ndarray:
-        """Joint torques of a uniform base acceleration a (m/s^2, base frame) at time t.
-
-        The links' first moments in the arm's (reach, height) plane are
-        S(q) = p4 (cos q1, sin q1) + p5 (cos(q1 + q2), sin(q1 + q2)) (kg m), so the
-        fictitious forces have the potential V = a_plane . S(q), with a_plane the
-        components of a along the reach direction (cos yaw, sin yaw, 0) and e_z, and
-        Q = -dV/dq. a = g e_z gives -g(q), the gravity torque, as it must. The component
-        normal to the arm's plane loads the (stiff, prescribed) yaw drive and is dropped.
-
-        Returns
-        -------
-        ndarray of shape (..., 2), N m
-        """
-        q = _q(x)
-        a = np.asarray(a, dtype=float)
-        yaw = yaw_trajectory(float(t), self.cfg)[0]
-        a_r = a[0] * math.cos(yaw) + a[1] * math.sin(yaw)
-        a_z = a[2]
-        p4, p5 = self.cfg.p[3], self.cfg.p[4]
-        s1, c1 = np.sin(q[..., 0]), np.cos(q[..., 0])
-        s12, c12 = np.sin(q[..., 0] + q[..., 1]), np.cos(q[..., 0] + q[..., 1])
-        q2 = -(-a_r * p5 * s12 + a_z * p5 * c12)
-        q1 = -(-a_r * p4 * s1 + a_z * p4 * c1) + q2
-        return np.stack([q1, q2], -1)
+# 3: the arm runs in the compiled closed loop of lt.sim.
+_CACHE_FORMAT = 3
 
 
 def controller_identity(controller_cfg) -> str:
@@ -169,8 +55,8 @@ def controller_identity(controller_cfg) -> str:
     return "lt.control:" + json.dumps(_controller_config(controller_cfg), sort_keys=True, separators=(",", ":"))
 
 
-def arm_controller(cfg: ArmConfig, controller_cfg=None) -> Controller:
-    """The arm's controller from ``lt.control``, as a ``ctrl(t, q, qd, q_d, qd_d, qdd_d)``.
+def arm_controller(cfg: ArmConfig, controller_cfg=None):
+    """The arm's controller from ``lt.control``, built for ``ArmPlant(cfg)``.
 
     Parameters
     ----------
@@ -181,46 +67,26 @@ def arm_controller(cfg: ArmConfig, controller_cfg=None) -> Controller:
 
     Returns
     -------
-    Controller
-        Samples at the controller's rate with zero-order hold, clips tau to
-        ``cfg.force_limit``; ``ctrl.controller`` is the ``lt.control.Controller`` and
-        ``ctrl.controller_id`` its cache identity.
+    lt.control.Controller
+        ``controller_id`` is its cache identity (``controller_identity``).
     """
     from lt.control import from_config
 
     spec = _controller_config(cfg.controller if controller_cfg is None else controller_cfg)
-    return _wrap(from_config(spec, ArmPlant(cfg)), controller_identity(spec))
+    controller = from_config(spec, ArmPlant(cfg))
+    controller.controller_id = controller_identity(spec)
+    return controller
 
 
-def _wrap(controller, identity: str | None) -> Controller:
-    """An ``lt.control.Controller`` as an arm callable: u, then the clipping stage."""
-    controller.reset()
-
-    def ctrl(t, q, qd, q_d, qd_d, qdd_d):
-        u = controller(t, q, qd, q_d, qd_d, qdd_d)
-        return controller.actuator_forces(q, u).tau
-
-    ctrl.controller = controller
-    if identity is not None:
-        ctrl.controller_id = identity
-    return ctrl
-
-
-def demo_computed_torque_controller(cfg: ArmConfig) -> Controller:
+def demo_computed_torque_controller(cfg: ArmConfig):
     """A computed-torque controller on the nominal model, for tests and demos only.
 
     tau = M(q) (qdd_d + kd (qd_d - qd) + kp (q_d - q)) + C(q, qd) qd + g(q), with the
-    gains ``cfg.kp`` (1/s^2) and ``cfg.kd`` (1/s). The project's arm controller is the
-    fuzzy sliding-mode controller of the controllers package, passed in by the caller.
+    gains ``cfg.kp`` (1/s^2) and ``cfg.kd`` (1/s): ``lt.control``'s CTC scheme at the
+    arm's step ``cfg.dt``. The project's arm controller is the fuzzy sliding-mode one.
     """
-    p, g, kp, kd = cfg.p, cfg.gravity, cfg.kp, cfg.kd
-
-    def ctrl(t, q, qd, q_d, qd_d, qdd_d):
-        v = qdd_d + kd * (qd_d - qd) + kp * (q_d - q)
-        return inverse_dynamics(q, qd, v, p, g)
-
-    ctrl.controller_id = f"demo_computed_torque(kp={kp!r},kd={kd!r})"
-    return ctrl
+    spec = {"scheme": "ctc", "rate_hz": 1.0 / cfg.dt, "gains": {"arm": {"kp": cfg.kp, "kd": cfg.kd}}}
+    return arm_controller(cfg, spec)
 
 
 @dataclass(frozen=True, eq=False)
@@ -291,50 +157,32 @@ class ArmTrajectory:
         return cls(**kw, status=status, message=message)
 
 
-def _joint_disturbance(cfg: ArmConfig, disturbance):
-    """The disturbance as a fast d(t, q1, q2) -> (2,) joint torque, N m."""
-    if disturbance is None:
-        return lambda _t, _a, _b: (0.0, 0.0)
-    if not isinstance(disturbance, Disturbance):
-        return lambda tt, _a, _b: disturbance(tt)
-    if disturbance.kind == "base_motion":
-        plant = ArmPlant(cfg)
-        return lambda tt, a1, a2: disturbance.generalised_force(tt, plant, (a1, a2))
-    # J = I, so both injection points give the same torque; the scalar-time form is the
-    # fast one, as it is called at every RK4 stage.
-    fn = disturbance.as_callable(JOINT_NAMES)
-    if fn is None:
-        return lambda _t, _a, _b: (0.0, 0.0)
-    return lambda tt, _a, _b: fn(tt)
-
-
 def simulate_arm(
     cfg: ArmConfig,
     duration: float,
-    controller: Controller | None = None,
-    disturbance: Disturbance | Callable[[float], np.ndarray] | None = None,
+    controller=None,
+    disturbance: Disturbance | None = None,
     q0=None,
     qd0=None,
     max_joint_rate: float = 1e3,
 ) -> ArmTrajectory:
-    """Simulate the arm with fixed-step RK4 and a sampled controller.
+    """Simulate the arm in the compiled closed loop (``lt.sim.loop``) under its controller.
 
-    At each t_k = k dt the controller is called once with the state and the reference;
-    its torque is held over the step (zero-order hold). The floor disturbance, a physical
-    force, is evaluated at every RK4 stage.
+    At each t_k = k dt the controller samples the true joint state and the reference;
+    its torque is held over the step (zero-order hold) while RK4 integrates the arm. The
+    floor disturbance, a physical force, is evaluated at every RK4 stage.
 
     Parameters
     ----------
     cfg : ArmConfig
     duration : float
         Simulated time in s, > 0; n = round(duration / dt) + 1 samples.
-    controller : Controller or lt.control.Controller, optional
-        ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau`` (N m), or an ``lt.control``
-        controller built for ``ArmPlant(cfg)`` (reset, and its output clipped to the force
-        limit). Default: ``arm_controller(cfg)``, the F-SMC of ``cfg.controller``.
-    disturbance : Disturbance or callable t -> (2,), optional
-        Joint torque (N m): a callable of t, or a ``Disturbance`` (``sinusoid`` on the
-        axes ("q1", "q2"), or ``base_motion`` through ``ArmPlant.base_acceleration_force``).
+    controller : lt.control.Controller, optional
+        Built for ``ArmPlant(cfg)`` at the rate 1 / ``cfg.dt``; reset before the run.
+        Default: ``arm_controller(cfg)``, the F-SMC of ``cfg.controller``.
+    disturbance : Disturbance, optional
+        ``sinusoid`` on the axes ("q1", "q2") (J = I, so both injections agree), or
+        ``base_motion`` through ``ArmPlant.base_acceleration_force``.
     q0, qd0 : array-like of shape (2,), optional
         Initial state; default q_d(0) + ``cfg.initial_joint_error`` and qd_d(0).
     max_joint_rate : float
@@ -344,55 +192,35 @@ def simulate_arm(
     -------
     ArmTrajectory
     """
+    from lt.sim import loop
+    from lt.sim.simulate import disturbance_record, run_loop
+
     duration = float(duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be > 0 s, got {duration}")
+    controller = arm_controller(cfg) if controller is None else controller
+    if not hasattr(controller, "record"):
+        raise TypeError(f"controller must be an lt.control.Controller built for ArmPlant, got {controller!r}")
     dt = cfg.dt
+    if not math.isclose(controller.sample_time, dt, rel_tol=1e-12):
+        raise ValueError(f"arm.dt = {dt} s must be the controller's period, 1 / rate_hz = {controller.sample_time} s")
+    if disturbance is not None and not isinstance(disturbance, Disturbance):
+        raise TypeError(f"disturbance must be an lt.tasks.Disturbance, got {disturbance!r}")
     n = int(round(duration / dt)) + 1
-    t = np.arange(n) * dt
-    q_d, qd_d, qdd_d = joint_reference(t, cfg)
-    if controller is None:
-        ctrl = arm_controller(cfg)
-    elif hasattr(controller, "actuator_forces"):
-        ctrl = _wrap(controller, None)
-    else:
-        ctrl = controller
-    dist = _joint_disturbance(cfg, disturbance)
-    p, g = cfg.p, cfg.gravity
-
-    q = np.full((n, 2), np.nan)
-    qd = np.full((n, 2), np.nan)
-    qdd = np.full((n, 2), np.nan)
-    tau = np.full((n, 2), np.nan)
-    x = np.array(q_d[0] + cfg.initial_joint_error if q0 is None else q0, dtype=float)
-    v = np.array(qd_d[0] if qd0 is None else qd0, dtype=float)
-    q1, q2, w1, w2 = float(x[0]), float(x[1]), float(v[0]), float(v[1])
-    status, message = "ok", ""
-
-    def f(tt, a1, a2, b1, b2, u1, u2):
-        d = dist(tt, a1, a2)
-        return _accel(a1, a2, b1, b2, u1 + d[0], u2 + d[1], p, g)
-
-    for k in range(n):
-        tk = float(t[k])
-        finite = all(math.isfinite(s) for s in (q1, q2, w1, w2))
-        # Bounds as well as finiteness: an unstable loop can stay finite for a long time.
-        if not finite or max(abs(w1), abs(w2)) > max_joint_rate:
-            status, message = "diverged", f"joint state left bounds at t = {tk:.6g} s"
-            break
-        qk, vk = np.array([q1, q2]), np.array([w1, w2])
-        u = np.asarray(ctrl(tk, qk, vk, q_d[k], qd_d[k], qdd_d[k]), dtype=float).reshape(-1)
-        if u.shape != (2,) or not np.all(np.isfinite(u)):
-            status, message = "diverged", f"controller returned {u!r} at t = {tk:.6g} s"
-            break
-        u1, u2 = float(u[0]), float(u[1])
-        q[k], qd[k], tau[k] = qk, vk, u
-        a1, a2 = f(tk, q1, q2, w1, w2, u1, u2)
-        qdd[k] = (a1, a2)
-        if k == n - 1:
-            break
-        q1, q2, w1, w2 = _rk4_step(f, tk, dt, (q1, q2, w1, w2), (a1, a2), u1, u2)
-
+    # One sample more than kept: the loop integrates after every sample but the last,
+    # and the kept last sample needs its torque and acceleration.
+    t_loop = np.arange(n + 1) * dt
+    q_d, qd_d, qdd_d = (np.ascontiguousarray(a) for a in joint_reference(t_loop, cfg))
+    plant = ArmPlant(cfg)
+    x0 = q_d[0] + cfg.initial_joint_error if q0 is None else np.asarray(q0, dtype=float)
+    xd0 = qd_d[0] if qd0 is None else np.asarray(qd0, dtype=float)
+    settings = loop.LoopSettings(1, False, 1e-10, 1, np.full(2, np.inf), np.full(2, float(max_joint_rate)))
+    (X, XD, XDD, _, _, _, TAU, _, _, _, _, status, stop), _ = run_loop(
+        plant, controller, q_d, qd_d, qdd_d, disturbance_record(plant, disturbance), x0, xd0, settings)
+    t = t_loop[:n]
+    q, qd, qdd, tau = X[:n], XD[:n], XDD[:n], TAU[:n]
+    ok = status == loop.OK or stop >= n - 1
+    message = "" if ok else f"joint state left bounds at t = {t[stop + 1]:.6g} s"
     yaw, yaw_d, yaw_dd = yaw_trajectory(t, cfg)
     dr = cfg.drift
     true_ll = tuple(np.add(cfg.link_lengths, dr.link_length_errors))
@@ -402,8 +230,8 @@ def simulate_arm(
     )
     nominal = end_effector_position(yaw, q, cfg.link_lengths, cfg.shoulder_height)
     return ArmTrajectory(
-        t=t, position=pos, velocity=vel, acceleration=acc, nominal_position=nominal,
-        yaw=yaw, q=q, qd=qd, qdd=qdd, q_d=q_d, tau=tau, status=status, message=message,
+        t=t, position=pos, velocity=vel, acceleration=acc, nominal_position=nominal, yaw=yaw, q=q, qd=qd,
+        qdd=qdd, q_d=q_d[:n], tau=tau, status="ok" if ok else "diverged", message=message,
     )
 
 
@@ -500,7 +328,7 @@ def smr_trajectory(
     duration: float,
     *,
     disturbance: Disturbance | None = None,
-    controller: Controller | None = None,
+    controller=None,
     controller_id: str | None = None,
     use_cache: bool = True,
     root: Path | None = None,
@@ -514,7 +342,7 @@ def smr_trajectory(
         s.
     disturbance : Disturbance, optional
         Floor torque on the arm's joints.
-    controller : Controller, optional
+    controller : lt.control.Controller, optional
         Default: ``arm_controller(cfg)``, the F-SMC of ``cfg.controller``.
     controller_id : str, optional
         Identifies ``controller`` in the cache key (e.g. its class and gains). A custom

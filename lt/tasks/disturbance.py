@@ -40,7 +40,6 @@ __all__ = [
     "Disturbance",
     "INJECTION_POINTS",
     "disturbance_from_config",
-    "platform_base_acceleration_force",
     "to_plain_dict",
 ]
 
@@ -208,8 +207,8 @@ class Disturbance:
         robot : plant
             Needs ``pose_names`` (and ``actuator_names``, ``jacobian`` for
             ``injection: actuator_force``). For ``base_motion``: a plant with a method
-            ``base_acceleration_force(t, x, a)`` (the welding arm's ``ArmPlant``), or a
-            3-SPS-1S or 6-PUS (``kind`` "3sps" or "6pus").
+            ``base_acceleration_force(t, x, a)`` (every robot, and the welding arm's
+            ``ArmPlant``).
         x : array-like of shape (..., n_dof)
             Poses (m, rad).
 
@@ -233,10 +232,10 @@ class Disturbance:
                 return np.broadcast_to(self.evaluate(t, names), x.shape).copy()
             p = self.evaluate(t, tuple(robot.actuator_names))
             return np.einsum("...ij,i->...j", np.asarray(robot.jacobian(x)), p)
-        a = self.acceleration(t)
-        if hasattr(robot, "base_acceleration_force"):
-            return np.asarray(robot.base_acceleration_force(t, x, a), dtype=float)
-        return platform_base_acceleration_force(robot, x, a)
+        if not hasattr(robot, "base_acceleration_force"):
+            raise ValueError(f"disturbance.kind 'base_motion' needs a plant with base_acceleration_force(t, x, a); "
+                             f"{type(robot).__name__} has none")
+        return np.asarray(robot.base_acceleration_force(t, x, self.acceleration(t)), dtype=float)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-dict form (for config hashes and result records)."""
@@ -252,50 +251,6 @@ class Disturbance:
         }
 
 
-def platform_base_acceleration_force(robot, x, a) -> np.ndarray:
-    """Generalised force of a uniform base acceleration on a parallel robot's platform.
-
-    Q = -(dr_com/dx)^T m a with r_com = p + R e (module docstring); for the 6-PUS the
-    sliders add -J^T (m_s u_i . a).
-
-    Parameters
-    ----------
-    robot : SPS3 or PUS6
-        Its ``params`` give platform_mass (kg) and com_offset e (m, platform frame).
-    x : array-like of shape (..., n_dof)
-        Poses, m and rad; the Euler angles are the last three coordinates.
-    a : array-like of shape (3,)
-        Base acceleration, m/s^2, base frame.
-
-    Returns
-    -------
-    ndarray of shape (..., n_dof)
-        N (positions) and N m (angles).
-    """
-    from lt.rotations import euler_rate_matrix, rotation_matrix
-
-    kind = getattr(robot, "kind", None)
-    if kind not in ("3sps", "6pus"):
-        raise ValueError(
-            f"disturbance.kind 'base_motion' needs a 3sps or 6pus robot or a plant with "
-            f"base_acceleration_force(t, x, a); got kind {kind!r}"
-        )
-    x = np.asarray(x, dtype=float)
-    a = np.asarray(a, dtype=float)
-    p = robot.params
-    m = float(p.platform_mass)
-    ang = x[..., -3:]
-    Re = np.einsum("...ij,j->...i", rotation_matrix(ang), np.asarray(p.com_offset, dtype=float))
-    moment = np.cross(Re, -m * a)
-    q_ang = np.einsum("...ji,...j->...i", euler_rate_matrix(ang), moment)
-    if kind == "3sps":
-        return q_ang
-    q = np.concatenate([np.broadcast_to(-m * a, x.shape[:-1] + (3,)), q_ang], axis=-1)
-    m_s = float(getattr(p, "slider_mass", 0.0))
-    if m_s > 0:
-        f = -m_s * (np.asarray(robot.slider_axes) @ a)
-        q = q + np.einsum("...ij,i->...j", robot.jacobian(x), f)
-    return q
 
 
 def disturbance_from_config(cfg) -> Disturbance:

@@ -11,9 +11,9 @@ as a ``Reference``. Euler-angle tasks (3-SPS-1S and 6-PUS):
 sat(t) is the unit ramp clipped at 1, stretched over ``ramp_time`` (1 s): psi reaches
 ``psi_amplitude`` (3 rad) at 1 s, which leaves the workspace of every robot we model
 (``lt.tasks.feasibility`` says where and when); the ``scaled`` option swaps in the
-smaller amplitudes ``scaled_psi_amplitude`` and ``scaled_phi_scale``, and the tasks
-``regulation_scaled`` and ``tracking_scaled`` are the same tasks with ``scaled`` on. 1(t) is the right-continuous unit step,
-1(0) = 1. A step is a step: there is no impulse, its xdot_d and xddot_d are 0 and the
+smaller amplitudes ``scaled_psi_amplitude`` and ``scaled_phi_scale``, and the presets
+``regulation_scaled`` and ``tracking_scaled`` (``conf/task/``) are the same tasks with
+``scaled`` on. 1(t) is the right-continuous unit step, 1(0) = 1. A step is a step: there is no impulse, its xdot_d and xddot_d are 0 and the
 controller sees only the jump in x_d. The ramp's kink at ``ramp_time`` gives a finite
 jump in xdot_d (from psi_amplitude / ramp_time to 0) and xddot_d = 0 throughout.
 
@@ -41,9 +41,7 @@ __all__ = [
     "POSE6_NAMES",
     "Reference",
     "RegulationTask",
-    "RegulationScaledTask",
     "TrackingTask",
-    "TrackingScaledTask",
     "PaperLiteralTask",
     "CircleTask",
     "Swing3DTask",
@@ -213,8 +211,9 @@ class _Task:
     duration: float = 20.0
     dt: float = 1e-3
     allow_singular_start: bool = False
+    #: The task's name, the class's own unless a preset (``type: <task>`` in its YAML) names it.
+    name: str = ""
 
-    name = ""
     kind = ""
 
     def __post_init__(self):
@@ -280,7 +279,7 @@ class _EulerTask(_Task):
 class RegulationTask(_EulerTask):
     """omega = 0.01, phi = phi_scale 1(t), psi = psi_amplitude sat(t / ramp_time)."""
 
-    name = "regulation"
+    name: str = "regulation"
 
     def euler_signals(self, t):
         om, ps = self._omega_psi(t)
@@ -297,7 +296,7 @@ class PaperLiteralTask(_EulerTask):
     phi_amplitude: float = 0.5
     phi_frequency: float = 0.5
 
-    name = "paper_literal"
+    name: str = "paper_literal"
 
     def __post_init__(self):
         super().__post_init__()
@@ -331,7 +330,7 @@ class TrackingTask(_EulerTask):
     branch_hint: tuple[float, float, float] = (0.01, 0.0, 3.0)
     psi_source: Literal["ramp", "pointing"] = "ramp"
 
-    name = "tracking"
+    name: str = "tracking"
 
     def __post_init__(self):
         super().__post_init__()
@@ -341,37 +340,6 @@ class TrackingTask(_EulerTask):
             raise ValueError("task.beam_axis must not be zero")
         if self.psi_source not in ("ramp", "pointing"):
             raise ValueError(f"task.psi_source must be 'ramp' or 'pointing', got {self.psi_source!r}")
-
-
-def _require_scaled(task):
-    if task.scaled is not True:
-        raise ValueError(f"task.scaled must be true for task {task.name!r} (use {task.name[:-7]!r})")
-
-
-@dataclass(frozen=True)
-class RegulationScaledTask(RegulationTask):
-    """``regulation`` with ``scaled`` on: phi = scaled_phi_scale 1(t), psi to scaled_psi_amplitude."""
-
-    scaled: bool = True
-
-    name = "regulation_scaled"
-
-    def __post_init__(self):
-        super().__post_init__()
-        _require_scaled(self)
-
-
-@dataclass(frozen=True)
-class TrackingScaledTask(TrackingTask):
-    """``tracking`` with ``scaled`` on: phi = scaled_phi_scale x geometry, psi to scaled_psi_amplitude."""
-
-    scaled: bool = True
-
-    name = "tracking_scaled"
-
-    def __post_init__(self):
-        super().__post_init__()
-        _require_scaled(self)
 
 
 @dataclass(frozen=True)
@@ -401,7 +369,7 @@ class CircleTask(_PositionTask):
     center: tuple[float, float] = (0.0, 0.0)
     direction: int = 1
 
-    name = "circle"
+    name: str = "circle"
 
     def __post_init__(self):
         super().__post_init__()
@@ -436,7 +404,7 @@ class Swing3DTask(_PositionTask):
     phases: tuple[float, float, float] = (0.0, 0.0, 1.5707963267948966)
     offset: tuple[float, float, float] = (0.0, 0.0, 0.05)
 
-    name = "swing3d"
+    name: str = "swing3d"
 
     def __post_init__(self):
         super().__post_init__()
@@ -475,7 +443,7 @@ class LetterMTask(_PositionTask):
     extent_low: tuple[float, float, float] = (-0.05, -0.05, 0.0)
     extent_high: tuple[float, float, float] = (0.05, 0.05, 0.10)
 
-    name = "letter_m"
+    name: str = "letter_m"
 
     def __post_init__(self):
         super().__post_init__()
@@ -527,13 +495,14 @@ class LetterMTask(_PositionTask):
 
 TASKS: dict[str, type[_Task]] = {
     cls.name: cls
-    for cls in (RegulationTask, RegulationScaledTask, TrackingTask, TrackingScaledTask,
-                PaperLiteralTask, CircleTask, Swing3DTask, LetterMTask)
+    for cls in (RegulationTask, TrackingTask, PaperLiteralTask, CircleTask, Swing3DTask, LetterMTask)
 }
 
 
 def task_from_config(cfg):
     """The task settings named by ``cfg["name"]`` (a dict or OmegaConf node).
+
+    A preset (``regulation_scaled``) names the task it sets, ``type: regulation``.
 
     Raises
     ------
@@ -545,9 +514,12 @@ def task_from_config(cfg):
         return cfg
     d = to_plain_dict(cfg, "task")
     name = d.pop("name", None)
-    if name not in TASKS:
-        raise ValueError(f"task.name {name!r} is not a known task; known: {sorted(TASKS)}")
-    cls = TASKS[name]
+    kind = d.pop("type", name)
+    if kind not in TASKS:
+        key = "type" if kind != name else "name"
+        raise ValueError(f"task.{key} {kind!r} is not a known task; known: {sorted(TASKS)}")
+    cls = TASKS[kind]
+    d["name"] = str(name)
     known = {f.name for f in fields(cls) if f.init}
     for key in d:
         if key not in known:

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Literal
 
@@ -47,10 +47,8 @@ __all__ = [
     "P_BENCHMARK",
     "GRAVITY",
     "JOINT_NAMES",
-    "DEFAULT_CONTROLLER",
     "ArmDrift",
     "ArmConfig",
-    "Controller",
     "arm_from_config",
     "mass_matrix",
     "coriolis",
@@ -73,26 +71,13 @@ P_BENCHMARK = (2.9, 0.76, 0.87, 3.04, 0.87)
 GRAVITY = 9.8
 #: Names of the two dynamic joints (for per-axis disturbance weights).
 JOINT_NAMES = ("q1", "q2")
-#: ``ctrl(t, q, qd, q_d, qd_d, qdd_d) -> tau``; arrays of shape (2,), tau in N m.
-Controller = Callable[
-    [float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray
-]
-#: The arm's F-SMC, as in ``conf/arm/welding.yaml`` (where the gains are explained).
-DEFAULT_CONTROLLER = {
-    "scheme": "fsmc",
-    "rate_hz": 1000.0,
-    "model_mismatch": 1.0,
-    "max_condition": 1.0e4,
-    "rules": {"arm": "fsmc_3sps"},
-    "gains": {
-        "default": {"reaching": "mass_weighted", "paper_disturbance_term": False},
-        "arm": {"lam": 10.0, "k": 5.0, "boundary_layer": 0.05, "ks": 20.0, "kw": 2.5},
-    },
-}
 
 
 def _default_controller() -> dict:
-    return json.loads(json.dumps(DEFAULT_CONTROLLER))
+    """The arm's controller of ``conf/arm/welding.yaml`` (where the gains are explained)."""
+    from lt.config import load_group_yaml
+
+    return load_group_yaml("arm", "welding")["controller"]
 
 
 def _controller_config(value) -> dict:
@@ -196,7 +181,7 @@ class ArmConfig:
         Largest |tau| each joint drive gives, N m (> 0); the controller clips to it.
     controller : mapping
         The arm's controller for ``lt.control.from_config`` (``scheme``, ``rate_hz``,
-        ``gains: {default, arm}``, ``rules: {arm}``); default ``DEFAULT_CONTROLLER``.
+        ``gains: {default, arm}``, ``rules: {arm}``); default: the controller of ``conf/arm/welding.yaml``.
     drift : ArmDrift
         Decalibration of the true kinematics.
     """

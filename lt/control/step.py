@@ -1,0 +1,111 @@
+"""One sample of the digital controller, compiled: hold, law, actuator stage, clipping.
+
+``controller_step`` is the only implementation of the controller's behaviour; the
+closed loop (``lt.sim.loop``) calls it at every sample and ``lt.control.Controller``
+calls it from Python. Its parameters travel as a ``ControllerRecord`` and what it
+remembers as a ``ControllerState``, both NamedTuples read by name.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from lt.control.laws import actuator_stage, control_law, memory_size, needs_model
+from lt.robots import kernels
+
+__all__ = ["ControllerRecord", "ControllerState", "new_state", "controller_step"]
+
+
+class ControllerRecord(NamedTuple):
+    """What the compiled step needs of a controller.
+
+    gains : a gains record of ``lt.control.laws`` (its type selects the law);
+    sample_time : s; model_scale : the model is model_scale x (M, h) of ``model``
+    (mismatch studies); force_limit : (n_act,) N; max_condition : cond(J) beyond which no
+    force is applied.
+    """
+
+    gains: tuple
+    sample_time: float
+    model_scale: float
+    force_limit: np.ndarray
+    max_condition: float
+
+
+class ControllerState(NamedTuple):
+    """What the controller remembers, updated in place by ``controller_step``.
+
+    memory : (2n + 1,) the law's memory (``lt.control.laws``); u : (n,) the held
+    generalised force; tau : (n_act,) the held actuator forces, N; condition : (1,)
+    cond(J) of the last sample; counters : int64 (3,) the index of the next sample
+    instant, the samples taken and the samples whose forces were clipped.
+    """
+
+    memory: np.ndarray
+    u: np.ndarray
+    tau: np.ndarray
+    condition: np.ndarray
+    counters: np.ndarray
+
+
+NEXT_SAMPLE, SAMPLES, CLIPPED_SAMPLES = 0, 1, 2
+
+
+def new_state(n_dof: int, n_act: int) -> ControllerState:
+    """A controller state at rest: nothing remembered, zero output, no sample taken."""
+    return ControllerState(np.zeros(memory_size(n_dof)), np.zeros(n_dof), np.zeros(n_act), np.zeros(1),
+                           np.zeros(3, dtype=np.int64))
+
+
+@njit(cache=True)
+def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J):
+    """Take a sample if t has reached the next sample instant; otherwise hold.
+
+    Parameters
+    ----------
+    ctrl : ControllerRecord
+    model : a robot model record (``lt.robots.kernels``)
+        The controller's model of the plant, used by the laws that need (M, h).
+    state : ControllerState
+        Updated in place: memory, held u and tau, condition and counters.
+    t : float, s
+    x, xd : ndarray (n,)
+        The measured pose and rate.
+    x_d, xd_d, xdd_d : ndarray (n,)
+        The reference.
+    J : ndarray (n_act, n)
+        The actuator Jacobian at the measured pose.
+
+    Returns
+    -------
+    bool
+        Whether a sample was taken. ``state.u`` and ``state.tau`` hold the output:
+        tau = J^-T u clipped to the force limits, or 0 when cond(J) exceeds
+        ``max_condition`` (then ``state.condition[0]`` says so and the caller treats the
+        pose as singular).
+    """
+    dt = ctrl.sample_time
+    counters = state.counters
+    if t + 1e-9 * dt < counters[NEXT_SAMPLE] * dt:
+        return False
+    n = x.shape[0]
+    if needs_model(ctrl.gains):
+        M, h, _ = kernels.dynamics(model, x, xd)
+        M = ctrl.model_scale * M
+        h = ctrl.model_scale * h
+    else:
+        M, h = np.zeros((n, n)), np.zeros(n)
+    u = control_law(ctrl.gains, state.memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h)
+    tau, clipped, cond = actuator_stage(J, u, ctrl.force_limit, ctrl.max_condition)
+    state.memory[2 * n] = 1.0 if clipped else 0.0
+    state.u[:] = u
+    state.tau[:] = tau
+    state.condition[0] = cond
+    counters[NEXT_SAMPLE] = int(np.floor(t / dt + 1e-9)) + 1
+    counters[SAMPLES] += 1
+    if clipped:
+        counters[CLIPPED_SAMPLES] += 1
+    return True
