@@ -3,7 +3,7 @@
     python benchmarks/bench_optimize.py [--robot 3sps] [--seeds 0,1,2] [--population 32 --generations 30]
 
 Both optimisers maximise the stage's objective (normalised workspace volume minus the
-weighted distance from the desired parameters, ``lt.optimize.design``) with the settings
+weighted distance from the desired parameters, ``lt.optimize.objective``) with the settings
 of ``conf/optimize/<robot>.yaml``, on the same workspace grid, with the same joblib
 evaluation (``n_jobs`` workers), the same population size, the desired design in the
 initial population, and the same budget of evaluations: the GA spends
@@ -25,7 +25,7 @@ from scipy.optimize import differential_evolution
 from scipy.stats import qmc
 
 from lt.config import load_group_yaml
-from lt.optimize.design import Objective, OptimizeSettings, evaluate_batch
+from lt.optimize import Objective, OptimizeSettings, evaluate_batch
 from lt.optimize.ga import run_ga
 from common import machine
 

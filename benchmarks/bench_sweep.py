@@ -4,8 +4,8 @@
 
 1. The real-time factor of every robot x controller closed loop, 20 s at 1 kHz (RK4
    plant, FK measurement), compiled (``lt.sim.simulate``), against the same loop written
-   in Python (``lt.control`` + ``lt.integrate.rk4_step`` + ``robot.forward_dynamics``)
-   measured on 1 s in the same run. Medians of ``--repeats`` runs after a warm-up.
+   in Python (``lt.control`` + a Python RK4 + ``robot.forward_dynamics``) measured on 1 s
+   in the same run. Medians of ``--repeats`` runs after a warm-up.
 2. ``lt-run experiment=paper`` into a fresh results directory on 2 joblib workers and
    on 1, and the speed-up.
 """
@@ -26,13 +26,21 @@ import numpy as np
 import lt.control
 import lt.robots
 from lt.config import load_group_yaml
-from lt.integrate import rk4_step
 from lt.sim import simulate
 from lt.tasks.references import make_reference
 from common import machine
 
 REPO = Path(__file__).resolve().parent.parent
 TASKS = {"3sps": "regulation_scaled", "6pus": "circle"}
+
+
+def rk4_step(f, t, z, dt):
+    """Classical RK4 of zdot = f(t, z) in plain Python."""
+    k1 = f(t, z)
+    k2 = f(t + dt / 2, z + dt / 2 * k1)
+    k3 = f(t + dt / 2, z + dt / 2 * k2)
+    k4 = f(t + dt, z + dt * k3)
+    return z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def python_loop_rtf(robot, ctrl, ref, seconds: float = 1.0) -> float:

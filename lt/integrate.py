@@ -1,41 +1,108 @@
-"""Fixed-step integrators for mechanical systems (state z = [x, xdot])."""
+"""The fixed-step integrator of every plant: classical RK4 of M(x) xdd + h = J^T tau + p(t).
+
+The plant is a robot model record (``lt.robots.kernels``): the 3-SPS-1S, the 6-PUS, the
+welding arm (``lt.tasks.arm_plant``) or any registered robot. The closed loop
+(``lt.sim.loop``) and the free-motion runs of the robot checks call the same ``rk4``.
+"""
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
-__all__ = ["rk4_step", "simulate_free"]
+from lt.robots import kernels
+from lt.rotations import mv, solve_small
+
+__all__ = ["DisturbanceRecord", "INJECT_POSE", "INJECT_ACTUATORS", "INJECT_BASE_MOTION", "NO_DISTURBANCE", "rk4",
+           "simulate_free"]
+
+#: Where the disturbance enters (``DisturbanceRecord.injection``).
+INJECT_POSE, INJECT_ACTUATORS, INJECT_BASE_MOTION = 0, 1, 2
 
 
-def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, z: np.ndarray, dt: float) -> np.ndarray:
-    """One classical Runge-Kutta step of zdot = f(t, z)."""
-    k1 = f(t, z)
-    k2 = f(t + dt / 2, z + dt / 2 * k1)
-    k3 = f(t + dt / 2, z + dt / 2 * k2)
-    k4 = f(t + dt, z + dt * k3)
-    return z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+class DisturbanceRecord(NamedTuple):
+    """s(t) = amplitude sin(2 pi frequency_hz t + phase) and where it enters.
+
+    INJECT_POSE adds weights_i s(t) to the generalised force of pose axis i (n_dof
+    weights); INJECT_ACTUATORS adds J^T (weights s(t)) (n_act weights); INJECT_BASE_MOTION
+    accelerates the base by s(t) weights[:3] (m/s^2).
+    """
+
+    amplitude: float
+    frequency_hz: float
+    phase: float
+    injection: int
+    weights: np.ndarray
+
+
+#: No disturbance (any plant: the weights are not read when the amplitude is 0).
+NO_DISTURBANCE = DisturbanceRecord(0.0, 0.0, 0.0, INJECT_POSE, np.zeros(0))
+
+
+@njit(cache=True)
+def _finite(v):
+    return np.all(np.isfinite(v))
+
+
+@njit(cache=True)
+def _acceleration(plant, x, xd, tau, t, dist):
+    M, h, J = kernels.dynamics(plant, x, xd)
+    if not (_finite(M) and _finite(h) and _finite(J)):
+        # An RK4 stage left the reachable set: the caller sees a non-finite state and stops.
+        return np.full(x.shape[0], np.nan)
+    force = mv(J.T, tau) - h
+    if dist.amplitude != 0.0:
+        s = dist.amplitude * np.sin(2.0 * np.pi * dist.frequency_hz * t + dist.phase)
+        if dist.injection == INJECT_ACTUATORS:
+            force += mv(J.T, s * dist.weights)
+        elif dist.injection == INJECT_BASE_MOTION:
+            force += kernels.base_force(plant, t, x, J, s * dist.weights[:3])
+        else:
+            force += s * dist.weights
+    return solve_small(M, force)[0]
+
+
+@njit(cache=True)
+def rk4(plant, x, xd, tau, t, dt, dist):
+    """One classical RK4 step from (x, xd) at t (s) over dt (s), actuator forces tau held.
+
+    Returns (x, xd) at t + dt and the acceleration at t (the first stage).
+    """
+    a1 = _acceleration(plant, x, xd, tau, t, dist)
+    x2, v2 = x + 0.5 * dt * xd, xd + 0.5 * dt * a1
+    a2 = _acceleration(plant, x2, v2, tau, t + 0.5 * dt, dist)
+    x3, v3 = x + 0.5 * dt * v2, xd + 0.5 * dt * a2
+    a3 = _acceleration(plant, x3, v3, tau, t + 0.5 * dt, dist)
+    x4, v4 = x + dt * v3, xd + dt * a3
+    a4 = _acceleration(plant, x4, v4, tau, t + dt, dist)
+    x_new = x + dt / 6.0 * (xd + 2.0 * v2 + 2.0 * v3 + v4)
+    xd_new = xd + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    return x_new, xd_new, a1
+
+
+@njit(cache=True)
+def _free_run(plant, x0, xd0, tau, n, dt, dist):
+    X = np.empty((n + 1, x0.shape[0]))
+    XD = np.empty((n + 1, x0.shape[0]))
+    X[0], XD[0] = x0, xd0
+    x, xd = x0.copy(), xd0.copy()
+    for k in range(n):
+        x, xd, _ = rk4(plant, x, xd, tau, k * dt, dt, dist)
+        X[k + 1], XD[k + 1] = x, xd
+    return X, XD
 
 
 def simulate_free(robot, x0, xdot0, duration: float, dt: float = 1e-3, tau=None) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate the robot's forward dynamics with constant actuator forces (default 0).
+    """Integrate the robot's dynamics with constant actuator forces tau (N, default 0).
 
-    Returns the poses and pose rates at every step, each of shape (n + 1, n_dof).
+    Returns the poses and pose rates at every step, each of shape (n + 1, n_dof), NaN
+    after the state leaves the reachable set.
     """
     if duration <= 0 or dt <= 0:
         raise ValueError(f"duration and dt must be positive, got duration={duration}, dt={dt}")
     n = int(round(duration / dt))
-    d = robot.n_dof
     tau = np.zeros(robot.n_act) if tau is None else np.asarray(tau, float)
-
-    def f(_t, z):
-        return np.concatenate([z[d:], robot.forward_dynamics(z[:d], z[d:], tau)])
-
-    z = np.concatenate([np.asarray(x0, float), np.asarray(xdot0, float)])
-    out = np.empty((n + 1, 2 * d))
-    out[0] = z
-    for k in range(n):
-        z = rk4_step(f, k * dt, z, dt)
-        out[k + 1] = z
-    return out[:, :d], out[:, d:]
+    return _free_run(robot.model, np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(xdot0, dtype=float),
+                     np.ascontiguousarray(tau), n, float(dt), NO_DISTURBANCE)

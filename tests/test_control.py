@@ -7,9 +7,8 @@ import pytest
 import lt.control
 import lt.robots
 from lt.config import conf_dir
-from lt.control import laws
 from lt.control.fuzzy import evaluate
-from lt.integrate import rk4_step
+from lt.integrate import NO_DISTURBANCE, rk4
 
 ROBOTS = sorted(lt.robots.KINDS)
 SCHEMES = lt.control.available()
@@ -235,7 +234,8 @@ def _closed_loop(robot, ctrl, x0, x_target, duration, xdot0=None):
         u = ctrl(k * dt, z[:d], z[d:], x_target, np.zeros(d), np.zeros(d))
         out = ctrl.actuator_forces(z[:d], u)
         assert not out.singular, f"the test path reached a singular pose at t = {k * dt}"
-        z = rk4_step(lambda _t, y: np.concatenate([y[d:], robot.forward_dynamics(y[:d], y[d:], out.tau)]), k * dt, z, dt)
+        x, xd, _ = rk4(robot.model, z[:d].copy(), z[d:].copy(), out.tau, k * dt, dt, NO_DISTURBANCE)
+        z = np.concatenate([x, xd])
         traj.append(z.copy())
     return np.array(traj)
 

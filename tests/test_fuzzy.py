@@ -28,8 +28,8 @@ from lt.control.fuzzy import (
     evaluate_one,
     firing_strengths,
     load_rule_base,
-    plot_rule_base,
 )
+from lt.report.figures import plot_rule_base
 
 # skfuzzy 0.5 calls np.maximum with three positional arguments on every compute.
 pytestmark = pytest.mark.filterwarnings(

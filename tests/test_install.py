@@ -6,7 +6,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 import venv
 from pathlib import Path
 
@@ -53,14 +52,12 @@ def test_lt_run_config_error_exits_non_zero(tmp_path):
 def test_killed_sweep_resumes_without_duplicates(tmp_path):
     cmd = ["lt-run", "-m", f"results_dir={tmp_path}", "ctrl=pid,smc,fpd,fsmc,ctc", "disturbance=none,floor_5hz",
            "task.duration=3", "hydra.launcher.n_jobs=2"]
+    # The sweep kills its own process group once two runs are stored (lt.stages.run's fault hook).
+    env = {**os.environ, "LT_KILL_AFTER_RUNS": "2"}
     proc = subprocess.Popen(cmd, cwd=tmp_path, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+                            stderr=subprocess.DEVNULL, env=env)
+    assert proc.wait(timeout=600) == -signal.SIGKILL
     runs_dir = tmp_path / "runs"
-    deadline = time.time() + 300
-    while time.time() < deadline and len(list(runs_dir.glob("*.parquet"))) < 2:
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
     first = sorted(runs_dir.glob("*.parquet"))
     assert 2 <= len(first) < 10, "the kill must land in the middle of the sweep"
     # A run whose file was cut short (a crash mid-write on another file system) is not done.

@@ -234,18 +234,3 @@ def test_small_solver_matches_lapack_and_flags_singular_matrices(n):
     x, ratio = solve_small(A, b)
     assert ratio < 1e-12
     assert condition_number(A) > 1e7
-
-
-@pytest.mark.parametrize("name", lt.robots.available())
-def test_every_robot_preset_satisfies_the_robot_contract(name):
-    from lt.robots.base import Robot
-
-    robot = lt.robots.make(name)
-    assert isinstance(robot, Robot)
-    assert len(robot.workspace_checks()) == 5
-    x = robot.home_pose
-    q = robot.inverse_kinematics(x)
-    assert q.shape == (robot.n_act,) and robot.force_limit.shape == (robot.n_act,)
-    assert robot.jacobian(x).shape == (robot.n_act, robot.n_dof)
-    assert not robot._failed_checks(x[None]).any(), "home must be inside the workspace"
-    np.testing.assert_allclose(robot.forward_kinematics(q, guess=x + 0.01), x, atol=1e-9)

@@ -14,7 +14,7 @@ from omegaconf import OmegaConf
 
 import lt.robots
 from lt.config import conf_dir, load_group_yaml
-from lt.optimize.design import (
+from lt.optimize import (
     DesignSpace,
     Objective,
     OptimizeSettings,
@@ -304,7 +304,7 @@ def test_the_joint_layout_is_a_design_variable_of_the_wrist():
     robot = space.build(x)
     np.testing.assert_allclose(robot.params.platform_angles_deg,
                                np.add(robot.params.base_angles_deg, 30.0) % 360.0)
-    from lt.optimize.design import preset_mapping
+    from lt.optimize import preset_mapping
 
     preset = preset_mapping(space, x)
     assert preset["platform_angles_deg"] == pytest.approx([120.0, 240.0, 0.0])

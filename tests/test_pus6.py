@@ -7,7 +7,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import lt.robots
-from lt.integrate import simulate_free
 from lt.rotations import euler_rate_matrix, rotation_matrix, skew
 
 
@@ -93,17 +92,6 @@ def test_horizontal_slider_by_name(robot):
 
 
 # -- Jacobians ----------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("pose", POSES.values(), ids=POSES.keys())
-def test_jacobian_matches_central_differences(robot, pose):
-    x = np.array(pose)
-    h = 1e-6
-    fd = np.stack(
-        [(robot.inverse_kinematics(x + h * e) - robot.inverse_kinematics(x - h * e)) / (2 * h) for e in np.eye(6)],
-        axis=1,
-    )
-    np.testing.assert_allclose(robot.jacobian(x), fd, atol=1e-8)
 
 
 @pytest.mark.parametrize("pose", POSES.values(), ids=POSES.keys())
@@ -232,22 +220,6 @@ def _states(robot, n, seed):
     return x, rng.normal(scale=0.3, size=(n, 6)), rng.normal(scale=20.0, size=(n, 6))
 
 
-MASS_CASES = {
-    "paper": {},
-    "offset-com": {"com_offset": (0.01, -0.015, 0.02),
-                   "platform_inertia": [[2.4e-2, 1e-3, -2e-3], [1e-3, 1.4e-2, 5e-4], [-2e-3, 5e-4, 1.5e-2]]},
-    "slider-mass": {"slider_mass": 0.614},
-}
-
-
-@pytest.mark.parametrize("overrides", MASS_CASES.values(), ids=MASS_CASES.keys())
-def test_inverse_dynamics_undoes_forward_dynamics(robot, overrides):
-    r = robot.replace(**overrides)
-    x, xd, tau = _states(r, 20, seed=3)
-    xdd = r.forward_dynamics(x, xd, tau)
-    np.testing.assert_allclose(r.inverse_dynamics(x, xd, xdd), tau, rtol=1e-8, atol=1e-8)
-
-
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_printed_newton_euler_with_typos_fixed_matches_the_model(robot, seed):
     """Eq. 11-12 in W = (v, w), with e* the standard skew matrix, G(1,2) = m e*, and
@@ -273,18 +245,6 @@ def test_printed_newton_euler_with_typos_fixed_matches_the_model(robot, seed):
     # Eq. 11 with J^-T tau = J_w^T tau, J_w = J_q^-1 J_x (the paper's J = J_x^-1 J_q).
     np.testing.assert_allclose(G @ Wdot + H, r.twist_jacobian(x).T @ tau, rtol=1e-7, atol=1e-6)
     np.testing.assert_allclose(G, G.T, atol=1e-15)
-
-
-@pytest.mark.parametrize("overrides", MASS_CASES.values(), ids=MASS_CASES.keys())
-def test_free_motion_conserves_energy(robot, overrides):
-    r = robot.replace(gravity=(0.0, 0.0, 0.0), **overrides)
-    x0 = np.array(POSES["general"])
-    xd0 = np.array([0.01, -0.008, 0.006, 0.15, -0.1, 0.2])
-    xs, xds = simulate_free(r, x0, xd0, 2.0, dt=1e-3)
-    energy = r.kinetic_energy(xs, xds) + r.potential_energy(xs)
-    drift = np.max(np.abs(energy - energy[0])) / energy[0]
-    assert drift < 1e-6, drift
-    assert np.ptp(xs[:, 3:], axis=0).max() > 0.1, "the platform really moved"
 
 
 def test_static_slider_forces_hold_the_platform(robot):

@@ -8,7 +8,6 @@ from omegaconf import OmegaConf
 import lt.control
 import lt.robots
 from lt.config import compose
-from lt.integrate import rk4_step
 from lt.metrics import iae, overshoot, rmse, run_metrics, settling_time
 from lt.sim import SimSettings, simulate
 from lt.sim.experiment import SkippedExperiment, build, run_experiment
@@ -20,6 +19,15 @@ def _step_reference(robot, target, duration=1.0, dt=1e-3):
     x = np.broadcast_to(np.asarray(target, float), (t.size, robot.n_dof)).copy()
     z = np.zeros_like(x)
     return Reference(t=t, names=robot.pose_names, x_d=x, xdot_d=z, xddot_d=z, task="step")
+
+
+def _rk4_reference(f, t, z, dt):
+    """Classical RK4 in plain Python: the oracle the compiled loop is checked against."""
+    k1 = f(t, z)
+    k2 = f(t + dt / 2, z + dt / 2 * k1)
+    k3 = f(t + dt / 2, z + dt / 2 * k2)
+    k4 = f(t + dt, z + dt * k3)
+    return z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def compose_cfg(*overrides):
@@ -57,7 +65,8 @@ def test_compiled_loop_matches_the_python_controller_and_integrator(wrist):
     for k in range(len(res.t) - 1):
         u = ctrl(res.t[k], z[:3], z[3:], target, np.zeros(3), np.zeros(3))
         tau = ctrl.actuator_forces(z[:3], u).tau
-        z = rk4_step(lambda _t, y: np.concatenate([y[3:], wrist.forward_dynamics(y[:3], y[3:], tau)]), 0.0, z, 1e-3)
+        z = _rk4_reference(lambda _t, y: np.concatenate([y[3:], wrist.forward_dynamics(y[:3], y[3:], tau)]), 0.0, z,
+                           1e-3)
     np.testing.assert_allclose(res.x[-1], z[:3], atol=1e-10)
 
 

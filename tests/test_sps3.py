@@ -85,17 +85,6 @@ def test_ik_is_vectorised_over_leading_axes(robot):
     np.testing.assert_allclose(q[2, 3], robot.inverse_kinematics(x[2, 3]))
 
 
-@pytest.mark.parametrize("pose", POSES.values(), ids=POSES.keys())
-def test_jacobian_matches_central_differences(robot, pose):
-    x = np.array(pose)
-    h = 1e-6
-    fd = np.stack(
-        [(robot.inverse_kinematics(x + h * e) - robot.inverse_kinematics(x - h * e)) / (2 * h) for e in np.eye(3)],
-        axis=1,
-    )
-    np.testing.assert_allclose(robot.jacobian(x), fd, atol=1e-8)
-
-
 def test_angular_jacobian_times_e_is_the_pose_jacobian(robot):
     x = np.array(POSES["tilted"])
     np.testing.assert_allclose(robot.angular_jacobian(x) @ euler_rate_matrix(x), robot.jacobian(x), atol=1e-14)
@@ -286,17 +275,6 @@ def test_mass_matrix_is_the_kinetic_energy_metric(robot, dynamics, pose):
     assert np.linalg.eigvalsh(M).min() > 0
 
 
-@pytest.mark.parametrize("dynamics", ["lagrange", "paper"])
-def test_inverse_dynamics_undoes_forward_dynamics(robot, dynamics):
-    r = robot.replace(dynamics=dynamics, com_offset=(0.01, -0.02, 0.03))
-    rng = np.random.default_rng(3)
-    x = r.sample_workspace(20, seed=3)
-    xd = rng.normal(size=(20, 3))
-    tau = rng.normal(scale=5, size=(20, 3))
-    xdd = r.forward_dynamics(x, xd, tau)
-    np.testing.assert_allclose(r.inverse_dynamics(x, xd, xdd), tau, rtol=1e-8, atol=1e-9)
-
-
 def test_without_leg_inertia_both_models_are_euler_rigid_body(robot):
     """With J_i = 0 the wrist is a rigid body on a spherical joint: I w' + w x I w = J_w^T tau."""
     rigid = robot.replace(leg_inertia=0.0)
@@ -317,11 +295,6 @@ def _energy_drift(robot, duration=2.0):
     xs, xds = simulate_free(robot, x0, xd0, duration, dt=1e-3)
     energy = robot.kinetic_energy(xs, xds) + robot.potential_energy(xs)
     return np.max(np.abs(energy - energy[0])) / robot.kinetic_energy(x0, xd0)
-
-
-def test_lagrangian_model_conserves_energy(robot):
-    drift = _energy_drift(robot.replace(gravity=(0.0, 0.0, 0.0)))
-    assert drift < 1e-6, drift
 
 
 def test_lagrangian_model_conserves_energy_with_gravity(robot):

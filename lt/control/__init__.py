@@ -1,8 +1,10 @@
 """Controllers for the laser-tracker robots (paper section 5).
 
 ``lt.control.make(name, robot, **overrides)`` builds PID, SMC, F-PD, F-SMC or the
-computed-torque baseline from ``conf/ctrl/<name>.yaml``; ``lt.control.fuzzy`` is the
-exact, compiled Mamdani engine the fuzzy schemes use.
+computed-torque baseline from ``conf/ctrl/<name>.yaml``. Every scheme runs through the
+one compiled controller step ``lt.control.step``; ``lt.control.fuzzy`` holds the rule
+bases of the fuzzy schemes and ``lt.control.fuzzy_inference`` their exact, compiled
+Mamdani engine.
 """
 
 from lt.control.base import ActuatorOutput, Controller

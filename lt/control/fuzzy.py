@@ -1,11 +1,12 @@
-"""Exact, compiled Mamdani inference for the F-PD and F-SMC controllers.
+"""The fuzzy rule bases of the F-PD and F-SMC controllers, as validated data.
 
 The rule bases of the paper (section 5.4.2, Tables 1 and 2, and section 5.5.2) are data
 in ``conf/ctrl/rules/*.yaml``; :meth:`RuleBase.from_yaml` reads and validates one, and
-:attr:`RuleBase.compiled` turns it, once, into the arrays the compiled kernel works on.
+:attr:`RuleBase.compiled` turns it, once, into the arrays the compiled engine works on.
 
-Inference itself (min AND, min implication, max aggregation, centroid on scikit-fuzzy's
-knots) is compiled in ``lt.control.fuzzy_inference``; this module holds the data.
+The engine itself (min AND, min implication, max aggregation, centroid on scikit-fuzzy's
+knots) is ``lt.control.fuzzy_inference``; the figure of a rule base is
+``lt.report.figures.plot_rule_base``.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 import yaml
@@ -28,9 +29,6 @@ from lt.control.fuzzy_inference import (
     firing_strengths,
 )
 
-if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
 __all__ = [
     "MembershipFunction",
     "FuzzyVariable",
@@ -40,7 +38,6 @@ __all__ = [
     "evaluate",
     "evaluate_one",
     "firing_strengths",
-    "plot_rule_base",
     "UNIVERSE",
 ]
 
@@ -539,61 +536,3 @@ def _flatten_table(node: Any, inputs: tuple[FuzzyVariable, ...], depth: int, whe
         else:
             flat.append(child)
     return flat
-
-
-# ---------------------------------------------------------------------------------------
-# Report figure
-# ---------------------------------------------------------------------------------------
-
-
-def plot_rule_base(rule_base: RuleBase, points: int = 101) -> Figure:
-    """Draw the control surface (two inputs) or curve (one input) of a rule base.
-
-    Parameters
-    ----------
-    rule_base : RuleBase
-        One or two inputs.
-    points : int
-        Samples per input axis on [-1, 1].
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        A figure bound to the Agg canvas (no pyplot state, nothing shown); a filled
-        contour map with a colour bar for two inputs, a curve for one.
-    """
-    # Imported here: the controllers and the simulation never need matplotlib.
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    if rule_base.n_inputs not in (1, 2):
-        raise ValueError(
-            f"can draw rule bases with 1 or 2 inputs, {rule_base.name!r} has {rule_base.n_inputs}"
-        )
-    if points < 2:
-        raise ValueError(f"points must be at least 2, got {points}")
-    grid = np.linspace(UNIVERSE[0], UNIVERSE[1], points)
-    fig = Figure(figsize=(5.5, 4.5), layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    out_name = rule_base.output.name
-    if rule_base.n_inputs == 1:
-        ax.plot(grid, rule_base.evaluate(grid[:, None]), color="C0")
-        ax.axhline(0.0, color="0.7", linewidth=0.8)
-        ax.axvline(0.0, color="0.7", linewidth=0.8)
-        ax.set_xlabel(f"{rule_base.inputs[0].name} (normalised)")
-        ax.set_ylabel(f"{out_name} (normalised)")
-        ax.set_xlim(*UNIVERSE)
-        ax.grid(True, alpha=0.3)
-    else:
-        first, second = np.meshgrid(grid, grid, indexing="ij")
-        surface = rule_base.evaluate(np.column_stack([first.ravel(), second.ravel()]))
-        surface = surface.reshape(first.shape)
-        filled = ax.contourf(second, first, surface, levels=21, cmap="RdBu_r")
-        ax.contour(second, first, surface, levels=filled.levels[::4], colors="k", linewidths=0.5)
-        fig.colorbar(filled, ax=ax, label=f"{out_name} (normalised)")
-        ax.set_xlabel(f"{rule_base.inputs[1].name} (normalised)")
-        ax.set_ylabel(f"{rule_base.inputs[0].name} (normalised)")
-        ax.set_aspect("equal")
-    ax.set_title(rule_base.description or rule_base.name)
-    return fig

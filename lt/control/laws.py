@@ -44,7 +44,7 @@ class PIDGains(NamedTuple):
 
 
 class SMCGains(NamedTuple):
-    """Eq. 15-18: lam (n,) 1/s, k (n,) and boundary_layer Phi (n,); the paper's p(t) K_p
+    """Eq. 15, Eq. 16, Eq. 17, Eq. 18: lam (n,) 1/s, k (n,) and boundary_layer Phi (n,); the paper's p(t) K_p
     term (disturbance_amplitude, disturbance_frequency_hz, used when
     paper_disturbance_term); mass_weighted: the reaching term goes through M."""
 
@@ -113,7 +113,8 @@ def _pid(g, state, dt, e, ed):
 
 @njit(cache=True)
 def _reaching(g, e, ed):
-    """The SMC's switching term k sat(s / Phi), per axis."""
+    """The SMC's switching term k sat(s / Phi), per axis, with Eq. 15 and Eq. 16's sliding
+    variable s = ed + lambda e."""
     n = e.shape[0]
     reach = np.empty(n)
     for i in range(n):
@@ -147,6 +148,7 @@ def _smc(g, t, ed, xdd_d, M, h, reach):
 
 @njit(cache=True)
 def _pid_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
+    """Eq. 14."""
     return _pid(g, state, dt, x_d - x, xd_d - xd)
 
 
@@ -173,6 +175,7 @@ def _fpd_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
 
 @njit(cache=True)
 def _fsmc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
+    """Eq. 20: the SMC law with the fuzzy term w added to its switching term."""
     n = x.shape[0]
     e = x_d - x
     ed = xd_d - xd
@@ -180,7 +183,7 @@ def _fsmc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     reach = _reaching(smc, e, ed)
     z = np.empty(1)
     for i in range(n):
-        # The rule base reads the paper's s, built on x - x_d (Eq. 15, 18 signs).
+        # The rule base reads the paper's s, built on x - x_d (the signs of Eq. 15 and Eq. 18).
         z[0] = -g.ks[i] * (ed[i] + smc.lam[i] * e[i])
         reach[i] += g.kw[i] * evaluate_one(g.rules, z)
     return _smc(smc, t, ed, xdd_d, M, h, reach)

@@ -1,6 +1,6 @@
 """The five schemes: which gains each takes, checked and packed into its gains record.
 
-PID (Eq. 14), SMC (Eq. 15-18), F-PD (section 5.4.2), F-SMC (Eq. 20) and the
+PID (Eq. 14), SMC (Eq. 15, Eq. 16, Eq. 17, Eq. 18), F-PD (section 5.4.2), F-SMC (Eq. 20) and the
 computed-torque baseline the paper lacks (CTC). The laws are in ``lt.control.laws``.
 """
 
@@ -54,7 +54,7 @@ def _smc_params(gains: Mapping, n: int, where: str) -> SMCGains:
 
 
 class SMCController(Controller):
-    """Sliding mode, Eq. 15-18, with s = ed + lambda e and a boundary layer.
+    """Sliding mode, Eq. 15, Eq. 16, Eq. 17, Eq. 18, with s = ed + lambda e and a boundary layer.
 
     ``reaching: mass_weighted`` (default): u = M (xdd_d + lambda ed + K sat(s / Phi)) + h,
     k in m/s^2 or rad/s^2; each axis then obeys sdot_i = -k_i sat(s_i / Phi_i), so the

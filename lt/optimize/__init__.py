@@ -8,20 +8,10 @@ robot-design objective it maximises.
 The ``lt-optimize`` stage (``lt.stages.optimize``) runs it on a robot preset.
 """
 
-from lt.optimize.design import (
-    DERIVED,
-    DesignSpace,
-    Evaluation,
-    Objective,
-    OptimizeSettings,
-    ParameterSpec,
-    evaluate_batch,
-    plot_workspaces,
-    preset_mapping,
-    preset_yaml,
-    workspace_frame,
-)
 from lt.optimize.ga import Bounds, GAConfig, GAResult, run_ga
+from lt.optimize.objective import Evaluation, Objective, OptimizeSettings, evaluate_batch
+from lt.optimize.outputs import plot_workspaces, preset_mapping, preset_yaml, workspace_frame, write_parquet_atomic
+from lt.optimize.space import DERIVED, DesignSpace, ParameterSpec
 
 __all__ = [
     "DERIVED",
@@ -39,4 +29,5 @@ __all__ = [
     "preset_yaml",
     "run_ga",
     "workspace_frame",
+    "write_parquet_atomic",
 ]

@@ -152,7 +152,7 @@ def _setup(data: ReportData) -> list:
         gains = setup.controller_gains(cfg, kind, robot)
         rows.append((text_cell(ctrl), text_cell(robot), text_cell(_kv(gains))))
     blocks.append(Table(("controller", "robot", "settings and gains (as used)"), tuple(rows),
-                        "Controllers: PID (Eq. 14), SMC (Eq. 15-18, boundary layer), F-PD (Mamdani, Tables 1-2), "
+                        "Controllers: PID (Eq. 14), SMC (Eq. 15, Eq. 16, Eq. 17, Eq. 18, boundary layer), F-PD (Mamdani, Tables 1-2), "
                         "F-SMC (Eq. 20), CTC (computed torque, our baseline). Gains per robot; rate_hz is the "
                         "controller sampling rate.", name="controllers"))
     rows = []

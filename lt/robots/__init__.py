@@ -8,10 +8,11 @@ from __future__ import annotations
 
 from lt.config import group_options, load_group_yaml
 from lt.robots.base import ParallelRobot, Robot
+from lt.robots.check import CHECKS, RobotCheckError, check_robot
 from lt.robots.pus6 import PUS6, PUS6Params
 from lt.robots.sps3 import SPS3, SPS3Params
 
-__all__ = ["make", "available", "Robot", "ParallelRobot", "KINDS"]
+__all__ = ["make", "available", "Robot", "ParallelRobot", "KINDS", "check_robot", "CHECKS", "RobotCheckError"]
 
 #: Robot kinds: the ``kind`` key of a robot YAML names its class and parameters.
 KINDS: dict[str, tuple[type, type]] = {"3sps": (SPS3, SPS3Params), "6pus": (PUS6, PUS6Params)}

@@ -29,7 +29,7 @@ normal to its slider (a boundary of the workspace, where the IK root turns compl
 det J_x = 0 when the six rod lines become linearly dependent (the platform gains a
 freedom), as in Fig. 6.
 
-Dynamics (Eq. 11-13). The rods are massless, so each transmits a force along itself and
+Dynamics (Eq. 11, Eq. 12, Eq. 13). The rods are massless, so each transmits a force along itself and
 the actuator forces reach the platform as the generalised force J^T tau (the twist
 wrench J_w^T tau with J_w = J_q^-1 J_x). The platform has mass m, its centre of mass at
 e (platform frame) from p, inertia I about the centre of mass (platform frame) and sits
@@ -43,7 +43,7 @@ equations in pose coordinates, exact, so energy is conserved when tau = 0 and g 
 with M_x built from T and h holding the Coriolis terms from dM_x/dx (analytic
 derivatives of R and E) and the gravity forces.
 
-The printed Eq. 12-13, and how they were checked. Written in the twist W = (v_p, w) of
+The printed Eq. 12, Eq. 13, and how they were checked. Written in the twist W = (v_p, w) of
 the platform reference point, the Newton-Euler equations of the platform are
 G W' + H = J_w^T tau. Eq. 13 prints e* = [[0, -e3, -e2], [e3, 0, -e1], [-e2, e1, 0]],
 which is not skew: its (1, 3) entry must be +e2 for e x a = e* a (the standard skew

@@ -70,7 +70,8 @@ def _angles(x):
 
 @njit(cache=True, inline="always")
 def _limb(model, i, p, R):
-    """Limb i at platform position p and rotation rows R: (q_i, rho_i, R b_i), 3-tuples.
+    """Limb i at platform position p and rotation rows R: (q_i, rho_i, R b_i), 3-tuples;
+    q_i is the root of Eq. 10 on the limb's branch.
 
     q_i is NaN (and so is rho_i) when the rod cannot reach the platform point.
     """
@@ -207,7 +208,8 @@ def _screw_jacobians(model, X):
 
 @njit(cache=True)
 def _dynamics(model, x, xd):
-    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring).
+    """M_x, h and J for one pose, with M_x xdd + h = J^T tau: the model of Eq. 11, Eq. 12
+    and Eq. 13 with their sign typos corrected (``lt.robots.pus6``).
 
     Lagrange's equations of the platform in pose coordinates are T^T times its
     Newton-Euler equations in the twist W = (p', w) = T xd, T = blockdiag(I, E), about

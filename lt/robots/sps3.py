@@ -13,13 +13,13 @@ Together T = w^T M(R) w / 2 with
 
     M = R I_p R^T + sum_i (J_i / d_i^2) b_i*^T (I - s_i s_i^T) b_i*,
 
-which is the paper's T_1 - V_1 (Eq. 4, 8). Two models are offered:
+which is the paper's T_1 - V_1 (Eq. 4 and Eq. 8). Two models are offered:
 
 ``lagrange`` (default)
     Lagrange's equations in Euler-angle coordinates, M_x = E^T M E, with the full
     Coriolis terms from dM_x/dx: energy is conserved exactly by the continuous model.
 ``paper``
-    Eq. 3 as printed, M w' = J^T tau - T_2 + V_2 (Eq. 5, 7, 9), which keeps only the
+    Eq. 3 as printed, M w' = J^T tau - T_2 + V_2 (Eq. 5, Eq. 7 and Eq. 9), which keeps only the
     centripetal term of the leg tips and drops the terms from d_i, s_i and R changing.
 
 Gravity acts on an optional centre-of-mass offset of the platform; the legs' weight is
@@ -137,12 +137,27 @@ class SingularityResult:
         return self.poses[self.singular]
 
 
+def _platform_offset(cfg, value: float) -> dict:
+    base = np.asarray(cfg["base_angles_deg"], dtype=float)
+    return {"platform_angles_deg": [float(v) for v in (base + value) % 360.0]}
+
+
+def _platform_offset_of(cfg) -> float:
+    diff = np.asarray(cfg["platform_angles_deg"], float) - np.asarray(cfg["base_angles_deg"], float)
+    return float(((diff + 180.0) % 360.0 - 180.0).mean())
+
+
 class SPS3(ParallelRobot):
     """The 3-SPS-1S laser-tracker wrist; build it with ``lt.robots.make("3sps")``."""
 
     kind = "3sps"
     pose_names = ("omega", "phi", "psi")
     workspace_labels = ("omega (rad)", "phi (rad)", "psi (rad)")
+    #: Derived design variables of ``lt-optimize``: name -> (apply(cfg, value) -> field
+    #: changes, value_of(cfg) -> the preset's value). ``platform_offset_deg`` turns the
+    #: platform joints against the base joints (deg); 0 is the paper's radial-leg layout
+    #: with its singular locus at phi = psi = 0 (PAPER_NOTES).
+    design_variables = {"platform_offset_deg": (_platform_offset, _platform_offset_of)}
     actuator_names = ("d1", "d2", "d3")
     kinematic_fields = ("r_b", "r_p", "h", "base_angles_deg", "platform_angles_deg", "d_min", "d_max",
                         "leg_diameter", "central_leg_diameter", "base_cone_deg", "platform_cone_deg",

@@ -55,6 +55,7 @@ class SPS3Model(NamedTuple):
 
 @njit(cache=True)
 def _ik(model, X):
+    """Eq. 1: d_i = |P + R b_i - a_i| for every pose of X (n, 3)."""
     A, Bp, P = model.base_joints, model.platform_joints, model.center
     Q = np.empty((X.shape[0], 3))
     for n in range(X.shape[0]):
@@ -119,7 +120,8 @@ def _leg_energy_gradient(beta, b, s, d, c, u, su, quad, w):
 
 @njit(cache=True)
 def _dynamics(model, x, xd):
-    """M_x, h and J for one pose, with M_x xdd + h = J^T tau (see the module docstring).
+    """M_x, h and J for one pose, with M_x xdd + h = J^T tau: the Lagrangian model, or
+    Eq. 3 as printed when ``model.paper_dynamics`` (``lt.robots.sps3``).
 
     M = R I_p R^T + sum_i c_i b_i*^T Pi_i b_i* with c_i = J_i / d_i^2 and
     Pi_i = I - s_i s_i^T, so that b*^T Pi b* = |b|^2 I - b b^T - t t^T, t = s x b. With

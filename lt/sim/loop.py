@@ -9,7 +9,8 @@ Each controller sample k (t_k = k T_c):
    and the reference into u and the actuator forces tau = J^-T u at the measured pose,
    clipped to the force limits (a pose beyond ``max_condition`` ends the run as singular);
 3. the plant integrates M xdd + h = J^T tau + p(t) over T_c with ``substeps`` classical
-   RK4 steps, tau held (zero-order hold) and the disturbance p(t) evaluated at every stage.
+   RK4 steps (``lt.integrate.rk4``), tau held (zero-order hold) and the disturbance p(t)
+   evaluated at every stage.
 
 The plant and the controller's model are robot model records (``lt.robots.kernels``);
 their types select the compiled code, so one specialisation of this loop holds one
@@ -26,31 +27,15 @@ import numpy as np
 from numba import njit
 
 from lt.control.step import controller_step
+from lt.integrate import INJECT_ACTUATORS, INJECT_BASE_MOTION, INJECT_POSE, DisturbanceRecord, rk4
 from lt.robots import kernels
 from lt.rotations import mv, solve_small
 
-__all__ = ["closed_loop", "rk4", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
+__all__ = ["closed_loop", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
            "SINGULAR", "INJECT_POSE", "INJECT_ACTUATORS", "INJECT_BASE_MOTION"]
 
 OK, DIVERGED, FK_FAILED, SINGULAR = 0, 1, 2, 3
 STATUS = ("ok", "diverged", "fk_failed", "singular")
-#: Where the disturbance enters (``DisturbanceRecord.injection``).
-INJECT_POSE, INJECT_ACTUATORS, INJECT_BASE_MOTION = 0, 1, 2
-
-
-class DisturbanceRecord(NamedTuple):
-    """s(t) = amplitude sin(2 pi frequency_hz t + phase) and where it enters.
-
-    INJECT_POSE adds weights_i s(t) to the generalised force of pose axis i (n_dof
-    weights); INJECT_ACTUATORS adds J^T (weights s(t)) (n_act weights); INJECT_BASE_MOTION
-    accelerates the base by s(t) weights[:3] (m/s^2).
-    """
-
-    amplitude: float
-    frequency_hz: float
-    phase: float
-    injection: int
-    weights: np.ndarray
 
 
 class LoopSettings(NamedTuple):
@@ -72,42 +57,6 @@ def _finite(v):
 
 
 @njit(cache=True)
-def _acceleration(plant, x, xd, tau, t, dist):
-    M, h, J = kernels.dynamics(plant, x, xd)
-    if not (_finite(M) and _finite(h) and _finite(J)):
-        # An RK4 stage left the reachable set: the loop sees a non-finite state and stops.
-        return np.full(x.shape[0], np.nan)
-    force = mv(J.T, tau) - h
-    if dist.amplitude != 0.0:
-        s = dist.amplitude * np.sin(2.0 * np.pi * dist.frequency_hz * t + dist.phase)
-        if dist.injection == INJECT_ACTUATORS:
-            force += mv(J.T, s * dist.weights)
-        elif dist.injection == INJECT_BASE_MOTION:
-            force += kernels.base_force(plant, t, x, J, s * dist.weights[:3])
-        else:
-            force += s * dist.weights
-    return solve_small(M, force)[0]
-
-
-@njit(cache=True)
-def rk4(plant, x, xd, tau, t, dt, dist):
-    """One classical RK4 step of M xdd + h = J^T tau + p(t), tau held.
-
-    Returns (x, xd) at t + dt and the acceleration at t (the first stage).
-    """
-    a1 = _acceleration(plant, x, xd, tau, t, dist)
-    x2, v2 = x + 0.5 * dt * xd, xd + 0.5 * dt * a1
-    a2 = _acceleration(plant, x2, v2, tau, t + 0.5 * dt, dist)
-    x3, v3 = x + 0.5 * dt * v2, xd + 0.5 * dt * a2
-    a3 = _acceleration(plant, x3, v3, tau, t + 0.5 * dt, dist)
-    x4, v4 = x + dt * v3, xd + dt * a3
-    a4 = _acceleration(plant, x4, v4, tau, t + dt, dist)
-    x_new = x + dt / 6.0 * (xd + 2.0 * v2 + 2.0 * v3 + v4)
-    xd_new = xd + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    return x_new, xd_new, a1
-
-
-@njit(cache=True)
 def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, dist, x0, xd0, settings):
     """Simulate the loop over the reference samples; see the module docstring.
 
@@ -122,7 +71,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, dist, x0, xd0
         Reset by the caller, updated in place.
     ref_x, ref_xd, ref_xdd : ndarray (N + 1, n_dof)
         The reference at the controller samples t_k = k T_c.
-    dist : DisturbanceRecord
+    dist : lt.integrate.DisturbanceRecord
     x0, xd0 : ndarray (n_dof,)
         Initial pose and rate.
     settings : LoopSettings

@@ -2,7 +2,7 @@
 
 A thin Hydra main around ``run_optimize(cfg)``. For the robot preset named by
 ``optimize.robot`` it maximises the normalised workspace volume minus the weighted
-distance from the desired parameters (``lt.optimize.design``) and writes, under
+distance from the desired parameters (``lt.optimize.objective``) and writes, under
 ``<results_dir>/optimize/<robot>/``:
 
 ``ga_history.parquet``
@@ -37,7 +37,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from lt.config import conf_dir
 from lt.io import write_bytes_atomic
-from lt.optimize.design import (
+from lt.optimize import (
     Objective,
     OptimizeSettings,
     evaluate_batch,

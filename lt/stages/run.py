@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import logging
+import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -59,11 +61,24 @@ def run(cfg: DictConfig) -> dict:
     outcome = run_built(exp)
     ts = outcome.result.to_frame(every=int(cfg.store.every))
     store.write_run(results, exp.run_id, outcome.row, ts)
+    _fault_hook(results)
     row = outcome.row
     log.info("%s: %s, %s, rmse_after %s, rtf %.0f", exp.run_id, _label(exp), row["status"],
              {k[len('rmse_after_'):]: round(v, 5) for k, v in row.items() if k.startswith("rmse_after_")}, row["rtf"])
     _progress(cfg, row["status"])
     return {"run_id": exp.run_id, **row}
+
+
+#: Fault injection for the resume test: with ``LT_KILL_AFTER_RUNS=n`` in the environment, a
+#: job that finds n or more runs stored after writing its own kills its whole process group
+#: with SIGKILL, a crash in the middle of a sweep at a known point.
+KILL_AFTER_RUNS = "LT_KILL_AFTER_RUNS"
+
+
+def _fault_hook(results: Path) -> None:
+    limit = os.environ.get(KILL_AFTER_RUNS)
+    if limit and len(list((results / "runs").glob("*.parquet"))) >= int(limit):
+        os.killpg(os.getpgid(0), signal.SIGKILL)
 
 
 def _label(exp) -> str:
