@@ -14,6 +14,7 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
+from lt.jit_cache import compile_timer
 from lt.robots import kernels
 from lt.sim import loop
 
@@ -98,7 +99,9 @@ class SimResult:
     stop_time : float
         Time of the last valid sample, s (the end of the run when status is "ok").
     wall_time_s : float
-        Time the compiled loop took.
+        Time the compiled loop took to simulate, s (compiling excluded).
+    compile_s : float
+        Time numba spent compiling the loop's kernels, or loading them from its cache, s.
     """
 
     t: np.ndarray
@@ -120,6 +123,7 @@ class SimResult:
     message: str
     stop_time: float
     wall_time_s: float
+    compile_s: float = 0.0
     extras: dict = field(default_factory=dict)
 
     @property
@@ -188,16 +192,22 @@ def loop_settings(robot, settings: SimSettings) -> loop.LoopSettings:
 
 
 def run_loop(robot, controller, x_d, xd_d, xdd_d, dist: loop.DisturbanceRecord, x0, xd0, settings: loop.LoopSettings):
-    """Reset the controller and run the compiled loop; returns its outputs and the wall time (s)."""
+    """Reset the controller and run the compiled loop.
+
+    Returns its outputs, the wall time of the simulation (s) and the time numba spent
+    compiling or loading the loop (s), which is set-up, not simulation.
+    """
     unsupported = [op for op in ("system", "dynamics", "measure") if op not in kernels.registered(robot.model)]
     if unsupported:
         raise ValueError(f"robot {type(robot).__name__}: its model record {type(robot.model).__name__} has no "
                          f"compiled kernels for {unsupported} (lt.robots.kernels.register)")
     controller.reset()
     started = time.perf_counter()
-    out = loop.closed_loop(robot.model, controller.robot.model, controller.record, controller.state, x_d, xd_d, xdd_d, dist,
-                           np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(xd0, dtype=float), settings)
-    return out, time.perf_counter() - started
+    with compile_timer() as compiled:
+        out = loop.closed_loop(robot.model, controller.robot.model, controller.record, controller.state, x_d, xd_d,
+                               xdd_d, dist, np.ascontiguousarray(x0, dtype=float),
+                               np.ascontiguousarray(xd0, dtype=float), settings)
+    return out, time.perf_counter() - started - compiled.seconds, compiled.seconds
 
 
 def simulate(robot, controller, reference, disturbance=None, settings: SimSettings | None = None,
@@ -228,7 +238,7 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
     x0 = robot.home_pose if x0 is None else np.asarray(x0, float)
     xd0 = np.zeros(robot.n_dof) if xdot0 is None else np.asarray(xdot0, float)
     dist = disturbance_record(robot, disturbance)
-    (X, XD, _, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop), wall = run_loop(
+    (X, XD, _, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop), wall, compile_s = run_loop(
         robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, loop_settings(robot, settings))
     status_name = loop.STATUS[status]
     stop_time = float(t[stop])
@@ -242,5 +252,5 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
         t=t, pose_names=tuple(robot.pose_names), actuator_names=tuple(robot.actuator_names), x_d=x_d,
         xdot_d=xd_d, xddot_d=xdd_d, x=X, xdot=XD, x_measured=XM, u=U, tau=TAU, q=Q, clipped=CLIPPED,
         condition=COND, fk_iterations=FK_IT, status=status_name, message=message, stop_time=stop_time,
-        wall_time_s=wall,
+        wall_time_s=wall, compile_s=compile_s,
     )

@@ -31,6 +31,7 @@ from dataclasses import fields
 
 import numpy as np
 
+from lt.config import check_scalar_fields
 from lt.tasks.disturbance import Disturbance, to_plain_dict
 from lt.tasks.pointing import pointing_angles_path, pointing_rates
 from lt.tasks.signals import EULER_NAMES, POSE6_NAMES, POSITION_NAMES, Generator, Reference, hermite, time_grid
@@ -80,7 +81,7 @@ def task_from_config(cfg):
             raise ValueError(f"task.{key} is not a key of task {name!r} (known: {sorted(known)})")
     if cls is LetterMTask and "waypoints" in d:
         d["waypoints"] = tuple(tuple(w) for w in d["waypoints"])
-    return cls(**d)
+    return cls(**check_scalar_fields(cls, d, "task"))
 
 
 # ------------------------------------------------------------------------- assembling
