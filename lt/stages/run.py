@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import logging
+import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -164,6 +166,7 @@ def run(cfg: DictConfig) -> dict:
     outcome = run_built(exp)
     ts = outcome.result.to_frame(every=int(cfg.store.every))
     store.write_run(results, exp.run_id, outcome.row, ts)
+    _fault_hook(results)
     row = outcome.row
     log.info("%s", summary_line(exp, row))
     _progress(cfg, row["status"])
@@ -189,6 +192,18 @@ def summary_line(exp, row: dict) -> str:
     return (f"{row['status']}: {_label(exp)} [{exp.run_id}]: RMS error after the transient ({units}) "
             f"{', '.join(errors)}; miss {_sig(row.get('miss_rms_mm', np.nan))} mm; "
             f"rtf {_sig(row['rtf'])}, compile {_sig(row.get('compile_s', np.nan))} s")
+
+
+#: Fault injection for the resume test: with ``LT_KILL_AFTER_RUNS=n`` in the environment, a
+#: job that finds n or more runs stored after writing its own kills its whole process group
+#: with SIGKILL, a crash in the middle of a sweep at a known point.
+KILL_AFTER_RUNS = "LT_KILL_AFTER_RUNS"
+
+
+def _fault_hook(results: Path) -> None:
+    limit = os.environ.get(KILL_AFTER_RUNS)
+    if limit and len(list((results / "runs").glob("*.parquet"))) >= int(limit):
+        os.killpg(os.getpgid(0), signal.SIGKILL)
 
 
 def _label(exp) -> str:
