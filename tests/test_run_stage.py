@@ -1,6 +1,5 @@
 """What a user meets at the command line: bad input, gains, provenance, timing and progress."""
 
-import json
 import os
 import subprocess
 import sys

@@ -3,7 +3,6 @@ reproducibility and step convergence."""
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 import lt.control
 import lt.robots
