@@ -11,23 +11,24 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.core.errors import TypingError
+from numba.extending import overload
 
 from lt.robots import kernels
 from lt.rotations import mv, solve_small
 
-__all__ = ["DisturbanceRecord", "INJECT_POSE", "INJECT_ACTUATORS", "INJECT_BASE_MOTION", "NO_DISTURBANCE", "rk4",
+__all__ = ["DisturbanceRecord", "BaseMotionRecord", "INJECT_POSE", "INJECT_ACTUATORS", "NO_DISTURBANCE", "rk4",
            "simulate_free"]
 
-#: Where the disturbance enters (``DisturbanceRecord.injection``).
-INJECT_POSE, INJECT_ACTUATORS, INJECT_BASE_MOTION = 0, 1, 2
+#: Where a sinusoidal force enters (``DisturbanceRecord.injection``).
+INJECT_POSE, INJECT_ACTUATORS = 0, 1
 
 
 class DisturbanceRecord(NamedTuple):
-    """s(t) = amplitude sin(2 pi frequency_hz t + phase) and where it enters.
+    """A force s(t) = amplitude sin(2 pi frequency_hz t + phase) and where it enters.
 
     INJECT_POSE adds weights_i s(t) to the generalised force of pose axis i (n_dof
-    weights); INJECT_ACTUATORS adds J^T (weights s(t)) (n_act weights); INJECT_BASE_MOTION
-    accelerates the base by s(t) weights[:3] (m/s^2).
+    weights); INJECT_ACTUATORS adds J^T (weights s(t)) (n_act weights).
     """
 
     amplitude: float
@@ -35,6 +36,19 @@ class DisturbanceRecord(NamedTuple):
     phase: float
     injection: int
     weights: np.ndarray
+
+
+class BaseMotionRecord(NamedTuple):
+    """The base accelerating by s(t) direction (m/s^2), s(t) as in ``DisturbanceRecord``.
+
+    A type of its own: a plant compiled for the forces above contains no base-motion
+    code (the inertial forces of every body), which is most of its compile time.
+    """
+
+    amplitude: float
+    frequency_hz: float
+    phase: float
+    direction: np.ndarray
 
 
 #: No disturbance (any plant: the weights are not read when the amplitude is 0).
@@ -46,6 +60,28 @@ def _finite(v):
     return np.all(np.isfinite(v))
 
 
+def disturbance_force(plant, x, J, t, dist):
+    """The disturbance's generalised force at (x, t) (compiled callers only)."""
+    raise NotImplementedError("lt.integrate.disturbance_force is called from compiled code")
+
+
+@overload(disturbance_force)
+def _disturbance_force(plant, x, J, t, dist):
+    if getattr(dist, "instance_class", None) is BaseMotionRecord:
+        def base_motion(plant, x, J, t, dist):
+            s = dist.amplitude * np.sin(2.0 * np.pi * dist.frequency_hz * t + dist.phase)
+            return kernels.base_force(plant, t, x, J, s * dist.direction)
+        return base_motion
+    if getattr(dist, "instance_class", None) is DisturbanceRecord:
+        def sinusoid(plant, x, J, t, dist):
+            s = dist.amplitude * np.sin(2.0 * np.pi * dist.frequency_hz * t + dist.phase)
+            if dist.injection == INJECT_ACTUATORS:
+                return mv(J.T, s * dist.weights)
+            return s * dist.weights
+        return sinusoid
+    raise TypingError(f"lt.integrate.disturbance_force: {dist} is not a disturbance record")
+
+
 @njit(cache=True)
 def _acceleration(plant, x, xd, tau, t, dist):
     M, h, J = kernels.dynamics(plant, x, xd)
@@ -54,13 +90,7 @@ def _acceleration(plant, x, xd, tau, t, dist):
         return np.full(x.shape[0], np.nan)
     force = mv(J.T, tau) - h
     if dist.amplitude != 0.0:
-        s = dist.amplitude * np.sin(2.0 * np.pi * dist.frequency_hz * t + dist.phase)
-        if dist.injection == INJECT_ACTUATORS:
-            force += mv(J.T, s * dist.weights)
-        elif dist.injection == INJECT_BASE_MOTION:
-            force += kernels.base_force(plant, t, x, J, s * dist.weights[:3])
-        else:
-            force += s * dist.weights
+        force += disturbance_force(plant, x, J, t, dist)
     return solve_small(M, force)[0]
 
 

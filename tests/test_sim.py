@@ -255,15 +255,19 @@ def test_balanced_wrist_ignores_base_motion(wrist):
     assert np.abs(off.x - simulate(heavy, lt.control.make("pid", heavy), ref).x).max() > 1e-6
 
 
-def test_sweeper_compiles_one_job_per_robot_and_controller():
+def test_sweeper_compiles_each_kernel_choice_once_grouped_by_robot_and_controller():
     import itertools
 
     from hydra_plugins.lt_sweeper.covering_sweeper import covering_jobs, kernel_jobs
 
-    jobs = [[f"robot={r}", f"ctrl={c}", f"disturbance={d}", "task.duration=2"]
-            for r, c, d in itertools.product(["3sps", "6pus"], ["pid", "smc", "fpd"], ["none", "floor_5hz"])]
-    chosen = kernel_jobs(jobs)
-    assert sorted((j[0], j[1]) for j in chosen) == sorted((j[0], j[1]) for j in jobs[::2])
+    jobs = [[f"robot={r}", f"ctrl={c}", f"disturbance={d}", f"task={t}"]
+            for r, c, d, t in itertools.product(["3sps", "6pus"], ["pid", "smc", "fpd"], ["none", "floor_5hz"],
+                                                ["regulation", "tracking"])]
+    groups = kernel_jobs(jobs)
+    assert len(groups) == 6, "one group per robot x controller"
+    for group in groups:
+        assert len({tuple(j[:2]) for j in group}) == 1
+        assert sorted(j[2] for j in group) == ["disturbance=floor_5hz", "disturbance=none"]
     covering = covering_jobs(jobs)
     assert set().union(*map(set, covering)) == set().union(*map(set, jobs)) and len(covering) < len(jobs)
 

@@ -10,7 +10,8 @@ anything is written:
    in at least one checked job) and builds its experiment, so a bad value or key fails
    with one line naming it (``lt.stages.run.prepare``);
 2. compiles, in the launcher's workers, the kernels of each distinct robot x controller
-   of the sweep, one job each, so that the jobs then load them from the cache instead
+   (x disturbance and sim settings, which can change a kernel's types) of the sweep, one
+   job each, so that the jobs then load them from the cache instead
    of every worker compiling the same kernels (``lt.stages.run.precompile``);
 3. starts the progress record with the number of jobs.
 
@@ -39,7 +40,9 @@ class CoveringSweeperConf:
 ConfigStore.instance().store(group="hydra/sweeper", name="covering", node=CoveringSweeperConf, provider="lt")
 
 #: The config groups whose choice changes which kernels a run compiles.
-KERNEL_GROUPS = ("robot", "ctrl", "sim")
+KERNEL_GROUPS = ("robot", "ctrl", "sim", "disturbance")
+#: Of those, the groups whose choices mostly share their kernels: compiled in one worker.
+SHARED_GROUPS = ("disturbance",)
 
 
 def covering_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
@@ -53,13 +56,22 @@ def covering_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
     return chosen
 
 
-def kernel_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
-    """The first job of each distinct choice of the ``KERNEL_GROUPS`` in ``batch``."""
-    chosen: Dict[tuple, Sequence[str]] = {}
+def kernel_jobs(batch: Sequence[Sequence[str]]) -> List[List[Sequence[str]]]:
+    """The first job of each distinct choice of the ``KERNEL_GROUPS`` in ``batch``.
+
+    Grouped by the choices other than ``SHARED_GROUPS``: the jobs of one group are
+    compiled one after the other in one worker, so the kernels they share are compiled
+    once (a disturbance that is a force shares the loop of no disturbance; a moving base
+    does not), and the groups are compiled in parallel.
+    """
+    def choices(overrides, groups):
+        return tuple(sorted(o for o in overrides if o.split("=", 1)[0].lstrip("+~") in groups))
+
+    own = tuple(g for g in KERNEL_GROUPS if g not in SHARED_GROUPS)
+    groups: Dict[tuple, Dict[tuple, Sequence[str]]] = {}
     for overrides in batch:
-        key = tuple(sorted(o for o in overrides if o.split("=", 1)[0].lstrip("+~") in KERNEL_GROUPS))
-        chosen.setdefault(key, overrides)
-    return list(chosen.values())
+        groups.setdefault(choices(overrides, own), {}).setdefault(choices(overrides, KERNEL_GROUPS), overrides)
+    return [list(members.values()) for members in groups.values()]
 
 
 class CoveringSweeper(BasicSweeper):
@@ -90,7 +102,8 @@ class CoveringSweeper(BasicSweeper):
         except ValueError as why:
             fail(str(why))
         if self.precompile:
-            precompile([self._compose(o) for o in kernel_jobs(jobs)], n_jobs=self.config.hydra.launcher.get("n_jobs"))
+            groups = [[self._compose(o) for o in group] for group in kernel_jobs(jobs)]
+            precompile(groups, n_jobs=self.config.hydra.launcher.get("n_jobs"))
         start_progress(self.config.hydra.sweep.dir, len(jobs))
         return super().sweep(arguments)
 

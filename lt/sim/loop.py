@@ -27,12 +27,12 @@ import numpy as np
 from numba import njit
 
 from lt.control.step import controller_step
-from lt.integrate import INJECT_ACTUATORS, INJECT_BASE_MOTION, INJECT_POSE, DisturbanceRecord, rk4
+from lt.integrate import INJECT_ACTUATORS, INJECT_POSE, BaseMotionRecord, DisturbanceRecord, rk4
 from lt.robots import kernels
 from lt.rotations import mv, solve_small
 
 __all__ = ["closed_loop", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
-           "SINGULAR", "INJECT_POSE", "INJECT_ACTUATORS", "INJECT_BASE_MOTION"]
+           "SINGULAR", "INJECT_POSE", "INJECT_ACTUATORS", "BaseMotionRecord"]
 
 OK, DIVERGED, FK_FAILED, SINGULAR = 0, 1, 2, 3
 STATUS = ("ok", "diverged", "fk_failed", "singular")
@@ -71,7 +71,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, dist, x0, xd0
         Reset by the caller, updated in place.
     ref_x, ref_xd, ref_xdd : ndarray (N + 1, n_dof)
         The reference at the controller samples t_k = k T_c.
-    dist : lt.integrate.DisturbanceRecord
+    dist : lt.integrate.DisturbanceRecord or lt.integrate.BaseMotionRecord
     x0, xd0 : ndarray (n_dof,)
         Initial pose and rate.
     settings : LoopSettings

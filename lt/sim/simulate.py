@@ -170,18 +170,18 @@ def home_offset(robot) -> np.ndarray:
     return offset
 
 
-def disturbance_record(robot, disturbance) -> loop.DisturbanceRecord:
-    """The loop's disturbance record (``lt.sim.loop.DisturbanceRecord``) for ``robot``."""
+def disturbance_record(robot, disturbance) -> loop.DisturbanceRecord | loop.BaseMotionRecord:
+    """The loop's disturbance record (``lt.integrate``) for ``robot``."""
     if disturbance is None or disturbance.kind == "none":
         return loop.DisturbanceRecord(0.0, 0.0, 0.0, loop.INJECT_POSE, np.zeros(robot.n_dof))
+    wave = (float(disturbance.amplitude), float(disturbance.frequency), float(disturbance.phase))
     if disturbance.kind == "base_motion":
-        injection, weights = loop.INJECT_BASE_MOTION, np.array(disturbance.direction, dtype=float)
-    elif disturbance.injection == "actuator_force":
+        return loop.BaseMotionRecord(*wave, np.array(disturbance.direction, dtype=float))
+    if disturbance.injection == "actuator_force":
         injection, weights = loop.INJECT_ACTUATORS, disturbance.axis_weights(robot.actuator_names)
     else:
         injection, weights = loop.INJECT_POSE, disturbance.axis_weights(robot.pose_names)
-    return loop.DisturbanceRecord(float(disturbance.amplitude), float(disturbance.frequency),
-                                  float(disturbance.phase), injection, np.ascontiguousarray(weights, dtype=float))
+    return loop.DisturbanceRecord(*wave, injection, np.ascontiguousarray(weights, dtype=float))
 
 
 def loop_settings(robot, settings: SimSettings) -> loop.LoopSettings:
@@ -191,7 +191,7 @@ def loop_settings(robot, settings: SimSettings) -> loop.LoopSettings:
                              np.full(robot.n_dof, float(settings.rate_bound)))
 
 
-def run_loop(robot, controller, x_d, xd_d, xdd_d, dist: loop.DisturbanceRecord, x0, xd0, settings: loop.LoopSettings):
+def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.LoopSettings):
     """Reset the controller and run the compiled loop.
 
     Returns its outputs, the wall time of the simulation (s) and the time numba spent

@@ -97,20 +97,27 @@ def _compile_one(config: dict, samples: int) -> float:
     return compiled.seconds
 
 
-def precompile(configs: list[dict], n_jobs: int | None = None, samples: int = 5) -> list[float]:
-    """Compile the kernels each config's runs need, one config per worker of a joblib pool.
+def _compile_group(configs: list[dict], samples: int) -> list[float]:
+    return [_compile_one(config, samples) for config in configs]
+
+
+def precompile(groups: list[list[dict]], n_jobs: int | None = None, samples: int = 5) -> list[list[float]]:
+    """Compile the kernels each config's runs need, one group of configs per worker of a pool.
 
     Run before a sweep's jobs are launched on a pool of the same size, it leaves every
     kernel compiled once (and cached), instead of once in every worker that meets it.
-    Returns the compile seconds of each config.
+    The configs of a group are compiled one after the other, so the kernels they share
+    are compiled once. Returns the compile seconds of each config.
     """
     from joblib import Parallel, delayed
 
-    if not configs:
+    groups = [g for g in groups if g]
+    if not groups:
         return []
-    n = max(1, min(int(n_jobs or 1), len(configs)))
-    log.info("compiling the kernels of %d robot x controller combinations on %d worker(s)", len(configs), n)
-    return Parallel(n_jobs=n)(delayed(_compile_one)(c, samples) for c in configs)
+    n = max(1, min(int(n_jobs or 1), len(groups)))
+    log.info("compiling the kernels of %d configurations in %d groups on %d worker(s)",
+             sum(map(len, groups)), len(groups), n)
+    return Parallel(n_jobs=n)(delayed(_compile_group)(g, samples) for g in groups)
 
 
 def fail(message: str) -> None:
