@@ -594,23 +594,8 @@ def test_floor_disturbance_values_and_weights():
     w = Disturbance(kind="sinusoid", weights={"phi": 2.0, "omega": 0.0})
     pw = w.evaluate(0.05, ref.EULER_NAMES)
     np.testing.assert_allclose(pw, [0.0, 0.2, 0.1])
-    np.testing.assert_allclose(w.as_callable(ref.EULER_NAMES)(0.05), pw)
     none = disturbance_from_config(OmegaConf.load(CONF / "disturbance" / "none.yaml"))
-    assert np.all(none.evaluate(t, ref.EULER_NAMES) == 0.0) and none.as_callable(("a",)) is None
-
-
-def test_sinusoid_generalised_force_is_the_per_axis_force():
-    import lt.robots
-
-    robot = lt.robots.make("3sps")
-    x = np.array([0.01, 0.4, 0.5])
-    d = Disturbance(kind="sinusoid", weights={"psi": 2.0})
-    np.testing.assert_allclose(d.generalised_force(0.05, robot, x), d.evaluate(0.05, robot.pose_names))
-    # On the actuators, p reaches the pose coordinates as J^T p.
-    da = Disturbance(kind="sinusoid", injection="actuator_force")
-    p = da.evaluate(0.05, robot.actuator_names)
-    np.testing.assert_allclose(da.generalised_force(0.05, robot, x), robot.jacobian(x).T @ p)
-    assert np.all(Disturbance().generalised_force(0.05, robot, x) == 0.0)
+    assert np.all(none.evaluate(t, ref.EULER_NAMES) == 0.0)
 
 
 def _com(robot, x):
@@ -649,7 +634,7 @@ def test_base_motion_force_is_minus_the_potential_gradient(name, overrides):
     a = d.acceleration(t)
     rng = np.random.default_rng(3)
     x = robot.home_pose + rng.uniform(-1, 1, (5, robot.n_dof)) * np.r_[[0.01] * (robot.n_dof - 3), [0.1] * 3]
-    Q = d.generalised_force(t, robot, x)
+    Q = robot.base_acceleration_force(t, x, a)
     h = 1e-6
     grad = np.stack(
         [(_base_motion_potential(robot, x + h * e, a) - _base_motion_potential(robot, x - h * e, a)) / (2 * h)
@@ -667,9 +652,9 @@ def test_balanced_wrist_does_not_feel_base_motion():
     robot = lt.robots.make("3sps")  # com_offset = 0: the centre of mass sits at P
     d = disturbance_from_config(OmegaConf.load(CONF / "disturbance" / "base_motion.yaml"))
     x = np.array([[0.01, 0.3, 0.2], [0.2, -0.4, 1.0]])
-    assert np.all(d.generalised_force(0.05, robot, x) == 0.0)
+    assert np.all(robot.base_acceleration_force(0.05, x, d.acceleration(0.05)) == 0.0)
     np.testing.assert_allclose(d.acceleration(0.05), [0.0, 0.0, 0.1 * np.sin(np.pi / 2)])
-    with pytest.raises(ValueError, match="generalised_force"):
+    with pytest.raises(ValueError, match="base_acceleration_force"):
         d.evaluate(0.05, robot.pose_names)
 
 

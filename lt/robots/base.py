@@ -202,9 +202,9 @@ class ParallelRobot:
         checks = self.workspace_checks()
         return np.stack([~fn(poses) for fn in checks.values()], axis=1)
 
-    def _newton(self, qf, x0, tol=None, max_iter=None, model=None):
+    def _newton(self, qf, x0, tol=None, max_iter=None):
         return kernels.newton_batch(
-            self.model if model is None else model,
+            self.model,
             np.ascontiguousarray(qf, dtype=float),
             np.ascontiguousarray(x0, dtype=float),
             tol or self.fk_tolerance,

@@ -81,83 +81,26 @@ def _kernel(op: str, record_type):
     return table[op]
 
 
-def ik(model, X):
-    """Actuator coordinates of a batch of poses (compiled callers only)."""
-    raise NotImplementedError("lt.robots.kernels.ik is called from compiled code; use ik_batch")
+def _operation(op: str):
+    """The stub compiled callers call as ``op(model, ...)``; numba's typing picks the
+    kernel registered for the type of ``model`` (``measure`` falls back on ``newton_one``)."""
+
+    def stub(model, *args):
+        raise NotImplementedError(f"lt.robots.kernels.{op} is called from compiled code (see the *_batch entries)")
+
+    stub.__name__ = stub.__qualname__ = op
+
+    @overload(stub)
+    def _typed(model, *args):
+        kernel = _kernel(op, model)
+        if kernel is None:
+            return lambda model, *args: newton_one(model, *args)
+        return lambda model, *args: kernel(model, *args)
+
+    return stub
 
 
-def system(model, x, q):
-    """(IK(x) - q, dIK/dx) at one pose (compiled callers only)."""
-    raise NotImplementedError("lt.robots.kernels.system is called from compiled code")
-
-
-def jacobian(model, X):
-    """Actuator Jacobians of a batch of poses (compiled callers only)."""
-    raise NotImplementedError("lt.robots.kernels.jacobian is called from compiled code; use jacobian_batch")
-
-
-def dynamics(model, x, xd):
-    """(M, h, J) at one state (compiled callers only)."""
-    raise NotImplementedError("lt.robots.kernels.dynamics is called from compiled code; use mass_bias_batch")
-
-
-def potential(model, X):
-    """Gravity potential energy of a batch of poses (compiled callers only)."""
-    raise NotImplementedError("lt.robots.kernels.potential is called from compiled code; use potential_batch")
-
-
-def base_force(model, t, x, J, a):
-    """Generalised force of a base acceleration (compiled callers only)."""
-    raise NotImplementedError("lt.robots.kernels.base_force is called from compiled code; use base_force_one")
-
-
-def measure(model, q, x0, tol, max_iter):
-    """Forward kinematics for the loop's sensor (compiled callers only)."""
-    raise NotImplementedError("lt.robots.kernels.measure is called from compiled code")
-
-
-@overload(ik)
-def _ik(model, X):
-    f = _kernel("ik", model)
-    return lambda model, X: f(model, X)
-
-
-@overload(system)
-def _system(model, x, q):
-    f = _kernel("system", model)
-    return lambda model, x, q: f(model, x, q)
-
-
-@overload(jacobian)
-def _jacobian(model, X):
-    f = _kernel("jacobian", model)
-    return lambda model, X: f(model, X)
-
-
-@overload(dynamics)
-def _dynamics(model, x, xd):
-    f = _kernel("dynamics", model)
-    return lambda model, x, xd: f(model, x, xd)
-
-
-@overload(potential)
-def _potential(model, X):
-    f = _kernel("potential", model)
-    return lambda model, X: f(model, X)
-
-
-@overload(base_force)
-def _base_force(model, t, x, J, a):
-    f = _kernel("base_force", model)
-    return lambda model, t, x, J, a: f(model, t, x, J, a)
-
-
-@overload(measure)
-def _measure(model, q, x0, tol, max_iter):
-    f = _kernel("measure", model)
-    if f is None:
-        return lambda model, q, x0, tol, max_iter: newton_one(model, q, x0, tol, max_iter)
-    return lambda model, q, x0, tol, max_iter: f(model, q, x0, tol, max_iter)
+ik, system, jacobian, dynamics, potential, base_force, measure = (_operation(op) for op in OPERATIONS)
 
 
 @njit(cache=True)
@@ -230,14 +173,15 @@ def system_one(model, x, q):
 
 @njit(cache=True)
 def newton_batch(model, Q, X0, tol, max_iter):
-    """``newton_one`` for each row of Q (n, n_act) from X0 (n, n_dof)."""
+    """``measure`` (forward kinematics, Newton-Raphson with the robot's fallbacks) for each
+    row of Q (n, n_act) from X0 (n, n_dof)."""
     n = Q.shape[0]
     X = np.empty_like(X0)
     iters = np.empty(n, dtype=np.int64)
     resid = np.empty(n)
     status = np.empty(n, dtype=np.int64)
     for k in range(n):
-        X[k], iters[k], resid[k], status[k] = newton_one(model, Q[k], X0[k], tol, max_iter)
+        X[k], iters[k], resid[k], status[k] = measure(model, Q[k], X0[k], tol, max_iter)
     return X, iters, resid, status
 
 

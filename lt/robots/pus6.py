@@ -67,11 +67,10 @@ from functools import cached_property
 
 import numpy as np
 
-from lt.robots import fk as _fk
 from lt.robots import kernels
 from lt.robots.base import ParallelRobot, as_finite_array
 from lt.robots.params import _vec, check_inertia
-from lt.robots.pus6_kernels import PUS6Model, PUS6RodClosure, _screw_jacobians
+from lt.robots.pus6_kernels import PUS6Model, _screw_jacobians
 from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
 from lt.rotations import (
     rotation_matrix,
@@ -436,47 +435,6 @@ class PUS6(ParallelRobot):
         """The 6-D box the multi-start search covers: the reachable positions, |angles| <= 1 rad."""
         lo, hi = self.workspace_box()
         return np.concatenate([lo[:3], np.full(3, -1.0)]), np.concatenate([hi[:3], np.full(3, 1.0)])
-
-    def solve_forward_kinematics(self, q, guess=None, branch=None, tol=None, max_iter=None) -> _fk.FKResult:
-        """Newton-Raphson forward kinematics with its diagnostics (see the base class).
-
-        A solve that fails on IK(x) - q (a Newton step left the reachable set, where the
-        IK root is complex) is retried from the same start on the rod-length closure
-        ``_rod_system``, defined everywhere, and then polished on IK(x) - q again, so the
-        reported status, residual (m) and branch are always those of IK(x) - q.
-        ``iterations`` counts both stages.
-        """
-        res = super().solve_forward_kinematics(q, guess=guess, branch=branch, tol=tol, max_iter=max_iter)
-        bad = ~res.converged.reshape(-1)
-        if not bad.any():
-            return res
-        qf, lead = self._flat(q, self.n_act, "q")
-        x, it, resid = (np.array(a).reshape((-1,) + a.shape[len(lead):]) for a in (res.x, res.iterations, res.residual))
-        status = np.array(res.status).reshape(-1)
-        if guess is not None:
-            g = as_finite_array(guess, self.n_dof, "guess").reshape(-1, self.n_dof)
-            starts = [np.broadcast_to(g, (qf.shape[0], self.n_dof))]
-            branches = [None]
-        else:
-            branches = [branch] if branch is not None else [1.0, -1.0]
-            starts = [self.warm_start.predict(qf, b) for b in branches]
-        for x0, b in zip(starts, branches):
-            rows = np.flatnonzero(bad)
-            if rows.size == 0:
-                break
-            Qb = np.ascontiguousarray(qf[rows])
-            x1, it1, _, _ = self._newton(Qb, x0[rows], tol, max_iter, model=PUS6RodClosure(self.model))
-            x2, it2, res2, st2 = self._newton(Qb, x1, tol, max_iter)
-            good = st2 == kernels.CONVERGED
-            if b is not None and good.any():
-                bb = np.broadcast_to(np.asarray(b, float), (qf.shape[0],))[rows]
-                good[good] &= self.branch_of(x2[good]) == bb[good]
-            take = rows[good]
-            x[take], it[take], resid[take] = x2[good], it[take] + it1[good] + it2[good], res2[good]
-            status[take] = kernels.STATUS_NAMES[kernels.CONVERGED]
-            bad[take] = False
-        return _fk.FKResult(x.reshape(lead + (self.n_dof,)), it.reshape(lead), resid.reshape(lead),
-                            status.reshape(lead))
 
     def _all_solutions(self, q: np.ndarray, starts_per_axis: int | None = None) -> np.ndarray:
         return super()._all_solutions(q, starts_per_axis or self.fk_starts_per_axis)

@@ -332,7 +332,8 @@ def _base_force(model, t, x, J, a):
 @njit(cache=True)
 def _measure(model, q, x0, tol, max_iter):
     """Newton-Raphson on IK(x) - q; if that fails, on the rod-length closure from the same
-    start and then polished on IK(x) - q (as ``PUS6.solve_forward_kinematics``)."""
+    start and then polished on IK(x) - q: the forward kinematics of ``PUS6`` and of the
+    loop's sensor."""
     x, it, res, status = kernels.newton_one(model, q, x0, tol, max_iter)
     if status == kernels.CONVERGED:
         return x, it, res, status

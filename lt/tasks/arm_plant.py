@@ -4,8 +4,8 @@
 (``lt.robots.kernels``): the actuators are the joints, so q = x, J = I and tau = u, and
 the dynamics are those of ``lt.tasks.serial_arm``, M(q) qdd + C(q, qd) qd + g(q) = tau.
 ``ArmPlant`` presents the arm to ``lt.control`` and ``lt.sim``: kind "arm" (the key of
-a controller config's gains and rules), ``model``, ``n_dof = n_act = 2``, the force
-limit and the numpy model.
+a controller config's gains and rules), ``model``, ``n_dof = n_act = 2`` and the force
+limit.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ import numpy as np
 from numba import njit
 
 from lt.robots import kernels
-from lt.tasks.serial_arm import JOINT_NAMES, ArmConfig, _q, coriolis, gravity_torque, joint_reference, mass_matrix
+from lt.robots.base import ParallelRobot
+from lt.tasks.serial_arm import JOINT_NAMES, ArmConfig, joint_reference
 
 __all__ = ["ArmModel", "ArmPlant"]
 
@@ -108,8 +109,12 @@ kernels.register(ArmModel, ik=_ik, system=_system, jacobian=_jacobian, dynamics=
                  base_force=_base_force)
 
 
-class ArmPlant:
+class ArmPlant(ParallelRobot):
     """The arm as a plant of ``lt.control`` and ``lt.sim``: M(q) qdd + h(q, qd) = tau.
+
+    The shared robot machinery (``lt.robots.base``) gives it ``mass_matrix``,
+    ``bias_force``, ``jacobian`` (the identity), ``forward_dynamics`` and
+    ``base_acceleration_force`` from the kernels above.
 
     Parameters
     ----------
@@ -119,26 +124,17 @@ class ArmPlant:
     kind = "arm"
     pose_names = JOINT_NAMES
     actuator_names = ("tau1", "tau2")
+    kinematic_fields = ()
 
-    def __init__(self, cfg: ArmConfig):
-        self.cfg = cfg
-
-    def __repr__(self) -> str:
-        return f"ArmPlant({self.cfg!r})"
+    @property
+    def cfg(self) -> ArmConfig:
+        return self.params
 
     @cached_property
     def model(self) -> ArmModel:
         c = self.cfg
         return ArmModel(np.array(c.p, dtype=float), float(c.gravity), float(c.yaw_offset), float(c.yaw_amplitude),
                         float(c.yaw_frequency))
-
-    @property
-    def n_dof(self) -> int:
-        return 2
-
-    @property
-    def n_act(self) -> int:
-        return 2
 
     @property
     def force_limit(self) -> np.ndarray:
@@ -149,26 +145,3 @@ class ArmPlant:
     def home_pose(self) -> np.ndarray:
         """q_d(0), rad."""
         return joint_reference(np.zeros(1), self.cfg)[0][0]
-
-    def mass_matrix(self, x) -> np.ndarray:
-        """M(q), shape (..., 2, 2), kg m^2."""
-        return mass_matrix(x, self.cfg.p)
-
-    def bias_force(self, x, xdot) -> np.ndarray:
-        """h = C(q, qd) qd + g(q), shape (..., 2), N m."""
-        C = coriolis(x, xdot, self.cfg.p)
-        return np.einsum("...ij,...j->...i", C, _q(xdot)) + gravity_torque(x, self.cfg.p, self.cfg.gravity)
-
-    def jacobian(self, x) -> np.ndarray:
-        """The identity, shape (..., 2, 2): qdot_actuator = qd."""
-        return np.broadcast_to(np.eye(2), _q(x).shape[:-1] + (2, 2)).copy()
-
-    def base_acceleration_force(self, t: float, x, a) -> np.ndarray:
-        """Joint torques (..., 2) in N m of a uniform base acceleration a (m/s^2) at time t
-        (the compiled ``_base_force``, see there)."""
-        q = _q(x)
-        a = np.ascontiguousarray(a, dtype=float)
-        flat = np.ascontiguousarray(q.reshape(-1, 2))
-        out = np.array([kernels.base_force_one(self.model, float(t), row, np.eye(2), a) for row in flat])
-        return out.reshape(q.shape)
-

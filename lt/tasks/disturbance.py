@@ -21,7 +21,8 @@ p(t) = 0.1 sin(2 pi 5 t), ten times the frequency of the arm's reference. Two re
     coordinates and p = P fixed, so with its centre of mass at P (com_offset = 0, the
     default balanced head) Q = 0: a balanced wrist on a rigid base does not feel a
     uniform base acceleration, only its com offset does. The 6-PUS's sliders (mass m_s,
-    along u_i) add -J^T (m_s u_i . a).
+    along u_i) add -J^T (m_s u_i . a). Each robot computes Q in its compiled kernels
+    (``base_acceleration_force``); the loop adds it at every RK4 stage (``lt.integrate``).
 
 No controller sees the disturbance unless it is given it explicitly (PAPER_NOTES,
 "Controllers").
@@ -30,7 +31,7 @@ No controller sees the disturbance unless it is given it explicitly (PAPER_NOTES
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -138,13 +139,6 @@ class Disturbance:
                 f"(the floor acts on the moving masses), got {self.injection!r}"
             )
 
-    def _pose_free(self, what: str):
-        if self.kind == "base_motion":
-            raise ValueError(
-                f"disturbance.kind 'base_motion' depends on the robot's pose: use "
-                f"generalised_force(t, robot, x), not {what}"
-            )
-
     def axis_weights(self, names: Sequence[str]) -> np.ndarray:
         """Weights of shape (n_axes,) for the axes ``names``."""
         return np.array([self.weights.get(n, self.default_weight) for n in names], dtype=float)
@@ -164,29 +158,15 @@ class Disturbance:
         ndarray of shape (n, n_axes), or (n_axes,) for a scalar t
             Generalised force per axis (N m or N).
         """
-        self._pose_free("evaluate")
+        if self.kind == "base_motion":
+            raise ValueError("disturbance.kind 'base_motion' depends on the robot's pose: use "
+                             "robot.base_acceleration_force(t, x, acceleration(t))")
         t = np.asarray(t, dtype=float)
         w = self.axis_weights(names)
         if self.kind == "none":
             return np.zeros(t.shape + w.shape)
         s = self.amplitude * np.sin(2.0 * np.pi * self.frequency * t + self.phase)
         return s[..., None] * w
-
-    def as_callable(self, names: Sequence[str]) -> Callable[[float], np.ndarray] | None:
-        """A fast scalar-time function t -> p(t) of shape (n_axes,), or None for "none".
-
-        Integrators call it at every stage, so it avoids the array set-up of ``evaluate``.
-        """
-        self._pose_free("as_callable")
-        if self.kind == "none":
-            return None
-        w = self.axis_weights(names)
-        a, om, ph = float(self.amplitude), 2.0 * math.pi * float(self.frequency), float(self.phase)
-
-        def p(t: float) -> np.ndarray:
-            return (a * math.sin(om * t + ph)) * w
-
-        return p
 
     def acceleration(self, t) -> np.ndarray:
         """``base_motion``: the base acceleration a(t) in m/s^2, shape t.shape + (3,).
@@ -198,46 +178,6 @@ class Disturbance:
             return np.zeros(t.shape + (3,))
         s = self.amplitude * np.sin(2.0 * np.pi * self.frequency * t + self.phase)
         return s[..., None] * np.asarray(self.direction)
-
-    def generalised_force(self, t: float, robot, x) -> np.ndarray:
-        """The disturbance as a generalised force on the pose coordinates of ``robot``.
-
-        Parameters
-        ----------
-        t : float
-            Time in s.
-        robot : plant
-            Needs ``pose_names`` (and ``actuator_names``, ``jacobian`` for
-            ``injection: actuator_force``). For ``base_motion``: a plant with a method
-            ``base_acceleration_force(t, x, a)`` (every robot, and the welding arm's
-            ``ArmPlant``).
-        x : array-like of shape (..., n_dof)
-            Poses (m, rad).
-
-        Returns
-        -------
-        ndarray of shape (..., n_dof)
-            N for positions, N m for angles and joints. ``sinusoid`` with
-            ``injection: generalised_force``: the per-axis p(t) of ``evaluate``; with
-            ``injection: actuator_force``: J(x)^T p(t), p on the actuators. ``base_motion``:
-            Q = -(dr_com/dx)^T m a(t) (module docstring).
-        """
-        x = np.asarray(x, dtype=float)
-        names = tuple(robot.pose_names)
-        if x.shape[-1:] != (len(names),):
-            raise ValueError(f"x must have shape (..., {len(names)}), got {x.shape}")
-        t = float(t)
-        if self.kind == "none":
-            return np.zeros(x.shape)
-        if self.kind == "sinusoid":
-            if self.injection == "generalised_force":
-                return np.broadcast_to(self.evaluate(t, names), x.shape).copy()
-            p = self.evaluate(t, tuple(robot.actuator_names))
-            return np.einsum("...ij,i->...j", np.asarray(robot.jacobian(x)), p)
-        if not hasattr(robot, "base_acceleration_force"):
-            raise ValueError(f"disturbance.kind 'base_motion' needs a plant with base_acceleration_force(t, x, a); "
-                             f"{type(robot).__name__} has none")
-        return np.asarray(robot.base_acceleration_force(t, x, self.acceleration(t)), dtype=float)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-dict form (for config hashes and result records)."""

@@ -377,20 +377,6 @@ def energy(q, qd, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY) -> np.nd
     return kinetic_energy(q, qd, p) + potential_energy(q, p, g)
 
 
-def _accel(q1, q2, w1, w2, t1, t2, p, g):
-    """Scalar forward dynamics for the integrator (no array overhead)."""
-    c2, s2 = math.cos(q2), math.sin(q2)
-    m11 = p[0] + p[1] + 2.0 * p[2] * c2
-    m12 = p[1] + p[2] * c2
-    m22 = p[1]
-    h = p[2] * s2
-    c12 = math.cos(q1 + q2)
-    b1 = t1 + h * w2 * w1 + h * (w1 + w2) * w2 - p[3] * g * math.cos(q1) - p[4] * g * c12
-    b2 = t2 - h * w1 * w1 - p[4] * g * c12
-    det = m11 * m22 - m12 * m12
-    return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
-
-
 # ------------------------------------------------------------------------- kinematics
 
 
