@@ -11,8 +11,8 @@ API only (``lt.robots.make``, ``lt.control.make``, ``make_reference``, ``simulat
    runs one short 3-SPS-1S PID experiment: import, first call (compiling) and total
    wall time. A second process on the same folder shows what loading from the cache costs.
 2. Real-time factor of every robot x controller closed loop, 20 s at 1 kHz (the tasks
-   of ``bench_sweep.py``), median of ``--repeats`` runs after a warm-up, each checkout
-   with its caches warm.
+   of ``bench_sweep.py``), median of ``--repeats`` runs after a warm-up, in ``--rounds``
+   alternations; each checkout uses its usual caches (``$LT_CACHE_DIR``, numba's).
 """
 
 from __future__ import annotations
@@ -114,17 +114,12 @@ def main() -> None:
             print("| " + " | ".join(row) + " |")
         print()
     samples: dict = {label: {} for label in checkouts}
-    with tempfile.TemporaryDirectory() as tmp:
-        caches = {label: Path(tmp) / label for label in checkouts}
-        for label, cache in caches.items():
-            cache.mkdir()
-            if args.fk_cache.is_dir():
-                shutil.copytree(args.fk_cache, cache / "fk")
-        for _ in range(args.rounds):
-            for label, checkout in checkouts.items():
-                for key, (rtf, status) in _run(checkout, RTF, _env(checkout, caches[label]), args.repeats).items():
-                    samples[label].setdefault(key, []).append((rtf, status))
-    print(f"| robot controller | RTF this | RTF other | this / other | status this / other |")
+    for _ in range(args.rounds):
+        for label, checkout in checkouts.items():
+            env = {**os.environ, "PYTHONPATH": str(checkout)}
+            for key, (rtf, status) in _run(checkout, RTF, env, args.repeats).items():
+                samples[label].setdefault(key, []).append((rtf, status))
+    print("| robot controller | RTF this | RTF other | this / other | status this / other |")
     print("|---|---|---|---|---|")
     for key in samples["this"]:
         new = statistics.median(r for r, _ in samples["this"][key])
