@@ -10,6 +10,7 @@ defaults:
   - disturbance: none
   - sim: default
   - arm: welding
+  - tracker: default
   - _self_
   - optional experiment: null
   - override hydra/launcher: joblib
@@ -23,6 +24,7 @@ store:
 metrics:
   transient_s: 5.0         # metrics "after the transient" start here (a task may set its own)
   beam_range_m: 1.0        # the beam miss distance is measured at this range, m
+verdict: false             # true: each job is a tracker verdict (lt.tracker.verdict), see experiment=tracker
 skip: []                   # rules {robot: ..., ctrl: ..., task: ..., disturbance: ...} of runs to leave out
 
 hydra:

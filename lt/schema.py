@@ -51,6 +51,8 @@ class LTConfig:
     task: Any = MISSING
     disturbance: Any = MISSING
     arm: Any = None
+    tracker: Any = None
+    verdict: bool = False
     sim: SimConfig = field(default_factory=SimConfig)
     store: StoreConfig = field(default_factory=StoreConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)

@@ -45,6 +45,12 @@ def run(cfg: DictConfig) -> dict:
     from lt.sim.experiment import SkippedExperiment, build, run_built
 
     _limit_threads()
+    if cfg.get("verdict"):
+        from lt.tracker.verdict import run_verdict
+
+        rows = run_verdict(cfg)
+        _progress(cfg, "verdict")
+        return {"status": "verdict", "rows": len(rows)}
     try:
         exp = build(cfg)
     except SkippedExperiment as why:
