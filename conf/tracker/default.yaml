@@ -31,11 +31,11 @@ adm:
   sigma_m: 5.0e-6
   sigma_per_m: 0.15e-6
   source: "commercial-grade ADM: half the Leica-class distance MPE +-(10 um + 0.3 um/m L) of lt.tasks.measurement"
-# The Monte Carlo of the MPE: 20 built instruments x 400 points, ranges 1-10 m in 9
+# The Monte Carlo of the MPE: 50 built instruments x 200 points, ranges 1-10 m in 9
 # bins, beam directions in a box around the lock task's (conf/task/tracker_lock.yaml).
 accuracy:
-  n_points: 400
-  n_geometries: 20
+  n_points: 200
+  n_geometries: 50
   range_m: [1.0, 10.0]
   n_bins: 9
   percentile: 95.0

@@ -86,6 +86,8 @@ def sample_errors(instrument, robot_instrument, settings: AccuracySettings, rng:
     """
     n = settings.n_points * settings.n_geometries
     robot = robot_instrument.robot
+    # Geometry and poses first, so that instruments compared under one seed share them.
+    geometry = instrument.draw_geometry(rng, settings.n_geometries)
     poses = _poses(robot, settings, rng, n)
     angles = poses[:, 3:] if poses.shape[1] == 6 else poses
     b = rotation_matrix(angles) @ robot_instrument._axis
@@ -97,7 +99,6 @@ def sample_errors(instrument, robot_instrument, settings: AccuracySettings, rng:
     origin = robot_instrument.beam_origin(poses)
     pool = np.zeros(1) if offset_pool is None or len(offset_pool) == 0 else np.asarray(offset_pool, dtype=float)
     smr = origin + L[:, None] * b + transverse_offsets(b, rng.choice(pool, n), rng)
-    geometry = instrument.draw_geometry(rng, settings.n_geometries)
     if geometry is not None:
         geometry = geometry.take(np.repeat(np.arange(settings.n_geometries), settings.n_points))
     err = instrument.measure(poses, smr, rng, geometry) - smr

@@ -106,13 +106,13 @@ def calibrate_arm(instrument, robot_instrument, cfg: ArmConfig, settings: Calibr
     """
     theta = true_drift(settings) if theta_true is None else np.asarray(theta_true, dtype=float)
     yaw, q = _poses(cfg, settings, rng, settings.n_poses)
+    yaw_h, q_h = _poses(cfg, settings, rng, settings.n_holdout)
     geometry = instrument.draw_geometry(rng, 1)
     if geometry is not None:
         geometry = geometry.take(np.zeros(len(yaw), dtype=int))
     measured, _, origin = measure_arm(instrument, robot_instrument, yaw, q, theta, cfg, rng, offset_pool, geometry)
     noise = noise_model(instrument, origin, measured, mpe)
     result = identify(measured, yaw, q, cfg, settings.parameters, noise, settings.rank_tolerance)
-    yaw_h, q_h = _poses(cfg, settings, rng, settings.n_holdout)
     truth_h = arm_points(yaw_h, q_h, theta, cfg)
     before = np.linalg.norm(truth_h - arm_points(yaw_h, q_h, np.zeros(5), cfg), axis=-1)
     after = np.linalg.norm(truth_h - arm_points(yaw_h, q_h, result.full(), cfg), axis=-1)

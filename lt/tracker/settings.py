@@ -122,8 +122,8 @@ class AccuracySettings:
     omega_rad : held roll; phi_rad, psi_rad : pointing box, rad.
     """
 
-    n_points: int = 400
-    n_geometries: int = 20
+    n_points: int = 200
+    n_geometries: int = 50
     range_m: tuple[float, float] = (1.0, 10.0)
     n_bins: int = 9
     percentile: float = 95.0
