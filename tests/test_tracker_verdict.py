@@ -31,3 +31,18 @@ def test_one_verdict_job_writes_the_schema_table(tmp_path):
     mtime = path.stat().st_mtime_ns
     run_verdict(cfg)
     assert path.stat().st_mtime_ns == mtime
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [((0.5, 0.99, 0.01, 0.2, 1e-5, 1e-4), "servo"),
+     ((float("nan"), 0.99, 0.01, 0.2, 1e-5, 1e-4), "servo"),
+     ((1.0, 0.99, 0.01, 0.2, 1e-5, 1e-4), "none"),
+     ((1.0, 0.99, 0.5, 0.2, 1e-5, 1e-4), "geometry"),
+     ((1.0, 0.99, 0.5, 0.2, 1e-4, 1e-5), "sensing")],
+    ids=["no-lock", "nan-lock", "job-done", "geometry", "sensing"],
+)
+def test_limiting_factor(args, expected):
+    from lt.tracker.verdict import limiting_factor
+
+    assert limiting_factor(*args) == expected

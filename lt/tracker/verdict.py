@@ -14,7 +14,10 @@ largest held-out error within ``calibration.arm_tolerance_mm``): ``servo`` when 
 lock less than ``required_lock_fraction`` of the time; otherwise ``none`` when the job
 is done, else ``sensing`` or ``geometry``, whichever alone gives the larger transverse
 MPE at the calibration's mean range (the robot's MPE again with the geometric errors
-off, and with the sensor, detector and range noise off).
+off, and with the sensor, detector and range noise off). ``accuracy_limit`` says which
+of the two it is regardless of lock, with both MPEs in ``mpe_sensing_only_um`` and
+``mpe_geometry_only_um``. The commercial row's lock columns are empty: its own servo is
+not modelled, it is taken to hold lock.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ from lt.tracker.instrument import CommercialInstrument, RobotInstrument
 from lt.tracker.lock import lock_metrics
 from lt.tracker.settings import DetectorSpec, DistanceMeterSpec, GeometrySpec, SensorSpec, tracker_from_config
 
-__all__ = ["VERDICT_COLUMNS", "run_verdict", "miss_at_smr", "verdict_path"]
+__all__ = ["VERDICT_COLUMNS", "run_verdict", "miss_at_smr", "verdict_path", "limiting_factor"]
 
 log = logging.getLogger("lt.tracker")
 
@@ -103,10 +106,17 @@ def _is_done(path: Path, key: str) -> bool:
         return False
 
 
-def _limiting(lock_fraction, settings, after_max_mm, sensing_m, geometry_m) -> str:
-    if not (lock_fraction >= settings.required_lock_fraction):
+def limiting_factor(lock_fraction: float, required_lock_fraction: float, after_max_mm: float,
+                    tolerance_mm: float, sensing_m: float, geometry_m: float) -> str:
+    """What limits an instrument most: ``servo``, ``none``, ``geometry`` or ``sensing``.
+
+    ``servo`` when lock is held less than required (NaN counts as not held); else
+    ``none`` when the calibrated arm's largest held-out error is within the tolerance;
+    else whichever of sensing alone and geometry alone gives the larger MPE (m).
+    """
+    if not (lock_fraction >= required_lock_fraction):
         return "servo"
-    if after_max_mm <= settings.calibration.arm_tolerance_mm:
+    if after_max_mm <= tolerance_mm:
         return "none"
     return "geometry" if geometry_m > sensing_m else "sensing"
 
@@ -122,14 +132,19 @@ def _instrument_row(inst, robot_inst, arm_cfg, settings, seed, offsets, lock_fra
     c = settings.calibration
     box_centre = np.array([np.mean(c.reach_m), 0.0, arm_cfg.shoulder_height + np.mean(c.height_m)])
     mean_range = float(np.linalg.norm(box_centre - np.asarray(robot_inst.tracker_base)))
+    tol = settings.calibration.arm_tolerance_mm
     if isinstance(inst, RobotInstrument):
         sens = replace(inst, geometry=GeometrySpec(0.0, 0.0, 0.0))
         geo = replace(inst, sensors=SensorSpec(0.0, 0.0), detector=DetectorSpec(0.0), adm=DistanceMeterSpec(0.0, 0.0))
         s_m = measure_mpe(sens, robot_inst, settings.accuracy, rng_parts, offsets).at(mean_range)[0]
         g_m = measure_mpe(geo, robot_inst, settings.accuracy, rng_parts, offsets).at(mean_range)[0]
-        factor = _limiting(lock_fraction, settings, after_max_mm, s_m, g_m)
+        factor = limiting_factor(lock_fraction, settings.required_lock_fraction, after_max_mm, tol, s_m, g_m)
+        accuracy_limit = "geometry" if g_m > s_m else "sensing"
     else:
-        factor = "none" if after_max_mm <= settings.calibration.arm_tolerance_mm else "sensing"
+        # The commercial budget is all "sensing": its geometry is inside its specification.
+        s_m, g_m = mpe.at(mean_range)[0], float("nan")
+        factor = limiting_factor(lock_fraction, settings.required_lock_fraction, after_max_mm, tol, s_m, 0.0)
+        accuracy_limit = "sensing"
     return {
         "mpe_a_um": mpe.a_m * 1e6, "mpe_b_um_per_m": mpe.b * 1e6,
         "mpe_radial_a_um": mpe.radial_a_m * 1e6, "mpe_radial_b_um_per_m": mpe.radial_b * 1e6,
@@ -140,6 +155,11 @@ def _instrument_row(inst, robot_inst, arm_cfg, settings, seed, offsets, lock_fra
         "detection_limit_joint_deg": math.degrees(max(joints)) if joints else float("nan"),
         "detection_limit_link_mm": max(links) * 1e3 if links else float("nan"),
         "limiting_factor": factor,
+        "accuracy_limit": accuracy_limit,
+        "calibration_range_m": mean_range,
+        "mpe_at_calibration_range_um": mpe.at(mean_range)[0] * 1e6,
+        "mpe_sensing_only_um": s_m * 1e6,
+        "mpe_geometry_only_um": g_m * 1e6,
         "calibration_rank": check.result.identifiability.rank,
         "calibration_condition": check.result.identifiability.condition,
         "calibration_o1": check.result.identifiability.o1,
