@@ -133,3 +133,25 @@ def test_default_yaml_matches_the_dataclass_defaults():
 
     assert tracker_from_config(load_group_yaml("tracker", "default")) == TrackerSettings(
         adm=DistanceMeterSpec(source=load_group_yaml("tracker", "default")["adm"]["source"]))
+
+
+@pytest.mark.parametrize("kind", ["robot", "commercial"])
+def test_instrument_contract(robot, kind):
+    inst = RobotInstrument(robot, BASE)
+    meas = inst if kind == "robot" else CommercialInstrument(inst)
+    x = poses(robot, 40)
+    from lt.rotations import rotation_matrix
+
+    smr = inst.beam_origin(x) + 4.0 * rotation_matrix(x[:, -3:]) @ np.array([1.0, 0.0, 0.0])
+
+    def run(seed):
+        rng = np.random.default_rng(seed)
+        g = meas.draw_geometry(rng, 2)
+        g = None if g is None else g.take(np.arange(40) % 2)
+        return meas.measure(x, smr, rng, g)
+
+    a, b, c = run(0), run(0), run(1)
+    assert a.shape == (40, 3) and np.all(np.isfinite(a))
+    np.testing.assert_array_equal(a, b)          # seeded: reproducible
+    assert not np.array_equal(a, c)              # and the seed matters
+    assert np.all(np.linalg.norm(a - smr, axis=-1) < 0.05)   # errors are small next to 4 m

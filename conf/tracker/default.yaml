@@ -5,6 +5,9 @@
 # is about +-0.9 mm (lateral-effect PSDs of a few mm active length used in tracker heads;
 # the issue's figure). Referred to the SMR: lock while the miss <= lock_radius_mm.
 lock_radius_mm: 0.9
+# time_to_lock_s: lock counts as acquired once the miss stays within the radius this long
+# (a tracker's acquisition logic waits for a steady return beam before it measures, ours).
+lock_hold_s: 0.1
 # Below this lock fraction (after the transient) the servo is what limits the instrument.
 required_lock_fraction: 0.99
 instruments: [robot, commercial]

@@ -90,7 +90,7 @@ def sample_errors(instrument, robot_instrument, settings: AccuracySettings, rng:
     geometry = instrument.draw_geometry(rng, settings.n_geometries)
     poses = _poses(robot, settings, rng, n)
     angles = poses[:, 3:] if poses.shape[1] == 6 else poses
-    b = rotation_matrix(angles) @ robot_instrument._axis
+    b = rotation_matrix(angles) @ robot_instrument.beam_unit
     lo, hi = settings.range_m
     # Stratified: the same number of points in every range bin.
     edges = np.linspace(lo, hi, settings.n_bins + 1)

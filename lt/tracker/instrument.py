@@ -174,7 +174,8 @@ class RobotInstrument:
     name: str = "robot"
 
     @property
-    def _axis(self) -> np.ndarray:
+    def beam_unit(self) -> np.ndarray:
+        """The beam direction in the platform frame, unit 3-vector."""
         a = np.asarray(self.beam_axis, dtype=float)
         return a / np.linalg.norm(a)
 
@@ -194,7 +195,7 @@ class RobotInstrument:
         target = np.atleast_2d(np.asarray(target, dtype=float))
         base = np.broadcast_to(np.asarray(self.tracker_base, dtype=float), target.shape)
         prev = np.broadcast_to(np.asarray(previous, dtype=float), target.shape)
-        angles = pointing_angles(target, base, omega, self._axis, previous=prev)
+        angles = pointing_angles(target, base, omega, self.beam_unit, previous=prev)
         if self.robot.n_dof == 6:
             return np.concatenate([np.broadcast_to(self.robot.home_pose[:3], target.shape), angles], 1)
         return angles
@@ -252,7 +253,7 @@ class RobotInstrument:
         x_m = newton_forward_kinematics(robot, q, poses)
         R_true = rotation_matrix(self._angles(poses))
         R_meas = rotation_matrix(self._angles(x_m))
-        a = self._axis
+        a = self.beam_unit
         d_plat = np.einsum("nji,nj->ni", R_true, smr - self.beam_origin(poses))
         rho = d_plat @ a
         offset = d_plat - rho[:, None] * a

@@ -213,11 +213,13 @@ class TrackerSettings:
     """Everything the verdict needs (``conf/tracker/default.yaml``).
 
     lock_radius_mm : the detector's capture radius at the SMR, mm.
+    lock_hold_s : lock counts as acquired once the miss stays within the radius this long, s.
     required_lock_fraction : below this the servo is what limits the instrument.
     instruments : which instruments the verdict evaluates.
     """
 
     lock_radius_mm: float = 0.9
+    lock_hold_s: float = 0.1
     required_lock_fraction: float = 0.99
     instruments: tuple[Literal["robot", "commercial"], ...] = ("robot", "commercial")
     sensors: SensorSpec = field(default_factory=SensorSpec)
@@ -233,6 +235,7 @@ class TrackerSettings:
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f"tracker.lock_radius_mm must be > 0 mm, got {self.lock_radius_mm!r}")
         object.__setattr__(self, "lock_radius_mm", v)
+        _nonneg(self, "lock_hold_s", "tracker")
         f = float(self.required_lock_fraction)
         if not 0.0 < f <= 1.0:
             raise ValueError(f"tracker.required_lock_fraction must be in (0, 1], got {f}")

@@ -72,7 +72,7 @@ def miss_at_smr(instrument: RobotInstrument, poses, smr) -> np.ndarray:
         return out
     p = poses[ok]
     angles = p[:, 3:] if p.shape[1] == 6 else p
-    b = rotation_matrix(angles) @ instrument._axis
+    b = rotation_matrix(angles) @ instrument.beam_unit
     d = smr[ok] - instrument.beam_origin(p)
     s = np.sum(d * b, -1)
     perp = np.linalg.norm(d - s[:, None] * b, axis=-1)
@@ -152,8 +152,10 @@ def _instrument_row(inst, robot_inst, arm_cfg, settings, seed, offsets, lock_fra
         "arm_error_before_max_mm": float(check.error_before_m.max() * 1e3),
         "arm_error_after_mean_mm": float(check.error_after_m.mean() * 1e3),
         "arm_error_after_max_mm": after_max_mm,
+        # The largest over the joints (links): a drift this size on any of them is detected.
         "detection_limit_joint_deg": math.degrees(max(joints)) if joints else float("nan"),
         "detection_limit_link_mm": max(links) * 1e3 if links else float("nan"),
+        **{f"detection_limit_{n}": float(v) for n, v in limits.items()},
         "limiting_factor": factor,
         "accuracy_limit": accuracy_limit,
         "calibration_range_m": mean_range,
@@ -194,7 +196,7 @@ def run_verdict(cfg) -> list[dict]:
     result = outcome.result
     miss = miss_at_smr(robot_inst, result.x, _smr_positions(exp, result.t))
     radius_m = settings.lock_radius_mm * 1e-3
-    lock = lock_metrics(result.t, miss, radius_m, t_from=exp.transient)
+    lock = lock_metrics(result.t, miss, radius_m, t_from=exp.transient, hold_s=settings.lock_hold_s)
     after = (result.t >= exp.transient) & np.isfinite(miss)
     locked = miss[after & (miss <= radius_m)]
     seed = int(config.get("seed", 0))
