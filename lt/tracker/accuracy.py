@@ -7,7 +7,8 @@ ranges spread evenly over [L_min, L_max] and the sensors' noise, and compares me
 with true SMR positions. The error splits along the line of sight (radial, the range
 error) and across it (two transverse components, pooled). In each range bin the
 ``percentile`` (95th) of |error| is taken, and A + B L is fitted to those by least
-squares. For Gaussian noise the 95th percentile of |e| is 1.96 sigma, which is how a
+squares with A, B >= 0 (a specification has no negative part; errors that grow faster
+than linearly would otherwise pull A below zero). For Gaussian noise the 95th percentile of |e| is 1.96 sigma, which is how a
 1-sigma budget of half the MPE gives the MPE back.
 """
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import nnls
 
 from lt.rotations import rotation_matrix
 from lt.tracker.instrument import transverse_basis
@@ -113,7 +115,8 @@ def sample_errors(instrument, robot_instrument, settings: AccuracySettings, rng:
 
 
 def fit_mpe(errors: PointErrors, settings: AccuracySettings) -> MpeFit:
-    """Fit A + B L to the per-bin percentiles of |error| (transverse pooled over both axes)."""
+    """Fit A + B L (A, B >= 0) to the per-bin percentiles of |error|, transverse pooled
+    over both axes; at least two bins with 5 points each."""
     lo, hi = settings.range_m
     edges = np.linspace(lo, hi, settings.n_bins + 1)
     L = errors.range_m
@@ -130,8 +133,8 @@ def fit_mpe(errors: PointErrors, settings: AccuracySettings) -> MpeFit:
     if len(centres) < 2:
         raise ValueError("tracker.accuracy: fewer than two range bins hold points; raise n_points")
     X = np.stack([np.ones_like(centres), centres], -1)
-    (a, b), *_ = np.linalg.lstsq(X, tr, rcond=None)
-    (ra_a, ra_b), *_ = np.linalg.lstsq(X, ra, rcond=None)
+    (a, b), _ = nnls(X, tr)
+    (ra_a, ra_b), _ = nnls(X, ra)
     return MpeFit(float(a), float(b), float(ra_a), float(ra_b), centres, tr, ra)
 
 
