@@ -131,3 +131,32 @@ def test_detection_limit_scales_with_the_noise(robot):
     r = calibrate_arm(CommercialInstrument(inst), inst, CFG, settings, np.random.default_rng(0))
     for name, se in zip(ARM_PARAMETERS, r.result.standard_errors):
         assert lim1[name] == pytest.approx(3.6 * se, rel=0.25)
+
+
+@pytest.mark.slow
+def test_detection_limit_against_a_full_monte_carlo(robot):
+    # At the detection limit of joint_offset_q1, fitting every draw by LM must detect the
+    # drift about 95 % of the time, and raise a false alarm about 5 % of the time without it.
+    inst = RobotInstrument(robot, BASE)
+    com = CommercialInstrument(inst)
+    settings = CalibrationSettings(n_detection_draws=400)
+    limit = detection_limits(com, inst, CFG, settings, np.random.default_rng(11))["joint_offset_q1"]
+    yaw, q = calibration_poses(CFG, settings.reach_m, settings.height_m, settings.yaw_rad, settings.n_poses,
+                               np.random.default_rng(11))   # the same path: the first draw of that seed
+    k = ARM_PARAMETERS.index("joint_offset_q1")
+
+    def z_scores(theta, seed, n=400):
+        rng = np.random.default_rng(seed)
+        out = []
+        for _ in range(n):
+            m, _, origin = measure_arm(com, inst, yaw, q, theta, CFG, rng)
+            r = identify(m, yaw, q, CFG, ARM_PARAMETERS, noise_model(com, origin, m, None))
+            out.append(r.estimate[k] / r.standard_errors[k])
+        return np.abs(out)
+
+    c = np.quantile(z_scores(np.zeros(5), 100), 0.95)
+    theta = np.zeros(5)
+    theta[k] = limit
+    detected = np.mean(z_scores(theta, 200) > c)
+    assert detected == pytest.approx(0.95, abs=0.04)
+    assert np.mean(z_scores(np.zeros(5), 300) > c) == pytest.approx(0.05, abs=0.04)

@@ -27,9 +27,12 @@ def test_one_verdict_job_writes_the_schema_table(tmp_path):
     # Calibration with the reference instrument must bring the drifted arm close.
     assert commercial["arm_error_after_max_mm"] < 0.1 * commercial["arm_error_before_max_mm"]
     assert robot["limiting_factor"] in ("sensing", "servo", "geometry", "none")
-    # A second call with the same config finds the table complete and returns it.
+    assert robot["feasible"]
+    # lt-run's job function hands the config to the verdict, which finds it complete.
+    from lt.stages.run import run
+
     mtime = path.stat().st_mtime_ns
-    run_verdict(cfg)
+    assert run(cfg) == {"status": "verdict", "rows": 2}
     assert path.stat().st_mtime_ns == mtime
 
 

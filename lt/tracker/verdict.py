@@ -192,7 +192,7 @@ def run_verdict(cfg) -> list[dict]:
         raise ValueError(f"the verdict needs a tracking task with task.tracker_origin, got task {task.name!r}")
     robot_inst = RobotInstrument(exp.robot, tuple(task.tracker_origin), settings.sensors, settings.geometry,
                                  settings.detector, settings.adm, tuple(exp.beam_axis))
-    outcome = run_built(exp, feasibility=False)
+    outcome = run_built(exp)
     result = outcome.result
     miss = miss_at_smr(robot_inst, result.x, _smr_positions(exp, result.t))
     radius_m = settings.lock_radius_mm * 1e-3
@@ -208,6 +208,7 @@ def run_verdict(cfg) -> list[dict]:
         "lock_radius_mm": settings.lock_radius_mm, "seed": seed, "config_hash": key,
         "task": task.name, "disturbance": config["disturbance"].get("name", exp.disturbance.kind),
         "adm_source": settings.adm.source,
+        "feasible": outcome.row.get("feasible"), "infeasible_check": outcome.row.get("infeasible_check", ""),
     }
     rows = []
     for name in settings.instruments:
