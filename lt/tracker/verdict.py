@@ -153,9 +153,9 @@ def _instrument_row(inst, robot_inst, arm_cfg, settings, seed, offsets, lock_fra
         "arm_error_after_mean_mm": float(check.error_after_m.mean() * 1e3),
         "arm_error_after_max_mm": after_max_mm,
         # The largest over the joints (links): a drift this size on any of them is detected.
-        "detection_limit_joint_deg": math.degrees(max(joints)) if joints else float("nan"),
-        "detection_limit_link_mm": max(links) * 1e3 if links else float("nan"),
-        **{f"detection_limit_{n}": float(v) for n, v in limits.items()},
+        "detection_limit_joint_deg": math.degrees(float(np.max(joints))) if joints else float("nan"),
+        "detection_limit_link_mm": float(np.max(links)) * 1e3 if links else float("nan"),
+        **{f"detection_limit_{n}_{'rad' if n.startswith('joint') else 'm'}": float(v) for n, v in limits.items()},
         "limiting_factor": factor,
         "accuracy_limit": accuracy_limit,
         "calibration_range_m": mean_range,
