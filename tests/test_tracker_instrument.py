@@ -155,3 +155,32 @@ def test_instrument_contract(robot, kind):
     np.testing.assert_array_equal(a, b)          # seeded: reproducible
     assert not np.array_equal(a, c)              # and the seed matters
     assert np.all(np.linalg.norm(a - smr, axis=-1) < 0.05)   # errors are small next to 4 m
+
+
+def test_mpe_fit_on_errors_with_a_known_percentile():
+    from lt.tracker.accuracy import PointErrors, fit_mpe
+
+    s = AccuracySettings(n_bins=9)
+    centres = np.linspace(1.5, 9.5, 9)
+    u = np.linspace(-1.0, 1.0, 201)   # |u| has its 95th percentile at 0.95
+    L = np.repeat(centres, u.size)
+    scale = np.repeat(20e-6 + 4e-6 * centres, u.size)
+    e = scale * np.tile(u, centres.size)
+    fit = fit_mpe(PointErrors(L, np.stack([e, e], -1), 0.5 * e), s)
+    q95 = np.percentile(np.abs(u), 95.0)
+    assert fit.a_m == pytest.approx(q95 * 20e-6, rel=1e-9)
+    assert fit.b == pytest.approx(q95 * 4e-6, rel=1e-9)
+    assert fit.radial_a_m == pytest.approx(0.5 * q95 * 20e-6, rel=1e-9)
+
+
+def test_miss_at_smr_agrees_with_the_pointing_module(robot):
+    from lt.tasks.pointing import miss_distance_pose
+    from lt.tracker.verdict import miss_at_smr
+
+    inst = RobotInstrument(robot, BASE)
+    x = poses(robot, 30)
+    smr = np.random.default_rng(3).normal([1.2, 0.0, 0.8], 0.3, (30, 3))
+    rel = x.copy()
+    if robot.n_dof == 6:
+        rel[:, :3] -= robot.home_pose[:3]   # pointing takes positions relative to home
+    np.testing.assert_allclose(miss_at_smr(inst, x, smr), miss_distance_pose(rel, BASE, smr), atol=1e-12)
