@@ -97,6 +97,19 @@ def _config_hash(config: dict) -> str:
                                                      "tracker", "seed")})
 
 
+def _ctrl_label(config: dict, scheme: str) -> str:
+    """The controller preset's name (``ctrl=pid_tuned`` gives ``pid_tuned``), else its scheme."""
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        choice = HydraConfig.get().runtime.choices.get("ctrl")
+        if choice:
+            return str(choice)
+    except ValueError:  # not inside a Hydra app (a config from compose)
+        pass
+    return str(config["ctrl"].get("name", scheme))
+
+
 def _is_done(path: Path, key: str) -> bool:
     if not path.is_file():
         return False
@@ -181,7 +194,8 @@ def run_verdict(cfg) -> list[dict]:
     config = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
     settings = tracker_from_config(config.get("tracker"))
     exp = build(config)
-    path = verdict_path(config["results_dir"], exp.robot_name, exp.controller.scheme)
+    ctrl = _ctrl_label(config, exp.controller.scheme)
+    path = verdict_path(config["results_dir"], exp.robot_name, ctrl)
     key = _config_hash(config)
     if _is_done(path, key) and not (config.get("store") or {}).get("overwrite", False):
         log.info("verdict done already: %s", path)
@@ -202,7 +216,7 @@ def run_verdict(cfg) -> list[dict]:
     seed = int(config.get("seed", 0))
     arm_cfg = arm_from_config(config.get("arm"))
     common = {
-        "robot": exp.robot_name, "ctrl": exp.controller.scheme, "status": result.status,
+        "robot": exp.robot_name, "ctrl": ctrl, "scheme": exp.controller.scheme, "status": result.status,
         "miss_rms_mm": float(np.sqrt(np.mean(miss[after] ** 2)) * 1e3) if after.any() else float("nan"),
         "miss_max_mm": float(np.max(miss[after]) * 1e3) if after.any() else float("nan"),
         "lock_radius_mm": settings.lock_radius_mm, "seed": seed, "config_hash": key,
@@ -233,6 +247,6 @@ def run_verdict(cfg) -> list[dict]:
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_open(path) as fh:
         frame.to_parquet(fh, index=False)
-    log.info("verdict %s %s: lock %.3f, %s", exp.robot_name, exp.controller.scheme, lock.lock_fraction,
+    log.info("verdict %s %s: lock %.3f, %s", exp.robot_name, ctrl, lock.lock_fraction,
              ", ".join(f"{r['instrument']} MPE {r['mpe_a_um']:.1f} um + {r['mpe_b_um_per_m']:.1f} um/m" for r in rows))
     return rows
