@@ -193,13 +193,16 @@ def run_verdict(cfg) -> list[dict]:
 
     config = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
     settings = tracker_from_config(config.get("tracker"))
-    exp = build(config)
-    ctrl = _ctrl_label(config, exp.controller.scheme)
-    path = verdict_path(config["results_dir"], exp.robot_name, ctrl)
+    # The file and its key come from the config alone, so a finished job is skipped
+    # before anything is built.
+    robot_name = str(config["robot"].get("name", config["robot"].get("kind")))
+    ctrl = _ctrl_label(config, str(config["ctrl"].get("scheme")))
+    path = verdict_path(config["results_dir"], robot_name, ctrl)
     key = _config_hash(config)
     if _is_done(path, key) and not (config.get("store") or {}).get("overwrite", False):
         log.info("verdict done already: %s", path)
         return pd.read_parquet(path).to_dict("records")
+    exp = build(config)
     started = time.perf_counter()
     task = exp.task
     if not hasattr(task, "tracker_origin"):
