@@ -161,7 +161,9 @@ class RobotInstrument:
     """The parallel robot as a laser tracker (see the module docstring).
 
     robot : lt.robots.ParallelRobot (nominal model); tracker_base : beam origin at the
-    home pose, world frame, m; beam_axis : beam in the platform frame.
+    home pose, world frame, m; beam_axis : beam in the platform frame; omega : the roll
+    held while pointing, rad; branch_hint : the pointing solution nearest to this (rad),
+    as ``task.branch_hint``.
     """
 
     robot: object
@@ -171,6 +173,8 @@ class RobotInstrument:
     detector: DetectorSpec = DetectorSpec()
     adm: DistanceMeterSpec = DistanceMeterSpec()
     beam_axis: tuple[float, float, float] = E_X
+    omega: float = 0.01
+    branch_hint: tuple[float, float, float] = (0.01, 0.0, 0.2)
     name: str = "robot"
 
     @property
@@ -190,12 +194,13 @@ class RobotInstrument:
             return base + poses[:, :3] - self.robot.home_pose[:3]
         return np.broadcast_to(base, (len(poses), 3)).copy()
 
-    def pose_for(self, target, omega: float = 0.01, previous=(0.01, 0.0, 0.2)) -> np.ndarray:
-        """The pose (n, n_dof) whose beam points at ``target`` (n, 3), position at home."""
+    def pose_for(self, target) -> np.ndarray:
+        """The pose (n, n_dof) whose beam points at ``target`` (n, 3), position at home,
+        roll ``omega``, on the pointing branch nearest ``branch_hint``."""
         target = np.atleast_2d(np.asarray(target, dtype=float))
         base = np.broadcast_to(np.asarray(self.tracker_base, dtype=float), target.shape)
-        prev = np.broadcast_to(np.asarray(previous, dtype=float), target.shape)
-        angles = pointing_angles(target, base, omega, self.beam_unit, previous=prev)
+        prev = np.broadcast_to(np.asarray(self.branch_hint, dtype=float), target.shape)
+        angles = pointing_angles(target, base, self.omega, self.beam_unit, previous=prev)
         if self.robot.n_dof == 6:
             return np.concatenate([np.broadcast_to(self.robot.home_pose[:3], target.shape), angles], 1)
         return angles

@@ -208,7 +208,8 @@ def run_verdict(cfg) -> list[dict]:
     if not hasattr(task, "tracker_origin"):
         raise ValueError(f"the verdict needs a tracking task with task.tracker_origin, got task {task.name!r}")
     robot_inst = RobotInstrument(exp.robot, tuple(task.tracker_origin), settings.sensors, settings.geometry,
-                                 settings.detector, settings.adm, tuple(exp.beam_axis))
+                                 settings.detector, settings.adm, tuple(exp.beam_axis), float(task.omega),
+                                 tuple(task.branch_hint))
     outcome = run_built(exp)
     result = outcome.result
     miss = miss_at_smr(robot_inst, result.x, _smr_positions(exp, result.t))
