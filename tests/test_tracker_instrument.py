@@ -44,11 +44,10 @@ def poses(robot, n=50, seed=0):
 def test_own_ik_of_nominal_geometry_is_the_robots(robot):
     x = poses(robot)
     if robot.kind == "3sps":
-        A, B, _, P = robot.geom
-        q = sps3_leg_lengths(x, A, B, P)
+        q = sps3_leg_lengths(x, robot.base_joints, robot.platform_joints, robot.center)
     else:
-        a, b, u, rb = robot.geom
-        q = pus6_slider_positions(x, a, b, u, np.full(6, rb[0]), rb[1:])
+        q = pus6_slider_positions(x, robot.base_joints, robot.platform_joints, robot.slider_axes,
+                                  np.full(6, robot.rod_length), robot.params.slider_branch)
     np.testing.assert_allclose(q, robot.inverse_kinematics(x), atol=1e-13)
 
 

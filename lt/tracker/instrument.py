@@ -210,12 +210,12 @@ class RobotInstrument:
         g, r = self.geometry, self.robot
         s = g.joint_sigma_m
         if r.kind == "3sps":
-            A, B, _, P = r.geom
+            A, B, P = r.base_joints, r.platform_joints, r.center
             joints = (A + s * rng.standard_normal((n, 3, 3)), B + s * rng.standard_normal((n, 3, 3)),
                       P + s * rng.standard_normal((n, 3)))
         elif r.kind == "6pus":
-            a, b, u, rb = r.geom
-            rod = rb[0] + g.rod_length_sigma_m * rng.standard_normal((n, 6))
+            a, b, u = r.base_joints, r.platform_joints, r.slider_axes
+            rod = r.rod_length + g.rod_length_sigma_m * rng.standard_normal((n, 6))
             joints = (a + s * rng.standard_normal((n, 6, 3)), b + s * rng.standard_normal((n, 6, 3)),
                       np.broadcast_to(u, (n, 6, 3)), rod)
         else:
@@ -228,7 +228,7 @@ class RobotInstrument:
         if r.kind == "3sps":
             return sps3_leg_lengths(poses, *geometry.joints)
         a, b, u, rod = geometry.joints
-        return pus6_slider_positions(poses, a, b, u, rod, r.geom[3][1:])
+        return pus6_slider_positions(poses, a, b, u, rod, r.params.slider_branch)
 
     def measure(self, poses, smr, rng: np.random.Generator, geometry: RobotGeometry | None = None) -> np.ndarray:
         """Measured SMR positions, (n, 3) m.
