@@ -55,6 +55,7 @@ class LTConfig:
     store: StoreConfig = field(default_factory=StoreConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     skip: list = field(default_factory=list)
+    robustness: Any = None
 
 
 def register_schemas() -> None:

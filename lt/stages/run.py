@@ -45,6 +45,8 @@ def run(cfg: DictConfig) -> dict:
     from lt.sim.experiment import SkippedExperiment, build, run_built
 
     _limit_threads()
+    if cfg.get("robustness") is not None:
+        return _run_robustness(cfg)
     try:
         exp = build(cfg)
     except SkippedExperiment as why:
@@ -64,6 +66,23 @@ def run(cfg: DictConfig) -> dict:
              {k[len('rmse_after_'):]: round(v, 5) for k, v in row.items() if k.startswith("rmse_after_")}, row["rtf"])
     _progress(cfg, row["status"])
     return {"run_id": exp.run_id, **row}
+
+
+def _run_robustness(cfg: DictConfig) -> dict:
+    """A robustness job (``experiment=robustness``): batches of draws, ``lt.robust.batch``."""
+    from lt.robust.batch import run_job
+    from lt.sim.experiment import SkippedExperiment
+
+    try:
+        summary = run_job(cfg)
+    except SkippedExperiment as why:
+        log.info("skip: %s", why)
+        _progress(cfg, "skipped")
+        return {"status": "skipped", "reason": str(why)}
+    log.info("robustness %s %s batches %s: %d/%d successes", summary["robot"], summary["ctrl"], summary["batches"],
+             summary["successes"], summary["draws"])
+    _progress(cfg, "ok")
+    return summary
 
 
 def _label(exp) -> str:

@@ -1,0 +1,24 @@
+# The robustness study (lt.robust): N uncertain worlds per robot x controller, each a
+# perturbed plant (the controller keeps the nominal robot it was tuned for), a redrawn
+# floor vibration and an initial pose error. lt/robust/draws.py explains the draw: each
+# parameter moves from `nominal` a fraction level x |u| of the way to `low` or `high`
+# (u uniform in [-1, 1]; one-sided when low == nominal), with the draw's level uniform
+# in [level.low, level.high]. level.low = level.high = 1 draws over the whole box.
+draws: 1000              # per robot x controller
+batch_size: 50           # draws per batch: one Parquet file, one job
+batch: null              # the batch this job runs (swept by experiment=robustness); null: all, in this process
+success:
+  rmse_after_angles_mrad: 50.0   # ok, and the RMS angle error after the transient at most this
+level: {low: 0.0, high: 1.0}
+parameters:
+  mass_scale:        {low: 0.7, nominal: 1.0, high: 1.3}    # platform + laser unit mass
+  inertia_scale:     {low: 0.7, nominal: 1.0, high: 1.3}    # platform inertia tensor
+  com_offset_mm:     {low: 0.0, nominal: 0.0, high: 10.0}   # centre-of-mass shift, random direction
+  leg_inertia_scale: {low: 0.5, nominal: 1.0, high: 1.5}    # 3sps leg inertia; 6pus slider mass
+  geometry_mm:       {low: 0.0, nominal: 0.0, high: 1.0}    # every radius / height / rod length off by up to this
+  # Sensor noise factor: recorded with each draw; the compiled loop has no sensor-noise
+  # model to scale yet, so it does not change the run.
+  noise_scale:       {low: 0.0, nominal: 1.0, high: 2.0}
+  dist_amp_scale:    {low: 0.0, nominal: 1.0, high: 2.0}    # floor vibration amplitude, x nominal
+  dist_freq_hz:      {low: 1.0, nominal: 5.0, high: 20.0, scale: log}
+  x0_error_mrad:     {low: 0.0, nominal: 0.0, high: 20.0}   # initial angle error, random direction

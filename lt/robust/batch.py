@@ -1,0 +1,257 @@
+"""Batches of uncertain-world runs inside one job, one Parquet file per batch.
+
+A robustness job takes one robot x controller (the composed config, as for any
+``lt-run`` job) and one batch index k, or every batch of that cell when
+``robustness.batch`` is null. It builds the nominal experiment once
+(``lt.sim.experiment.build``), then simulates the batch's draws in this process, one
+after another, and writes
+
+    ``<results_dir>/robustness/<robot>_<ctrl>/batch_<k>.parquet``
+
+atomically (``lt.io``): one row per draw, with the draw's parameters, its status and
+metrics (SCHEMAS.md, ``robustness``). A batch counts as done when its file reads, was
+written by the same study (a hash of the config in the file's metadata) and holds
+exactly the batch's draws; anything else (missing, truncated, another study's) is
+redone, so a killed or cancelled job costs only its own batch.
+
+Draw i's numbers depend only on (seed, i) (``lt.robust.draws``), and the controller is
+reset before every run, so a row does not depend on the batch size or on the worker.
+
+``LT_ROBUST_KILL_AFTER_DRAWS=k`` makes the process SIGKILL itself after simulating k
+draws, before it writes the batch it is in: the deterministic fault that the resume test
+uses.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+from omegaconf import DictConfig, OmegaConf
+
+from lt import store
+from lt.io import atomic_open
+from lt.metrics import run_metrics
+from lt.robust.draws import UncertaintySpec, draw
+from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant
+from lt.sim.simulate import simulate
+
+__all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "simulate_draw",
+           "run_batch", "run_job", "load_rows", "KILL_AFTER_ENV", "STATUSES"]
+
+log = logging.getLogger("lt.robust")
+
+KILL_AFTER_ENV = "LT_ROBUST_KILL_AFTER_DRAWS"
+HASH_KEY = b"lt_robustness_study"
+STATUSES = ("ok", "diverged", "fk_failed", "singular", "limit")
+_SECTION_KEYS = {"draws", "batch_size", "batch", "success", "parameters", "level"}
+_draws_simulated = 0
+
+
+@dataclass(frozen=True)
+class RobustnessSettings:
+    """``robustness`` config section: how many draws, how they are batched, what counts as success.
+
+    Parameters
+    ----------
+    draws : int
+        Draws per robot x controller.
+    batch_size : int
+        Draws per batch (one Parquet file, one job).
+    batch : int or None
+        The batch this job runs; None: every batch of the cell, in this process.
+    seed : int
+        The study's seed (the config's top-level ``seed``).
+    success_rmse_mrad : float
+        A run succeeds when it ends ``ok`` and its RMS angle error after the transient is at
+        most this, mrad.
+    uncertainty : UncertaintySpec
+    """
+
+    draws: int
+    batch_size: int
+    batch: int | None
+    seed: int
+    success_rmse_mrad: float
+    uncertainty: UncertaintySpec
+
+    def __post_init__(self):
+        for key in ("draws", "batch_size"):
+            value = getattr(self, key)
+            if int(value) != value or value < 1:
+                raise ValueError(f"robustness.{key} must be an integer >= 1, got {value}")
+        if self.batch is not None and not (int(self.batch) == self.batch and 0 <= self.batch < self.n_batches):
+            raise ValueError(f"robustness.batch must be in 0..{self.n_batches - 1} "
+                             f"({self.draws} draws in batches of {self.batch_size}), got {self.batch}")
+        if not (np.isfinite(self.success_rmse_mrad) and self.success_rmse_mrad > 0):
+            raise ValueError(f"robustness.success.rmse_after_angles_mrad must be > 0, got {self.success_rmse_mrad}")
+
+    @classmethod
+    def from_config(cls, section, seed: int) -> "RobustnessSettings":
+        section = dict(section)
+        unknown = sorted(set(section) - _SECTION_KEYS)
+        if unknown:
+            raise ValueError(f"unknown robustness key(s) {unknown}; known: {', '.join(sorted(_SECTION_KEYS))}")
+        success = dict(section.get("success") or {})
+        if set(success) != {"rmse_after_angles_mrad"}:
+            raise ValueError(f"robustness.success needs exactly rmse_after_angles_mrad, got {sorted(success)}")
+        batch = section.get("batch")
+        return cls(draws=int(section.get("draws", 0)), batch_size=int(section.get("batch_size", 0)),
+                   batch=None if batch is None else int(batch), seed=int(seed),
+                   success_rmse_mrad=float(success["rmse_after_angles_mrad"]),
+                   uncertainty=UncertaintySpec.from_config(section.get("parameters"), section.get("level")))
+
+    @property
+    def n_batches(self) -> int:
+        return -(-int(self.draws) // int(self.batch_size))
+
+    def batch_draws(self, k: int) -> range:
+        return range(k * self.batch_size, min((k + 1) * self.batch_size, self.draws))
+
+
+def cell_name(exp) -> str:
+    """``<robot>_<ctrl>``: the folder of a robot x controller's batches."""
+    return f"{exp.robot_name}_{_ctrl_name(exp)}"
+
+
+def _ctrl_name(exp) -> str:
+    return str(exp.config["ctrl"].get("name", exp.controller.scheme))
+
+
+def batch_path(results_dir, cell: str, k: int) -> Path:
+    return Path(results_dir) / "robustness" / cell / f"batch_{int(k)}.parquet"
+
+
+def study_hash(exp, settings: RobustnessSettings) -> str:
+    """Hash of everything that shapes a draw's row except how the draws are batched."""
+    section = {k: v for k, v in exp.config["robustness"].items() if k not in ("batch", "batch_size")}
+    identity = {k: exp.config.get(k) for k in ("robot", "ctrl", "task", "disturbance", "sim", "metrics", "arm", "seed")}
+    return store.run_id({**identity, "robustness": section})
+
+
+def read_batch(path: Path, draws: range, study: str) -> pd.DataFrame | None:
+    """The batch's rows if the file is complete and from this study, else None."""
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowException):
+        return None
+    meta = table.schema.metadata or {}
+    if meta.get(HASH_KEY, b"").decode() != study:
+        return None
+    frame = table.to_pandas()
+    if list(frame["draw"]) != list(draws):
+        return None
+    return frame
+
+
+def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
+    """Simulate draw ``index`` of the nominal experiment ``exp``; its row (SCHEMAS.md)."""
+    from lt.sim.experiment import miss_distance
+
+    d = draw(settings.uncertainty, settings.seed, index)
+    plant = perturbed_plant(exp.robot, d)
+    result = simulate(plant, exp.controller, exp.reference, perturbed_disturbance(exp.disturbance, d),
+                      exp.settings, x0=initial_pose(plant, d))
+    metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
+    names = result.pose_names
+    angle_errors = [metrics[f"max_error_after_{n}"] for n in ("omega", "phi", "psi")]
+    rmse_angles = 1e3 * metrics["rmse_angles_after"]
+    positions = "x" in names
+    status = result.status
+    return {
+        "robot": exp.robot_name,
+        "ctrl": _ctrl_name(exp),
+        "task": exp.task.name,
+        "draw": int(index),
+        "seed": int(settings.seed),
+        "status": status,
+        "success": bool(status == "ok" and rmse_angles <= settings.success_rmse_mrad),
+        "rmse_after_angles_mrad": rmse_angles,
+        "max_error_after_angles_mrad": 1e3 * float(np.max(angle_errors)),
+        "rmse_after_positions_mm": 1e3 * metrics["rmse_positions_after"] if positions else float("nan"),
+        "miss_rms_mm": metrics["miss_rms_mm"],
+        "miss_max_mm": metrics["miss_max_mm"],
+        **d.columns(),
+        "stop_time_s": float(result.stop_time),
+        "wall_time_s": float(result.wall_time_s),
+    }
+
+
+def _count_draw() -> None:
+    global _draws_simulated
+    _draws_simulated += 1
+    limit = os.environ.get(KILL_AFTER_ENV)
+    if limit is not None and _draws_simulated >= int(limit):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+def run_batch(exp, settings: RobustnessSettings, k: int, results_dir, *, overwrite: bool = False) -> pd.DataFrame:
+    """Simulate batch k of the cell (unless it is done) and write its file; its rows."""
+    path = batch_path(results_dir, cell_name(exp), k)
+    draws = settings.batch_draws(k)
+    study = study_hash(exp, settings)
+    if not overwrite:
+        done = read_batch(path, draws, study)
+        if done is not None:
+            log.info("done already: %s", path)
+            return done
+    rows = []
+    for i in draws:
+        rows.append(simulate_draw(exp, settings, i))
+        _count_draw()
+    frame = pd.DataFrame(rows)
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), HASH_KEY: study.encode(),
+                                           b"lt_robustness_config": json.dumps(exp.config, default=str).encode()})
+    with atomic_open(path) as fh:
+        pq.write_table(table, fh)
+    ok = frame["success"].mean()
+    log.info("%s: draws %d-%d, success %.0f %%", path, draws.start, draws.stop - 1, 100 * ok)
+    return frame
+
+
+def run_job(cfg) -> dict:
+    """One ``lt-run`` robustness job: a batch (or all batches) of one robot x controller."""
+    from lt.sim.experiment import build
+
+    config = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+    settings = RobustnessSettings.from_config(config["robustness"], int(config.get("seed", 0)))
+    exp = build(cfg)
+    batches = range(settings.n_batches) if settings.batch is None else [settings.batch]
+    overwrite = bool((config.get("store") or {}).get("overwrite", False))
+    frames = [run_batch(exp, settings, k, config["results_dir"], overwrite=overwrite) for k in batches]
+    rows = pd.concat(frames, ignore_index=True)
+    return {"robot": exp.robot_name, "ctrl": _ctrl_name(exp), "batches": list(batches), "draws": len(rows),
+            "successes": int(rows["success"].sum())}
+
+
+def load_rows(results_dir) -> pd.DataFrame:
+    """Every robustness row under ``results_dir``, sorted by robot, ctrl and draw.
+
+    Raises ValueError if a cell holds a draw twice (files of two studies in one folder).
+    """
+    folder = Path(results_dir) / "robustness"
+    files = sorted(folder.glob("*/batch_*.parquet"))
+    if not files:
+        return pd.DataFrame()
+    frames = []
+    for path in files:
+        try:
+            frames.append(pq.read_table(path).to_pandas())
+        except (OSError, pa.ArrowException) as exc:
+            raise ValueError(f"unreadable robustness batch {path}: {exc}") from exc
+    rows = pd.concat(frames, ignore_index=True)
+    dup = rows.duplicated(["robot", "ctrl", "draw"])
+    if dup.any():
+        first = rows[dup].iloc[0]
+        raise ValueError(f"{folder}: draw {first['draw']} of {first['robot']}_{first['ctrl']} appears twice "
+                         "(batches of different studies in one results_dir); remove the folder and rerun")
+    return rows.sort_values(["robot", "ctrl", "draw"], ignore_index=True)

@@ -1,0 +1,131 @@
+"""Statistics of a robustness study: success rates with exact intervals, percentiles,
+degradation curves and a 2-D success map.
+
+Every function takes the rows of ``lt.robust.batch.load_rows`` (one per draw, SCHEMAS.md
+``robustness``) and returns a tidy DataFrame, one row per robot x controller (x bin).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+__all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map"]
+
+GROUP = ["robot", "ctrl"]
+
+
+def clopper_pearson(successes, trials, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """The exact (Clopper-Pearson) two-sided interval of a binomial proportion.
+
+    Parameters
+    ----------
+    successes, trials : int or array-like of int, same shape
+        0 <= successes <= trials, trials >= 1.
+    confidence : float
+        In (0, 1).
+
+    Returns
+    -------
+    low, high : ndarray of the input's shape
+        The alpha/2 quantile of Beta(k, n - k + 1) and the 1 - alpha/2 quantile of
+        Beta(k + 1, n - k), with low = 0 at k = 0 and high = 1 at k = n.
+    """
+    k = np.asarray(successes)
+    n = np.asarray(trials)
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    if np.any(n < 1) or np.any(k < 0) or np.any(k > n) or np.any(k != np.round(k)) or np.any(n != np.round(n)):
+        raise ValueError(f"need integers 0 <= successes <= trials and trials >= 1, got {k} of {n}")
+    k = k.astype(float)
+    n = n.astype(float)
+    alpha = 1.0 - confidence
+    with np.errstate(invalid="ignore"):
+        low = np.where(k > 0, stats.beta.ppf(alpha / 2, k, n - k + 1), 0.0)
+        high = np.where(k < n, stats.beta.ppf(1 - alpha / 2, k + 1, n - k), 1.0)
+    return low, high
+
+
+def _rate_columns(frame: pd.DataFrame, confidence: float) -> pd.DataFrame:
+    low, high = clopper_pearson(frame["successes"].to_numpy(), frame["n"].to_numpy(), confidence)
+    return frame.assign(rate=frame["successes"] / frame["n"], ci_low=low, ci_high=high)
+
+
+def success_rates(rows: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
+    """Per robot x controller: draws ``n``, ``successes``, ``rate`` and its exact interval."""
+    grouped = rows.groupby(GROUP, sort=True)["success"].agg(n="size", successes="sum").reset_index()
+    return _rate_columns(grouped, confidence)
+
+
+def percentiles(rows: pd.DataFrame, columns: Sequence[str] = ("rmse_after_angles_mrad", "miss_rms_mm"),
+                q: Sequence[float] = (50, 95, 99)) -> pd.DataFrame:
+    """Percentiles ``<column>_p<q>`` per robot x controller over the draws that ended ``ok``.
+
+    A draw that stopped early has no error after the transient; ``n_ok`` says how many
+    draws the percentiles rest on (the success rate counts the others as failures).
+    """
+    out = []
+    for (robot, ctrl), group in rows.groupby(GROUP, sort=True):
+        ok = group[group["status"] == "ok"]
+        record = {"robot": robot, "ctrl": ctrl, "n": len(group), "n_ok": len(ok)}
+        for column in columns:
+            values = ok[column].to_numpy(dtype=float)
+            values = values[np.isfinite(values)]
+            for p in q:
+                record[f"{column}_p{p:g}"] = float(np.percentile(values, p)) if values.size else np.nan
+        out.append(record)
+    return pd.DataFrame(out)
+
+
+def _bins(values: np.ndarray, edges) -> np.ndarray:
+    edges = np.asarray(edges, dtype=float)
+    if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
+        raise ValueError(f"bin edges must be increasing, at least two, got {edges}")
+    index = np.searchsorted(edges, values, side="right") - 1
+    index[values == edges[-1]] = edges.size - 2          # the last bin is closed
+    index[(values < edges[0]) | (values > edges[-1]) | ~np.isfinite(values)] = -1
+    return index
+
+
+def degradation_curve(rows: pd.DataFrame, column: str = "level", edges=(0.0, 0.2, 0.4, 0.6, 0.8, 1.0),
+                      confidence: float = 0.95) -> pd.DataFrame:
+    """Success against an uncertainty measure, per robot x controller and bin of ``column``.
+
+    ``column`` is ``level`` (the draw's uncertainty level) or any ``p_<parameter>``;
+    each row has the bin's ``low`` and ``high`` edges, ``n``, ``successes``, ``rate`` and
+    its Clopper-Pearson interval. Empty bins are left out.
+    """
+    if column not in rows:
+        raise ValueError(f"degradation_curve: no column {column!r}; known: {', '.join(rows.columns)}")
+    edges = np.asarray(edges, dtype=float)
+    index = _bins(rows[column].to_numpy(dtype=float), edges)
+    frame = rows.assign(_bin=index)
+    frame = frame[frame["_bin"] >= 0]
+    grouped = frame.groupby([*GROUP, "_bin"], sort=True)["success"].agg(n="size", successes="sum").reset_index()
+    grouped.insert(2, "low", edges[grouped["_bin"]])
+    grouped.insert(3, "high", edges[grouped["_bin"] + 1])
+    return _rate_columns(grouped.drop(columns="_bin"), confidence)
+
+
+def success_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_scale",
+                x_edges=(0.7, 0.85, 1.0, 1.15, 1.3), y_edges=(0.0, 0.5, 1.0, 1.5, 2.0),
+                confidence: float = 0.95) -> pd.DataFrame:
+    """Success rate on a 2-D grid of two drawn parameters (default: mass mismatch x
+    disturbance amplitude), per robot x controller; columns ``x_low, x_high, y_low,
+    y_high, n, successes, rate, ci_low, ci_high``. Empty cells are left out."""
+    for column in (x, y):
+        if column not in rows:
+            raise ValueError(f"success_map: no column {column!r}; known: {', '.join(rows.columns)}")
+    x_edges = np.asarray(x_edges, dtype=float)
+    y_edges = np.asarray(y_edges, dtype=float)
+    frame = rows.assign(_x=_bins(rows[x].to_numpy(dtype=float), x_edges),
+                        _y=_bins(rows[y].to_numpy(dtype=float), y_edges))
+    frame = frame[(frame["_x"] >= 0) & (frame["_y"] >= 0)]
+    grouped = frame.groupby([*GROUP, "_x", "_y"], sort=True)["success"].agg(n="size", successes="sum").reset_index()
+    grouped = grouped.assign(x_low=x_edges[grouped["_x"]], x_high=x_edges[grouped["_x"] + 1],
+                             y_low=y_edges[grouped["_y"]], y_high=y_edges[grouped["_y"] + 1])
+    grouped = grouped[[*GROUP, "x_low", "x_high", "y_low", "y_high", "n", "successes"]]
+    return _rate_columns(grouped, confidence)

@@ -1,0 +1,74 @@
+"""A draw applied to the nominal experiment: the perturbed plant, disturbance and start.
+
+The plant is rebuilt from the nominal robot's parameters with the draw's overrides
+(``lt.robots.from_config``); the controller keeps the nominal robot it was built and
+tuned for. The reference stays the nominal one (the welding arm's path is not redrawn).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+import lt.robots
+from lt.robust.draws import Draw
+
+__all__ = ["GEOMETRY_FIELDS", "plant_overrides", "perturbed_plant", "perturbed_disturbance", "initial_pose"]
+
+#: The link lengths that ``geometry_mm`` perturbs, per robot kind (m in the parameters).
+GEOMETRY_FIELDS = {"3sps": ("r_b", "r_p", "h"), "6pus": ("base_radius", "platform_radius", "rod_length")}
+#: The parameter that ``leg_inertia_scale`` multiplies, per robot kind.
+LEG_FIELD = {"3sps": "leg_inertia", "6pus": "slider_mass"}
+ANGLE_NAMES = ("omega", "phi", "psi")
+
+
+def _kind(robot) -> str:
+    if robot.kind not in GEOMETRY_FIELDS:
+        raise ValueError(f"robustness: no perturbation model for robot kind {robot.kind!r}; "
+                         f"known: {', '.join(GEOMETRY_FIELDS)}")
+    return robot.kind
+
+
+def plant_overrides(robot, d: Draw) -> dict:
+    """Parameter overrides that turn the nominal ``robot`` into the draw's plant.
+
+    Mass and inertia tensor are scaled; the centre of mass moves by ``com_offset_mm`` along
+    ``com_direction`` (platform frame); each of the kind's link lengths (``GEOMETRY_FIELDS``)
+    moves by ``geometry_mm`` times its sign in [-1, 1]; the legs' inertia (3-SPS-1S) or the
+    slider mass (6-PUS) is scaled.
+    """
+    kind = _kind(robot)
+    p = robot.params
+    out = {
+        "platform_mass": p.platform_mass * d.mass_scale,
+        "platform_inertia": (np.asarray(p.platform_inertia) * d.inertia_scale).tolist(),
+        "com_offset": (np.asarray(p.com_offset) + 1e-3 * d.com_offset_mm * np.asarray(d.com_direction)).tolist(),
+    }
+    for name, sign in zip(GEOMETRY_FIELDS[kind], d.geometry_signs):
+        out[name] = getattr(p, name) + 1e-3 * d.geometry_mm * sign
+    leg = LEG_FIELD[kind]
+    out[leg] = (np.asarray(getattr(p, leg)) * d.leg_inertia_scale).tolist()
+    return out
+
+
+def perturbed_plant(robot, d: Draw):
+    """The draw's plant: the nominal robot's parameters with ``plant_overrides``."""
+    params = {f.name: getattr(robot.params, f.name) for f in dataclasses.fields(robot.params)}
+    return lt.robots.from_config({"kind": robot.kind, **params}, **plant_overrides(robot, d))
+
+
+def perturbed_disturbance(disturbance, d: Draw):
+    """The nominal disturbance with its amplitude scaled and the draw's frequency (Hz)."""
+    if disturbance.kind == "none":
+        return disturbance
+    return dataclasses.replace(disturbance, amplitude=disturbance.amplitude * d.dist_amp_scale,
+                               frequency=d.dist_freq_hz)
+
+
+def initial_pose(robot, d: Draw) -> np.ndarray:
+    """Home pose with the angles off by ``x0_error_mrad`` along ``x0_direction``, shape (n_dof,)."""
+    x0 = np.array(robot.home_pose, dtype=float)
+    angles = [robot.pose_names.index(n) for n in ANGLE_NAMES]
+    x0[angles] += 1e-3 * d.x0_error_mrad * np.asarray(d.x0_direction)
+    return x0
