@@ -1,0 +1,240 @@
+"""The robustness study: seeding, batching invariance, resume after kill -9, exact
+intervals against scipy, and a degradation curve that must fall to zero."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+from scipy.stats import binomtest
+
+from lt.config import compose
+from lt.robust import stats
+from lt.robust.batch import KILL_AFTER_ENV, STATUSES, batch_path, load_rows, run_job
+from lt.robust.draws import PARAMETERS, ParameterRange, UncertaintySpec, draw, draw_rng
+
+REPO = Path(__file__).resolve().parent.parent
+# Short runs: 0.6 s of the scaled tracking task, metrics after 0.3 s.
+SHORT = ["experiment=robustness", "hydra.mode=RUN", "task.duration=0.6", "metrics.transient_s=0.3"]
+TIMING = ["wall_time_s"]
+
+
+def _cfg(results, *overrides):
+    return compose([*SHORT, f"results_dir={results}", *overrides])
+
+
+def _lt_run(args, env=None, timeout=600):
+    env = {**os.environ, "PYTHONPATH": str(REPO), **(env or {})}
+    return subprocess.run([sys.executable, str(REPO / "pipelines" / "run.py"), *args], cwd=REPO, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def _rows(results) -> pd.DataFrame:
+    return load_rows(results).drop(columns=TIMING)
+
+
+# -- draws -------------------------------------------------------------------------------
+def test_draw_generator_is_the_spawned_child():
+    children = np.random.SeedSequence(7).spawn(12)
+    for i in (0, 5, 11):
+        expected = np.random.default_rng(children[i]).random(4)
+        np.testing.assert_array_equal(draw_rng(7, i).random(4), expected)
+
+
+def _spec(**changes):
+    cfg = compose(["experiment=robustness"])
+    params = {k: dict(v) for k, v in cfg.robustness.parameters.items()}
+    params.update(changes)
+    return UncertaintySpec.from_config(params, {"low": 0.0, "high": 1.0})
+
+
+def test_level_zero_is_the_nominal_world():
+    spec = _spec()
+    zero = UncertaintySpec(**{n: getattr(spec, n) for n in PARAMETERS}, level_low=0.0, level_high=0.0)
+    d = draw(zero, 3, 4)
+    for name in PARAMETERS:
+        assert getattr(d, name) == getattr(spec, name).nominal, name
+
+
+@pytest.mark.parametrize("scale", ["linear", "log"])
+def test_full_level_reaches_both_ends_and_stays_inside(scale):
+    r = ParameterRange(low=1.0, nominal=5.0, high=20.0, scale=scale, name="f")
+    assert r.value(1.0, 1.0) == pytest.approx(20.0) and r.value(1.0, -1.0) == pytest.approx(1.0)
+    u = np.linspace(-1, 1, 41)
+    values = np.array([r.value(0.5, v) for v in u])
+    assert np.all(np.diff(values) >= 0) and values.min() >= 1.0 and values.max() <= 20.0
+
+
+@pytest.mark.parametrize("entry, message", [
+    ({"low": 2.0, "nominal": 1.0, "high": 3.0}, "low <= nominal <= high"),
+    ({"low": 0.0, "nominal": 1.0, "high": 2.0, "scale": "log"}, "needs low > 0"),
+    ({"low": 1.0, "nominal": 1.0}, "needs ['high']"),
+    ({"low": 1.0, "nominal": 1.0, "high": 1.0, "spread": 2}, "unknown robustness.parameters.mass_scale key"),
+], ids=["order", "log-zero", "missing", "unknown-key"])
+def test_bad_ranges_name_the_key(entry, message):
+    with pytest.raises(ValueError, match="robustness.parameters.mass_scale") as info:
+        _spec(mass_scale=entry)
+    assert message in str(info.value)
+
+
+def test_bad_batch_index_names_the_key(tmp_path):
+    with pytest.raises(ValueError, match=r"robustness.batch must be in 0..1"):
+        run_job(_cfg(tmp_path, "robustness.draws=4", "robustness.batch_size=2", "robustness.batch=2"))
+
+
+# -- statistics --------------------------------------------------------------------------
+@pytest.mark.parametrize("k, n", [(0, 10), (1, 10), (5, 10), (10, 10), (37, 1000), (999, 1000), (3, 7)],
+                         ids=lambda v: str(v))
+def test_clopper_pearson_matches_scipy(k, n):
+    low, high = stats.clopper_pearson(k, n)
+    ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="exact")
+    assert low == pytest.approx(ci.low, abs=1e-12) and high == pytest.approx(ci.high, abs=1e-12)
+
+
+def test_clopper_pearson_rejects_impossible_counts():
+    with pytest.raises(ValueError, match="0 <= successes <= trials"):
+        stats.clopper_pearson(11, 10)
+
+
+def _synthetic():
+    # 2 controllers x 40 draws; "a" always succeeds, "b" succeeds only at level < 0.5.
+    level = np.tile((np.arange(40) + 0.5) / 40, 2)
+    ctrl = np.repeat(["a", "b"], 40)
+    return pd.DataFrame({"robot": "3sps", "ctrl": ctrl, "level": level, "status": "ok",
+                         "success": (ctrl == "a") | (level < 0.5), "p_mass_scale": 0.7 + 0.6 * level,
+                         "p_dist_amp_scale": 2.0 * level, "rmse_after_angles_mrad": np.tile(np.arange(40.0), 2),
+                         "miss_rms_mm": 1.0})
+
+
+def test_degradation_curve_counts_per_bin():
+    curve = stats.degradation_curve(_synthetic(), "level", edges=(0.0, 0.5, 1.0))
+    b = curve[curve.ctrl == "b"]
+    assert list(b.n) == [20, 20] and list(b.successes) == [20, 0]
+    assert list(curve[curve.ctrl == "a"].rate) == [1.0, 1.0]
+    assert b.ci_high.iloc[1] == pytest.approx(binomtest(0, 20).proportion_ci(method="exact").high)
+
+
+def test_success_map_cells_partition_the_draws():
+    grid = stats.success_map(_synthetic())
+    assert grid.groupby("ctrl").n.sum().tolist() == [40, 40]
+    assert set(grid.columns) >= {"x_low", "x_high", "y_low", "y_high", "rate", "ci_low", "ci_high"}
+
+
+def test_percentiles_are_numpys_over_ok_draws():
+    rows = _synthetic()
+    rows.loc[0, "status"] = "diverged"
+    table = stats.percentiles(rows)
+    a = table[table.ctrl == "a"].iloc[0]
+    assert a.n_ok == 39
+    assert a.rmse_after_angles_mrad_p95 == pytest.approx(np.percentile(np.arange(1.0, 40), 95))
+
+
+# -- the study ---------------------------------------------------------------------------
+def _check_rows(rows, n_draws):
+    assert list(rows.draw) == list(range(n_draws))
+    assert set(rows.status) <= set(STATUSES)
+    assert (rows.success == ((rows.status == "ok") & (rows.rmse_after_angles_mrad <= 50.0))).all()
+    ok = rows[rows.status == "ok"]
+    assert np.isfinite(ok[["rmse_after_angles_mrad", "max_error_after_angles_mrad", "miss_rms_mm"]]).all().all()
+    assert (ok.max_error_after_angles_mrad >= ok.rmse_after_angles_mrad).all()
+    for name in PARAMETERS:
+        assert rows[f"p_{name}"].notna().all(), name
+
+
+@pytest.fixture(scope="module")
+def reference_rows(tmp_path_factory):
+    results = tmp_path_factory.mktemp("reference")
+    run_job(_cfg(results, "robot=6pus", "ctrl=fsmc", "robustness.draws=9", "robustness.batch_size=50"))
+    return _rows(results)
+
+
+@pytest.mark.parametrize("batch_size", [1, 7], ids=["batch1", "batch7"])
+def test_rows_do_not_depend_on_the_batch_size(tmp_path, reference_rows, batch_size):
+    run_job(_cfg(tmp_path, "robot=6pus", "ctrl=fsmc", "robustness.draws=9", f"robustness.batch_size={batch_size}"))
+    assert len(list((tmp_path / "robustness" / "6pus_fsmc").glob("batch_*.parquet"))) == -(-9 // batch_size)
+    rows = _rows(tmp_path)
+    _check_rows(rows, 9)
+    pd.testing.assert_frame_equal(rows, reference_rows)
+
+
+def test_rows_do_not_depend_on_the_workers(tmp_path, reference_rows):
+    """Two joblib workers through lt-run, one job per batch of 3."""
+    proc = _lt_run(["experiment=robustness", "robot=6pus", "ctrl=fsmc", "task.duration=0.6", "metrics.transient_s=0.3",
+                    "robustness.draws=9", "robustness.batch_size=3", "robustness.batch=range(0,3)",
+                    "hydra.launcher.n_jobs=2", f"results_dir={tmp_path}"])
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    pd.testing.assert_frame_equal(_rows(tmp_path), reference_rows)
+
+
+def test_resume_after_kill_redoes_only_the_unfinished_batches(tmp_path):
+    args = ["experiment=robustness", "hydra.mode=RUN", "robot=3sps", "ctrl=pid", "task.duration=0.6",
+            "metrics.transient_s=0.3", "robustness.draws=8", "robustness.batch_size=2", f"results_dir={tmp_path}"]
+    killed = _lt_run(args, env={KILL_AFTER_ENV: "5"})
+    assert killed.returncode == -9, killed.stderr[-3000:]
+    folder = tmp_path / "robustness" / "3sps_pid"
+    assert sorted(p.name for p in folder.glob("batch_*.parquet")) == ["batch_0.parquet", "batch_1.parquet"]
+    first = {p.name: p.stat().st_mtime_ns for p in folder.glob("batch_*.parquet")}
+    # A batch cut short on disk (a truncated file) is redone too.
+    data = batch_path(tmp_path, "3sps_pid", 1).read_bytes()
+    batch_path(tmp_path, "3sps_pid", 1).write_bytes(data[: len(data) // 2])
+    resumed = _lt_run(args)
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert batch_path(tmp_path, "3sps_pid", 0).stat().st_mtime_ns == first["batch_0.parquet"]
+    for path in folder.iterdir():
+        assert not path.name.startswith("."), f"temporary file left behind: {path}"
+        pq.read_table(path)
+    rows = _rows(tmp_path)
+    _check_rows(rows, 8)
+    fresh = tmp_path / "fresh"
+    run_job(_cfg(fresh, "robot=3sps", "ctrl=pid", "robustness.draws=8", "robustness.batch_size=8"))
+    pd.testing.assert_frame_equal(rows, _rows(fresh))
+
+
+def test_unguarded_unstable_gain_degrades_to_zero(tmp_path):
+    """A derivative gain 30x the tuned one, no force limit: stable on the nominal wrist,
+    unstable once the platform's inertia drops below about 0.55 of nominal (sampled at 1 kHz,
+    kd T / M passes the discrete stability limit). Only the inertia is drawn."""
+    fixed = [f"robustness.parameters.{n}={{low: {v}, nominal: {v}, high: {v}}}"
+             for n, v in [("mass_scale", 1.0), ("com_offset_mm", 0.0), ("leg_inertia_scale", 1.0),
+                          ("geometry_mm", 0.0), ("noise_scale", 1.0), ("dist_amp_scale", 1.0),
+                          ("dist_freq_hz", 5.0), ("x0_error_mrad", 0.0)]]
+    kd = 30 * np.array(compose(["ctrl=pid"]).ctrl.gains["3sps"]["kd"])
+    run_job(_cfg(tmp_path, "robot=3sps", "ctrl=pid", "robot.force_limit=1e9", f"+ctrl.kd=[{','.join(map(str, kd))}]",
+                 "+ctrl.derivative_filter_s=1e-4", "robustness.draws=16", "robustness.batch_size=16",
+                 "robustness.level={low: 1.0, high: 1.0}",
+                 "robustness.parameters.inertia_scale={low: 0.2, nominal: 1.0, high: 1.0}", *fixed))
+    rows = load_rows(tmp_path)
+    curve = stats.degradation_curve(rows, "p_inertia_scale", edges=(0.2, 0.45, 0.65, 1.0))
+    low, high = curve.iloc[0], curve.iloc[-1]
+    assert (low.low, high.high) == (0.2, 1.0) and low.n > 0 and high.n > 0
+    assert high.rate == 1.0 and low.rate == 0.0
+    assert set(rows[rows.p_inertia_scale < 0.45].status) == {"diverged"}
+
+
+NEEDS_SLURM = pytest.mark.skipif(shutil.which("sbatch") is None,
+                                 reason="sbatch not found: no SLURM here (scripts/setup_slurm.sh sets one up)")
+
+
+@NEEDS_SLURM
+def test_robustness_study_through_slurm(tmp_path):
+    """hydra/launcher=submitit_slurm: one SLURM job per batch, every row checked."""
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher", reason="hydra-submitit-launcher (extra: cluster)")
+    proc = _lt_run(["experiment=robustness", "hydra/launcher=submitit_slurm", "robot=3sps,6pus", "ctrl=pid,ctc",
+                    "task.duration=0.6", "metrics.transient_s=0.3", "robustness.draws=4", "robustness.batch_size=2",
+                    "robustness.batch=range(0,2)", "hydra.launcher.timeout_min=20", "hydra.launcher.cpus_per_task=1",
+                    f"results_dir={tmp_path}", f"hydra.sweep.dir={tmp_path}/multirun"], timeout=1800)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    logs = list((tmp_path / "multirun" / ".submitit").glob("*/*_log.out"))
+    assert len(logs) == 8, "one SLURM job per robot x controller x batch"
+    rows = _rows(tmp_path)
+    assert len(rows) == 16
+    for (robot, ctrl), cell in rows.groupby(["robot", "ctrl"]):
+        _check_rows(cell.reset_index(drop=True), 4)
+        local = tmp_path / "local" / f"{robot}_{ctrl}"
+        run_job(_cfg(local, f"robot={robot}", f"ctrl={ctrl}", "robustness.draws=4", "robustness.batch_size=4"))
+        pd.testing.assert_frame_equal(cell.reset_index(drop=True), _rows(local))
