@@ -12,7 +12,7 @@ defaults:
   - arm: welding
   - _self_
   - optional experiment: null
-  - override hydra/launcher: joblib
+  - override hydra/launcher: lt_joblib
   - override hydra/sweeper: covering
 
 results_dir: results       # where runs/ and timeseries/ (Parquet) go
@@ -36,9 +36,6 @@ hydra:
     subdir: ${hydra.job.num}
   job:
     chdir: false
-  launcher:
-    n_jobs: 2
-    verbose: 0
   callbacks:
     progress:
       _target_: lt.stages.run.SweepProgress

@@ -224,7 +224,7 @@ NEEDS_SLURM = pytest.mark.skipif(shutil.which("sbatch") is None,
 def test_robustness_study_through_slurm(tmp_path):
     """hydra/launcher=submitit_slurm: one SLURM job per batch, every row checked."""
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher", reason="hydra-submitit-launcher (extra: cluster)")
-    proc = _lt_run(["experiment=robustness", "hydra/launcher=submitit_slurm", "robot=3sps,6pus", "ctrl=pid,ctc",
+    proc = _lt_run(["-m", "experiment=robustness", "hydra/launcher=submitit_slurm", "robot=3sps,6pus", "ctrl=pid,ctc",
                     "task.duration=0.6", "metrics.transient_s=0.3", "robustness.draws=4", "robustness.batch_size=2",
                     "robustness.batch=range(0,2)", "hydra.launcher.timeout_min=20", "hydra.launcher.cpus_per_task=1",
                     f"results_dir={tmp_path}", f"hydra.sweep.dir={tmp_path}/multirun"], timeout=1800)
