@@ -5,6 +5,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ from scipy.stats import binomtest
 
 from lt.config import compose
 from lt.robust import stats
-from lt.robust.batch import KILL_AFTER_ENV, STATUSES, batch_path, load_rows, run_job
+from lt.robust.batch import KILL_AFTER_ENV, KILL_BATCH_ENV, STATUSES, batch_path, load_rows, run_job
 from lt.robust.draws import PARAMETERS, ParameterRange, UncertaintySpec, draw, draw_rng
 
 REPO = Path(__file__).resolve().parent.parent
@@ -32,6 +33,12 @@ def _lt_run(args, env=None, timeout=600):
     env = {**os.environ, "PYTHONPATH": str(REPO), **(env or {})}
     return subprocess.run([sys.executable, str(REPO / "pipelines" / "run.py"), *args], cwd=REPO, env=env, capture_output=True,
                           text=True, timeout=timeout)
+
+
+def _lt_popen(args, env=None):
+    env = {**os.environ, "PYTHONPATH": str(REPO), **(env or {})}
+    return subprocess.Popen([sys.executable, str(REPO / "pipelines" / "run.py"), *args], cwd=REPO, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def _rows(results) -> pd.DataFrame:
@@ -221,18 +228,42 @@ NEEDS_SLURM = pytest.mark.skipif(shutil.which("sbatch") is None,
 
 
 @NEEDS_SLURM
-def test_robustness_study_through_slurm(tmp_path):
-    """hydra/launcher=submitit_slurm: one SLURM job per batch, every row checked."""
+def test_robustness_study_through_slurm_with_a_killed_job(tmp_path):
+    """hydra/launcher=submitit_slurm: one SLURM job per batch. First every batch-1 job kills
+    itself mid-batch (the run fails); the rerun redoes exactly those batches, and every row
+    matches the same draws simulated in this process."""
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher", reason="hydra-submitit-launcher (extra: cluster)")
-    proc = _lt_run(["-m", "experiment=robustness", "hydra/launcher=submitit_slurm", "robot=3sps,6pus", "ctrl=pid,ctc",
-                    "task.duration=0.6", "metrics.transient_s=0.3", "robustness.draws=4", "robustness.batch_size=2",
-                    "robustness.batch=range(0,2)", "hydra.launcher.timeout_min=20", "hydra.launcher.cpus_per_task=1",
-                    f"results_dir={tmp_path}", f"hydra.sweep.dir={tmp_path}/multirun"], timeout=1800)
+    args = ["-m", "experiment=robustness", "hydra/launcher=submitit_slurm", "robot=3sps,6pus", "ctrl=pid",
+            "task.duration=0.6", "metrics.transient_s=0.3", "robustness.draws=4", "robustness.batch_size=2",
+            "robustness.batch=range(0,2)", "hydra.launcher.timeout_min=20", "hydra.launcher.cpus_per_task=1",
+            f"results_dir={tmp_path}"]
+    name = f"lt_test_{os.getpid()}"
+    args.append(f"hydra.launcher.name={name}")
+    # Without SLURM accounting (sacct), as on the one-node cluster of scripts/setup_slurm.sh,
+    # submitit cannot learn that a job died and waits for it: once every job has left the
+    # queue, the study is stopped as a user would stop it.
+    killed = _lt_popen([*args, f"hydra.sweep.dir={tmp_path}/killed"], env={KILL_AFTER_ENV: "1", KILL_BATCH_ENV: "1"})
+    cells = ("3sps_pid", "6pus_pid")
+    try:
+        deadline = time.monotonic() + 900
+        while time.monotonic() < deadline and killed.poll() is None:
+            queued = subprocess.run(["squeue", "-h", "-n", name], capture_output=True, text=True).stdout.strip()
+            written = [batch_path(tmp_path, c, 0).is_file() for c in cells]
+            if all(written) and not queued:
+                break
+            time.sleep(1)
+    finally:
+        killed.terminate()
+        killed.wait(60)
+    assert all(sorted(p.name for p in (tmp_path / "robustness" / c).iterdir()) == ["batch_0.parquet"] for c in cells)
+    kept = {c: batch_path(tmp_path, c, 0).stat().st_mtime_ns for c in cells}
+    proc = _lt_run([*args, f"hydra.sweep.dir={tmp_path}/resumed"], timeout=1800)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    logs = list((tmp_path / "multirun" / ".submitit").glob("*/*_log.out"))
-    assert len(logs) == 8, "one SLURM job per robot x controller x batch"
+    logs = list((tmp_path / "resumed" / ".submitit").glob("*/*_log.out"))
+    assert len(logs) == 4, "one SLURM job per robot x controller x batch"
+    assert {c: batch_path(tmp_path, c, 0).stat().st_mtime_ns for c in cells} == kept
     rows = _rows(tmp_path)
-    assert len(rows) == 16
+    assert len(rows) == 8
     for (robot, ctrl), cell in rows.groupby(["robot", "ctrl"]):
         _check_rows(cell.reset_index(drop=True), 4)
         local = tmp_path / "local" / f"{robot}_{ctrl}"

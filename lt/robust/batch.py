@@ -18,8 +18,8 @@ Draw i's numbers depend only on (seed, i) (``lt.robust.draws``), and the control
 reset before every run, so a row does not depend on the batch size or on the worker.
 
 ``LT_ROBUST_KILL_AFTER_DRAWS=k`` makes the process SIGKILL itself after simulating k
-draws, before it writes the batch it is in: the deterministic fault that the resume test
-uses.
+draws, before it writes the batch it is in (with ``LT_ROBUST_KILL_BATCH=b``, only while
+it simulates batch b): the deterministic fault that the resume tests use.
 """
 
 from __future__ import annotations
@@ -45,11 +45,12 @@ from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant
 from lt.sim.simulate import simulate
 
 __all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "simulate_draw",
-           "run_batch", "run_job", "load_rows", "KILL_AFTER_ENV", "STATUSES"]
+           "run_batch", "run_job", "load_rows", "KILL_AFTER_ENV", "KILL_BATCH_ENV", "STATUSES"]
 
 log = logging.getLogger("lt.robust")
 
 KILL_AFTER_ENV = "LT_ROBUST_KILL_AFTER_DRAWS"
+KILL_BATCH_ENV = "LT_ROBUST_KILL_BATCH"
 HASH_KEY = b"lt_robustness_study"
 STATUSES = ("ok", "diverged", "fk_failed", "singular", "limit")
 _SECTION_KEYS = {"draws", "batch_size", "batch", "success", "parameters", "level"}
@@ -185,8 +186,11 @@ def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
     }
 
 
-def _count_draw() -> None:
+def _count_draw(batch: int) -> None:
     global _draws_simulated
+    only = os.environ.get(KILL_BATCH_ENV)
+    if only is not None and int(only) != batch:
+        return
     _draws_simulated += 1
     limit = os.environ.get(KILL_AFTER_ENV)
     if limit is not None and _draws_simulated >= int(limit):
@@ -206,7 +210,7 @@ def run_batch(exp, settings: RobustnessSettings, k: int, results_dir, *, overwri
     rows = []
     for i in draws:
         rows.append(simulate_draw(exp, settings, i))
-        _count_draw()
+        _count_draw(k)
     frame = pd.DataFrame(rows)
     table = pa.Table.from_pandas(frame, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), HASH_KEY: study.encode(),
