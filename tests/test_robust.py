@@ -269,3 +269,20 @@ def test_robustness_study_through_slurm_with_a_killed_job(tmp_path):
         local = tmp_path / "local" / f"{robot}_{ctrl}"
         run_job(_cfg(local, f"robot={robot}", f"ctrl={ctrl}", "robustness.draws=4", "robustness.batch_size=4"))
         pd.testing.assert_frame_equal(cell.reset_index(drop=True), _rows(local))
+
+
+def test_summary_tables_are_stored_and_count_every_draw(tmp_path):
+    from lt.robust.summary import write_summary
+
+    rows = _synthetic()
+    for ctrl, cell in rows.groupby("ctrl"):
+        path = batch_path(tmp_path, f"3sps_{ctrl}", 0)
+        path.parent.mkdir(parents=True)
+        cell.assign(draw=np.arange(len(cell))).to_parquet(path)
+    tables = write_summary(tmp_path)
+    stored = {p.stem: pd.read_parquet(p) for p in (tmp_path / "robustness_summary").glob("*.parquet")}
+    assert set(stored) == {"success", "percentiles", "degradation", "map"}
+    for name, table in tables.items():
+        pd.testing.assert_frame_equal(stored[name], table)
+    assert list(stored["success"].successes) == [40, 20]
+    assert stored["degradation"].groupby("ctrl").n.sum().tolist() == [40, 40]

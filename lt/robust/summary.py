@@ -1,0 +1,44 @@
+"""The robustness study's summary tables, printed and stored beside the batches.
+
+``write_summary(results_dir)`` reads every batch (``lt.robust.batch.load_rows``) and writes
+``<results_dir>/robustness_summary/<table>.parquet`` atomically, one file per table of
+``summary_tables``: ``success`` (rate and Clopper-Pearson 95 % interval), ``percentiles``
+(50/95/99th of the error and the beam miss), ``degradation`` (success against the
+uncertainty level) and ``map`` (mass mismatch x disturbance amplitude).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from lt.io import atomic_open
+from lt.robust import stats
+from lt.robust.batch import load_rows
+
+__all__ = ["summary_tables", "write_summary"]
+
+
+def summary_tables(rows: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """The four summary tables of the rows of one study."""
+    return {
+        "success": stats.success_rates(rows),
+        "percentiles": stats.percentiles(rows),
+        "degradation": stats.degradation_curve(rows, "level"),
+        "map": stats.success_map(rows),
+    }
+
+
+def write_summary(results_dir) -> dict[str, pd.DataFrame]:
+    """Compute the summary tables of ``results_dir``'s study and store them; the tables."""
+    rows = load_rows(results_dir)
+    if rows.empty:
+        raise ValueError(f"no robustness batches under {Path(results_dir) / 'robustness'}")
+    tables = summary_tables(rows)
+    for name, table in tables.items():
+        with atomic_open(Path(results_dir) / "robustness_summary" / f"{name}.parquet") as fh:
+            pq.write_table(pa.Table.from_pandas(table, preserve_index=False), fh)
+    return tables
