@@ -37,5 +37,5 @@ hydra:
   job:
     chdir: false
   callbacks:
-    progress:
-      _target_: lt.stages.run.SweepProgress
+    check:                 # checks the config before Hydra makes any folder (lt/stages/run.py)
+      _target_: lt.stages.run.ConfigCheck
