@@ -65,8 +65,9 @@ def kernel_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
 class CoveringSweeper(BasicSweeper):
     """``BasicSweeper`` that checks a covering subset of the jobs and compiles before launching."""
 
-    def __init__(self, max_batch_size: Optional[int] = None, precompile: bool = True):
-        super().__init__(max_batch_size=max_batch_size)
+    def __init__(self, max_batch_size: Optional[int] = None, precompile: bool = True,
+                 params: Optional[Dict[str, str]] = None):
+        super().__init__(max_batch_size=max_batch_size, params=params)
         self.precompile = precompile
 
     def _compose(self, overrides: Sequence[str]) -> dict:
