@@ -211,8 +211,8 @@ def test_unguarded_unstable_gain_degrades_to_zero(tmp_path):
                           ("geometry_mm", 0.0), ("noise_scale", 1.0), ("dist_amp_scale", 1.0),
                           ("dist_freq_hz", 5.0), ("x0_error_mrad", 0.0)]]
     kd = 30 * np.array(compose(["ctrl=pid"]).ctrl.gains["3sps"]["kd"])
-    run_job(_cfg(tmp_path, "robot=3sps", "ctrl=pid", "robot.force_limit=1e9", f"+ctrl.kd=[{','.join(map(str, kd))}]",
-                 "+ctrl.derivative_filter_s=1e-4", "robustness.draws=16", "robustness.batch_size=16",
+    run_job(_cfg(tmp_path, "robot=3sps", "ctrl=pid", "robot.force_limit=1e9", f"ctrl.gains={{3sps: {{kd: [{','.join(map(str, kd))}], derivative_filter_s: 1e-4}}}}",
+                 "robustness.draws=16", "robustness.batch_size=16",
                  "robustness.level={low: 1.0, high: 1.0}",
                  "robustness.parameters.inertia_scale={low: 0.2, nominal: 1.0, high: 1.0}", *fixed))
     rows = load_rows(tmp_path)
@@ -286,3 +286,13 @@ def test_summary_tables_are_stored_and_count_every_draw(tmp_path):
         pd.testing.assert_frame_equal(stored[name], table)
     assert list(stored["success"].successes) == [40, 20]
     assert stored["degradation"].groupby("ctrl").n.sum().tolist() == [40, 40]
+
+
+@pytest.mark.parametrize("low, nominal, high", [(0.0, 0.0, 10.0), (0.2, 1.0, 1.0)], ids=["up", "down"])
+def test_one_sided_ranges_use_every_draw(low, nominal, high):
+    r = ParameterRange(low=low, nominal=nominal, high=high, name="p")
+    values = np.array([r.value(1.0, u) for u in np.linspace(-1, 1, 21)])
+    other = high if low == nominal else low
+    assert np.all((values - nominal) * (other - nominal) >= 0)
+    assert values.min() == pytest.approx(low) and values.max() == pytest.approx(high)
+    assert np.sum(values == nominal) == 1

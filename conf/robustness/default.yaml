@@ -2,7 +2,7 @@
 # perturbed plant (the controller keeps the nominal robot it was tuned for), a redrawn
 # floor vibration and an initial pose error. lt/robust/draws.py explains the draw: each
 # parameter moves from `nominal` a fraction level x |u| of the way to `low` or `high`
-# (u uniform in [-1, 1]; one-sided when low == nominal), with the draw's level uniform
+# (u uniform in [-1, 1]; one-sided when nominal is an end), with the draw's level uniform
 # in [level.low, level.high]. level.low = level.high = 1 draws over the whole box.
 draws: 1000              # per robot x controller
 batch_size: 50           # draws per batch: one Parquet file, one job

@@ -18,7 +18,8 @@ Every draw also has an uncertainty ``level`` lambda in [0, 1]. Each parameter ha
 ``low``, ``nominal`` and ``high`` value and a unit number u in [-1, 1]: the value moves
 from ``nominal`` a fraction lambda |u| of the way towards ``high`` (u > 0) or ``low``
 (u < 0), linearly or, with ``scale: log``, geometrically. A one-sided parameter
-(``low == nominal``) uses |u| towards ``high``. At lambda = 0 every draw is the nominal
+moves towards its only other end: |u| towards ``high`` when ``low == nominal``, towards
+``low`` when ``high == nominal``. At lambda = 0 every draw is the nominal
 world; at lambda = 1 the draws cover the whole box. That makes "success against
 uncertainty level" a curve one can read (``lt.robust.stats.degradation_curve``).
 
@@ -86,14 +87,12 @@ class ParameterRange:
         if self.name in _POSITIVE and self.low <= 0:
             raise ValueError(f"robustness.parameters.{self.name}.low must be > 0, got {self.low}")
 
-    @property
-    def one_sided(self) -> bool:
-        return self.low == self.nominal
-
     def value(self, level: float, u: float) -> float:
         """The parameter at uncertainty level ``level`` in [0, 1] and unit number u in [-1, 1]."""
-        if self.one_sided:
+        if self.low == self.nominal:
             u = abs(u)
+        elif self.high == self.nominal:
+            u = -abs(u)
         end = self.high if u >= 0 else self.low
         fraction = level * abs(u)
         if self.scale == "log":
