@@ -9,7 +9,8 @@ after another, and writes
     ``<results_dir>/robustness/<robot>_<ctrl>/batch_<k>.parquet``
 
 atomically (``lt.io``): one row per draw, with the draw's parameters, its status and
-metrics (SCHEMAS.md, ``robustness``). A batch counts as done when its file reads, was
+metrics (SCHEMAS.md, ``robustness``); the file's metadata holds the resolved config, the
+git commit and the package versions. A batch counts as done when its file reads, was
 written by the same study (a hash of the config in the file's metadata) and holds
 exactly the batch's draws; anything else (missing, truncated, another study's) is
 redone, so a killed or cancelled job costs only its own batch.
@@ -213,8 +214,10 @@ def run_batch(exp, settings: RobustnessSettings, k: int, results_dir, *, overwri
         _count_draw(k)
     frame = pd.DataFrame(rows)
     table = pa.Table.from_pandas(frame, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}), HASH_KEY: study.encode(),
-                                           b"lt_robustness_config": json.dumps(exp.config, default=str).encode()})
+    table = table.replace_schema_metadata({
+        **(table.schema.metadata or {}), HASH_KEY: study.encode(),
+        b"lt_robustness_config": json.dumps(exp.config, sort_keys=True, default=str).encode(),
+        b"lt_git_commit": store.git_commit().encode(), b"lt_package_versions": store.package_versions().encode()})
     with atomic_open(path) as fh:
         pq.write_table(table, fh)
     ok = frame["success"].mean()

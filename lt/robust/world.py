@@ -2,7 +2,16 @@
 
 The plant is rebuilt from the nominal robot's parameters with the draw's overrides
 (``lt.robots.from_config``); the controller keeps the nominal robot it was built and
-tuned for. The reference stays the nominal one (the welding arm's path is not redrawn).
+tuned for (its gains and force limits). The reference stays the nominal one (the welding
+arm's path is not redrawn).
+
+What the controller does not see, and what it does: the compiled loop
+(``lt.sim.loop.closed_loop``) takes one robot, the plant. Its forward kinematics, the
+actuator map J^-T and the model-based laws' M and h (SMC, F-SMC, CTC) are computed from
+that plant. So the drawn mass, inertia, centre of mass, leg inertia and geometry reach
+PID and F-PD as an unknown plant, but the model-based laws see them as if measured;
+until the loop takes a separate controller model, their rows measure robustness to the
+disturbance, the initial error and gains tuned on the nominal robot, not to a wrong model.
 """
 
 from __future__ import annotations

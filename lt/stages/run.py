@@ -3,6 +3,8 @@
 Each job is one experiment (``lt.sim.experiment.run_experiment``). Its results go to
 ``<results_dir>/runs`` and ``<results_dir>/timeseries`` under the run's content hash,
 outside Hydra's job folders, so a sweep started again skips what is complete.
+A config with a ``robustness`` section (``experiment=robustness``) makes each job a batch
+of uncertain-world draws instead (``lt.robust.batch.run_job``).
 """
 
 from __future__ import annotations
