@@ -33,8 +33,6 @@ import time
 import numpy as np
 from numba import njit
 
-import lt.control
-import lt.robots
 from lt.config import compose
 from lt.control.laws import actuator_stage, control_law
 from lt.robots import kernels
