@@ -3,12 +3,10 @@ reproducibility and step convergence."""
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 import lt.control
 import lt.robots
 from lt.config import compose
-from lt.integrate import rk4_step
 from lt.metrics import iae, overshoot, rmse, run_metrics, settling_time
 from lt.sim import SimSettings, simulate
 from lt.sim.experiment import SkippedExperiment, build, run_experiment
@@ -20,6 +18,15 @@ def _step_reference(robot, target, duration=1.0, dt=1e-3):
     x = np.broadcast_to(np.asarray(target, float), (t.size, robot.n_dof)).copy()
     z = np.zeros_like(x)
     return Reference(t=t, names=robot.pose_names, x_d=x, xdot_d=z, xddot_d=z, task="step")
+
+
+def _rk4_reference(f, t, z, dt):
+    """Classical RK4 in plain Python: the oracle the compiled loop is checked against."""
+    k1 = f(t, z)
+    k2 = f(t + dt / 2, z + dt / 2 * k1)
+    k3 = f(t + dt / 2, z + dt / 2 * k2)
+    k4 = f(t + dt, z + dt * k3)
+    return z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def compose_cfg(*overrides):
@@ -57,7 +64,8 @@ def test_compiled_loop_matches_the_python_controller_and_integrator(wrist):
     for k in range(len(res.t) - 1):
         u = ctrl(res.t[k], z[:3], z[3:], target, np.zeros(3), np.zeros(3))
         tau = ctrl.actuator_forces(z[:3], u).tau
-        z = rk4_step(lambda _t, y: np.concatenate([y[3:], wrist.forward_dynamics(y[:3], y[3:], tau)]), 0.0, z, 1e-3)
+        z = _rk4_reference(lambda _t, y: np.concatenate([y[3:], wrist.forward_dynamics(y[:3], y[3:], tau)]), 0.0, z,
+                           1e-3)
     np.testing.assert_allclose(res.x[-1], z[:3], atol=1e-10)
 
 
@@ -193,20 +201,43 @@ def test_resolved_config_identifies_the_run():
     assert a.run_id != c.run_id
 
 
+def _platform_base_acceleration_force(robot, x, a) -> np.ndarray:
+    """Q = -(dr_com/dx)^T m a with r_com = p + R e, in numpy (an independent reference);
+    the 6-PUS sliders add -J^T (m_s u_i . a). x (..., n_dof), a (3,) m/s^2."""
+    from lt.rotations import euler_rate_matrix, rotation_matrix
+
+    kind = robot.kind
+    x = np.asarray(x, dtype=float)
+    a = np.asarray(a, dtype=float)
+    p = robot.params
+    m = float(p.platform_mass)
+    ang = x[..., -3:]
+    Re = np.einsum("...ij,j->...i", rotation_matrix(ang), np.asarray(p.com_offset, dtype=float))
+    moment = np.cross(Re, -m * a)
+    q_ang = np.einsum("...ji,...j->...i", euler_rate_matrix(ang), moment)
+    if kind == "3sps":
+        return q_ang
+    q = np.concatenate([np.broadcast_to(-m * a, x.shape[:-1] + (3,)), q_ang], axis=-1)
+    m_s = float(getattr(p, "slider_mass", 0.0))
+    if m_s > 0:
+        f = -m_s * (np.asarray(robot.slider_axes) @ a)
+        q = q + np.einsum("...ij,i->...j", robot.jacobian(x), f)
+    return q
+
+
 @pytest.mark.parametrize(
     "name, overrides",
     [("3sps", {"com_offset": (0.01, -0.02, 0.03)}), ("6pus", {}), ("6pus", {"slider_mass": 0.614})],
     ids=["wrist-offset-com", "6pus", "6pus-sliders"],
 )
-def test_loop_base_motion_force_matches_the_task_model(name, overrides):
-    from lt.sim import loop
-    from lt.tasks.disturbance import platform_base_acceleration_force
+def test_loop_base_motion_force_matches_a_numpy_reference(name, overrides):
+    from lt.robots import kernels
 
     robot = lt.robots.make(name, **overrides)
     x = robot.home_pose + 0.02
     a = np.array([0.1, -0.2, 0.3])
-    Q = loop._base_motion_force(robot.kind_id, x, robot.geom, robot.mass, robot.jacobian(x), a)
-    np.testing.assert_allclose(Q, platform_base_acceleration_force(robot, x, a), rtol=1e-9, atol=1e-12)
+    Q = kernels.base_force_one(robot.model, 0.0, x, robot.jacobian(x), a)
+    np.testing.assert_allclose(Q, _platform_base_acceleration_force(robot, x, a), rtol=1e-9, atol=1e-12)
     assert np.abs(Q).max() > 0
 
 
@@ -224,14 +255,37 @@ def test_balanced_wrist_ignores_base_motion(wrist):
     assert np.abs(off.x - simulate(heavy, lt.control.make("pid", heavy), ref).x).max() > 1e-6
 
 
-def test_sweeper_compiles_one_job_per_robot_and_controller():
+def test_sweeper_compiles_each_kernel_choice_once_grouped_by_robot_and_controller():
     import itertools
 
     from hydra_plugins.lt_sweeper.covering_sweeper import covering_jobs, kernel_jobs
 
-    jobs = [[f"robot={r}", f"ctrl={c}", f"disturbance={d}", "task.duration=2"]
-            for r, c, d in itertools.product(["3sps", "6pus"], ["pid", "smc", "fpd"], ["none", "floor_5hz"])]
-    chosen = kernel_jobs(jobs)
-    assert sorted((j[0], j[1]) for j in chosen) == sorted((j[0], j[1]) for j in jobs[::2])
+    jobs = [[f"robot={r}", f"ctrl={c}", f"disturbance={d}", f"task={t}"]
+            for r, c, d, t in itertools.product(["3sps", "6pus"], ["pid", "smc", "fpd"], ["none", "floor_5hz"],
+                                                ["regulation", "tracking"])]
+    groups = kernel_jobs(jobs)
+    assert len(groups) == 6, "one group per robot x controller"
+    for group in groups:
+        assert len({tuple(j[:2]) for j in group}) == 1
+        assert sorted(j[2] for j in group) == ["disturbance=floor_5hz", "disturbance=none"]
     covering = covering_jobs(jobs)
     assert set().union(*map(set, covering)) == set().union(*map(set, jobs)) and len(covering) < len(jobs)
+
+
+def test_an_unregistered_robot_record_runs_no_other_robots_code(wrist):
+    from typing import NamedTuple
+
+    from numba.core.errors import TypingError
+
+    from lt.robots import kernels
+
+    class GimbalModel(NamedTuple):
+        base_joints: np.ndarray
+
+    stranger = lt.robots.make("3sps")
+    stranger.__dict__["model"] = GimbalModel(wrist.base_joints)
+    ref = _step_reference(wrist, wrist.home_pose, duration=0.01)
+    with pytest.raises(ValueError, match="GimbalModel has no compiled kernels"):
+        simulate(stranger, lt.control.make("pid", wrist), ref)
+    with pytest.raises(TypingError, match="no robot kernels registered for GimbalModel"):
+        kernels.ik_batch(stranger.model, np.zeros((1, 3)))
