@@ -5,13 +5,13 @@ The plant is rebuilt from the nominal robot's parameters with the draw's overrid
 tuned for (its gains and force limits). The reference stays the nominal one (the welding
 arm's path is not redrawn).
 
-What the controller does not see, and what it does: the compiled loop
-(``lt.sim.loop.closed_loop``) takes one robot, the plant. Its forward kinematics, the
-actuator map J^-T and the model-based laws' M and h (SMC, F-SMC, CTC) are computed from
-that plant. So the drawn mass, inertia, centre of mass, leg inertia and geometry reach
-PID and F-PD as an unknown plant, but the model-based laws see them as if measured;
-until the loop takes a separate controller model, their rows measure robustness to the
-disturbance, the initial error and gains tuned on the nominal robot, not to a wrong model.
+What the controller sees of the drawn plant: the compiled loop
+(``lt.sim.loop.closed_loop``) integrates the plant, and the model-based laws (SMC, F-SMC,
+CTC) compute M and h from the controller's own robot, the nominal one, so the drawn
+mass, inertia, centre of mass, leg inertia and geometry are a real model mismatch for
+them and an unknown plant for PID and F-PD. The loop's measurement (forward kinematics and
+the actuator map J^-T) uses the plant's geometry: a geometry error changes the dynamics
+and the Jacobian the forces act through, not the pose the controller measures.
 """
 
 from __future__ import annotations
