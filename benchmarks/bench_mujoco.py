@@ -11,8 +11,8 @@ Three tables:
    vibration; interleaved, median of ``--repeats``. The ratio is ours over MuJoCo's.
 2. One controller step of the compiled loop, by part, in microseconds per step, each
    part timed in a compiled loop of many calls: forward kinematics (IK, Newton-Raphson,
-   the measured rate), the controller (the model for the model-based laws, the law, the
-   actuator stage), the plant's four RK4 stages, the disturbance at the four stages, and
+   the measured rate), the controller (``controller_step``: the model for the model-based
+   laws, the law, the actuator stage), the plant's four RK4 stages (no disturbance), the disturbance at the four stages, and
    storing the sample. "loop" is the whole compiled loop's wall time per step.
 3. Throughput of the robustness study: draws of the 10 s task per second on one core,
    mixed over both robots and the five controllers, and what that makes 10,000 draws.
@@ -34,12 +34,12 @@ import numpy as np
 from numba import njit
 
 from lt.config import compose
-from lt.control.laws import actuator_stage, control_law
+from lt.control.step import controller_step
+from lt.integrate import rk4
 from lt.robots import kernels
 from lt.rotations import mv, solve_small
-from lt.sim import loop
 from lt.sim.experiment import build
-from lt.sim.simulate import disturbance_vector
+from lt.sim.simulate import disturbance_record
 from common import machine
 
 CONTROLLERS = ("pid", "smc", "fpd", "fsmc", "ctc")
@@ -182,54 +182,45 @@ def rtf_table(repeats: int, duration: float) -> None:
 
 # -- one step, by part -------------------------------------------------------------------
 @njit(cache=True)
-def _fk_part(n, kind, geom, x, xd, tol, max_iter):
-    m = geom[0].shape[0]
+def _fk_part(n, plant, m, x, xd, tol, max_iter):
     acc = 0.0
     xm = x.copy()
     for k in range(n):
         xk = x + 1e-7 * (k % 5)
-        q, J = kernels.system(kind, xk, np.zeros(m), geom)
-        xm, it, _, st = kernels.newton_one(kind, geom, q, xm, tol, max_iter)
-        Jm = kernels.system(kind, xm, q, geom)[1]
+        q, J = kernels.system(plant, xk, np.zeros(m))
+        xm, it, _, st = kernels.measure(plant, q, xm, tol, max_iter)
+        Jm = kernels.system(plant, xm, q)[1]
         xdm = solve_small(Jm, mv(J, xd))[0]
         acc += xdm[0]
     return acc
 
 
 @njit(cache=True)
-def _controller_part(n, kind, geom, mass, scheme, p, state, rules, needs_model, limit, max_condition, x, xd, xr):
-    d = x.shape[0]
-    M = np.zeros((d, d))
-    h = np.zeros(d)
-    z = np.zeros(d)
+def _controller_part(n, ctrl, model, state, x, xd, xr, J):
+    z = np.zeros(x.shape[0])
     acc = 0.0
-    J = kernels.system(kind, x, np.zeros(limit.shape[0]), geom)[1]
     for k in range(n):
-        xk = x + 1e-7 * (k % 5)
-        if needs_model:
-            M, h, _ = kernels.dynamics(kind, xk, xd, geom, mass)
-        u = control_law(scheme, p, state, rules, 1e-3, k * 1e-3, xk, xd, xr, z, z, M, h)
-        tau, clipped, cond = actuator_stage(J, u, limit, max_condition)
-        acc += tau[0]
+        controller_step(ctrl, model, state, k * 1e-3, x + 1e-7 * (k % 5), xd, xr, z, z, J)
+        acc += state.tau[0]
     return acc
 
 
 @njit(cache=True)
-def _plant_part(n, kind, geom, mass, x, xd, tau, dist):
+def _plant_part(n, plant, x, xd, tau, dist):
     acc = 0.0
     for k in range(n):
-        x2, xd2 = loop._rk4(kind, geom, mass, x + 1e-7 * (k % 5), xd, tau, k * 1e-3, 1e-3, dist)
+        x2, xd2, a = rk4(plant, x + 1e-7 * (k % 5), xd, tau, k * 1e-3, 1e-3, dist)
         acc += x2[0]
     return acc
 
 
 @njit(cache=True)
-def _disturbance_part(n, dist, d):
-    acc = np.zeros(d)
+def _disturbance_part(n, amplitude, frequency, phase, weights):
+    acc = np.zeros(weights.shape[0])
     for k in range(n):
         for stage in range(4):
-            s = dist[0] * np.sin(2.0 * np.pi * dist[1] * (k * 1e-3 + stage * 5e-4) + dist[2])
-            acc += s * dist[4:]
+            s = amplitude * np.sin(2.0 * np.pi * frequency * (k * 1e-3 + stage * 5e-4) + phase)
+            acc += s * weights
     return acc[0]
 
 
@@ -284,17 +275,18 @@ def breakdown_table(repeats: int, duration: float) -> None:
             r, ctrl = e.robot, e.controller
             x = np.asarray(r.home_pose, float) + 0.01
             xd = np.full(r.n_dof, 0.05)
-            dist = disturbance_vector(r, e.disturbance)
-            tau = np.full(len(r.actuator_names), 1.0)
-            kind, geom, mass = r.kind_id, r.geom, r.mass
-            fk = _per_call_us(lambda k: _fk_part(k, kind, geom, x, xd, 1e-10, 20), n, repeats)
-            law = _per_call_us(lambda k: _controller_part(
-                k, kind, geom, mass, ctrl.scheme_id, ctrl.params, ctrl.state.copy(), ctrl.rules, ctrl.needs_model,
-                ctrl.force_limit, ctrl.max_condition, x, xd, x + 0.01), n, repeats)
-            quiet = dist.copy()
-            quiet[0] = 0.0
-            plant = _per_call_us(lambda k: _plant_part(k, kind, geom, mass, x, xd, tau, quiet), n, repeats)
-            disturb = _per_call_us(lambda k: _disturbance_part(k, dist, r.n_dof), n, repeats)
+            dist = disturbance_record(r, e.disturbance)
+            m = len(r.actuator_names)
+            tau = np.full(m, 1.0)
+            J = r.jacobian(x)
+            fk = _per_call_us(lambda k: _fk_part(k, r.model, m, x, xd, 1e-10, 20), n, repeats)
+            ctrl.reset()
+            law = _per_call_us(lambda k: _controller_part(k, ctrl.record, ctrl.robot.model, ctrl.state, x, xd,
+                                                          x + 0.01, J), n, repeats)
+            quiet = dist._replace(amplitude=0.0)
+            plant = _per_call_us(lambda k: _plant_part(k, r.model, x, xd, tau, quiet), n, repeats)
+            disturb = _per_call_us(lambda k: _disturbance_part(k, dist.amplitude, dist.frequency_hz, dist.phase,
+                                                               np.asarray(dist.weights, float)), n, repeats)
             store = _per_call_us(lambda k: _storage_part(k, r.n_dof, len(r.actuator_names)), n, repeats)
             simulate(r, ctrl, e.reference, e.disturbance, e.settings)
             walls = [simulate(r, ctrl, e.reference, e.disturbance, e.settings).wall_time_s for _ in range(repeats)]
