@@ -13,7 +13,7 @@ defaults:
   - tracker: default
   - _self_
   - optional experiment: null
-  - override hydra/launcher: joblib
+  - override hydra/launcher: lt_joblib
   - override hydra/sweeper: covering
 
 results_dir: results       # where runs/ and timeseries/ (Parquet) go
@@ -38,9 +38,6 @@ hydra:
     subdir: ${hydra.job.num}
   job:
     chdir: false
-  launcher:
-    n_jobs: 2
-    verbose: 0
   callbacks:
     check:                 # checks the config before Hydra makes any folder (lt/stages/run.py)
       _target_: lt.stages.run.ConfigCheck

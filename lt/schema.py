@@ -67,6 +67,7 @@ class LTConfig:
     store: StoreConfig = field(default_factory=StoreConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     skip: list = field(default_factory=list)
+    robustness: Any = None
 
 
 def expose_sweeper_plugin() -> None:

@@ -3,6 +3,8 @@
 Each job is one experiment (``lt.sim.experiment.run_experiment``). Its results go to
 ``<results_dir>/runs`` and ``<results_dir>/timeseries`` under the run's content hash,
 outside Hydra's job folders, so a sweep started again skips what is complete.
+A config with a ``robustness`` section (``experiment=robustness``) makes each job a batch
+of uncertain-world draws instead (``lt.robust.batch.run_job``).
 """
 
 from __future__ import annotations
@@ -75,6 +77,10 @@ def prepare(config: dict):
     from lt.sim.experiment import SkippedExperiment, build
 
     check_results_dir(config.get("results_dir", "results"))
+    if config.get("robustness") is not None:
+        from lt.robust.batch import RobustnessSettings
+
+        RobustnessSettings.from_config(config["robustness"], int(config.get("seed", 0)))
     try:
         return build(config)
     except SkippedExperiment:
@@ -164,6 +170,8 @@ def run(cfg: DictConfig) -> dict:
         rows = run_verdict(cfg)
         _progress(cfg, "verdict")
         return {"status": "verdict", "rows": len(rows)}
+    if cfg.get("robustness") is not None:
+        return _run_robustness(cfg)
     config = _plain_config(cfg)
     try:
         exp = _PREBUILT.pop(_key(config), None) or build(config)
@@ -184,6 +192,23 @@ def run(cfg: DictConfig) -> dict:
     log.info("%s", summary_line(exp, row))
     _progress(cfg, row["status"])
     return {"run_id": exp.run_id, **row}
+
+
+def _run_robustness(cfg: DictConfig) -> dict:
+    """A robustness job (``experiment=robustness``): batches of draws, ``lt.robust.batch``."""
+    from lt.robust.batch import run_job
+    from lt.sim.experiment import SkippedExperiment
+
+    try:
+        summary = run_job(cfg)
+    except SkippedExperiment as why:
+        log.info("skip: %s", why)
+        _progress(cfg, "skipped")
+        return {"status": "skipped", "reason": str(why)}
+    log.info("robustness %s %s batches %s: %d/%d successes", summary["robot"], summary["ctrl"], summary["batches"],
+             summary["successes"], summary["draws"])
+    _progress(cfg, "ok")
+    return summary
 
 
 def _plain_config(cfg) -> dict:
