@@ -1,21 +1,30 @@
-"""lt-report and lt-check on a small real sweep (3 s runs), built once per module."""
+"""lt-report and lt-check on a small real sweep (3 s runs), built once per module.
+
+The last tests check the report as a person would: the HTML page rendered by headless
+Chromium (a screenshot that is not blank, no image the browser cannot decode) and every
+PDF page rendered by poppler's pdftoppm (no blank page, none under a quarter full but
+the last of its section). ``scripts/setup_report_tools.sh`` installs both tools.
+"""
 
 import base64
 import io
 import itertools
 import json
+import os
 import re
 import shutil
 import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from PIL import Image
 
 from lt import store
 from lt.config import compose, conf_dir
+from lt.report.build import write_report
 from lt.report.claims import load_claims
 from lt.stages import check, report
 from lt.stages.run import run
@@ -62,8 +71,8 @@ def built(sweep, tmp_path_factory):
     shutil.copytree(sweep, results)
     _inject_markup(results)
     out = tmp_path_factory.mktemp("report")
-    assert report.main([str(results), "--out", str(out)]) == 0
-    return results, out
+    outputs = write_report(results, out, n_jobs=2)
+    return results, out, outputs
 
 
 class _Checker(HTMLParser):
@@ -105,7 +114,7 @@ class _Checker(HTMLParser):
 
 @pytest.fixture(scope="module")
 def page(built):
-    _, out = built
+    _, out, _ = built
     text = (out / "report.html").read_text(encoding="utf-8")
     parser = _Checker()
     parser.feed(text)
@@ -125,7 +134,7 @@ def test_html_balanced_and_offline(page):
 
 def test_every_image_decodes(page, built):
     _, parser = page
-    _, out = built
+    _, out, _ = built
     assert len(parser.images) >= 10
     for src in parser.images:
         if src.startswith("data:"):
@@ -146,7 +155,7 @@ def test_comparison_numbers_match_parquet(page, sweep):
     header, body = table["rows"][0], table["rows"][1:]
     col = header.index("miss RMS (mm)")
     rmse = header.index("RMSE phi (mrad)")
-    ctrl, dist, rid = header.index("controller"), header.index("disturbance"), header.index("run")
+    ctrl, dist, rid = header.index("controller"), header.index("disturbance"), header.index("run (id)")
     body = [cells for cells in body if cells[rid] != "f" * 8]  # less the injected run (not in the sweep)
     assert len(body) == 6
     for cells in body:
@@ -170,7 +179,7 @@ def test_claims_table_one_row_per_claim(page):
     expected = len(_notes_claim_rows()) if NOTES.is_file() else len(load_claims()[0])
     assert len(body) == expected
     assert len(load_claims()[0]) == expected
-    verdicts = {cells[table["rows"][0].index("verdict")] for cells in body}
+    verdicts = {cells[table["rows"][0].index("printed task: verdict")] for cells in body}
     assert verdicts <= {"agree", "disagree", "not comparable"}
     # The CI grid has no printed regulation/tracking for the wrist: those claims can't be compared.
     assert "not comparable" in verdicts
@@ -191,37 +200,174 @@ def test_markup_from_data_is_escaped(page):
 
 
 def test_pdf_page_count(built):
-    _, out = built
+    _, out, _ = built
     raw = (out / "report.pdf").read_bytes()
     assert raw.startswith(b"%PDF")
     pages = len(re.findall(rb"/Type\s*/Page[^s]", raw))
     assert pages >= 20
 
 
-def _chromium():
-    for name in ("/usr/bin/chromium", "chromium", "chromium-browser"):
+def _tool(*names):
+    """A render tool's path; a missing tool fails (CI installs it) unless LT_SKIP_RENDER_CHECKS=1."""
+    for name in names:
         found = shutil.which(name)
         if found:
             return found
-    return None
+    if os.environ.get("LT_SKIP_RENDER_CHECKS") == "1":
+        pytest.skip(f"{names[0]} absent and LT_SKIP_RENDER_CHECKS=1")
+    pytest.fail(f"{names[0]} is not installed: run scripts/setup_report_tools.sh (Debian: chromium, poppler-utils)")
 
 
-@pytest.mark.skipif(_chromium() is None, reason="no chromium (/usr/bin/chromium or on PATH): headless render "
-                                                  "check skipped")
+def _chromium_args(tmp_path):
+    return ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars",
+            f"--user-data-dir={tmp_path / 'profile'}"]
+
+
 def test_renders_in_headless_chromium(built, tmp_path):
-    _, out = built
-    proc = subprocess.run([_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                           "--disable-component-update", "--disable-sync", "--no-first-run",
-                           f"--user-data-dir={tmp_path}", "--enable-logging=stderr", "--v=0", "--dump-dom",
-                           (out / "report.html").resolve().as_uri()], capture_output=True, text=True, timeout=120, check=False)
+    _, out, _ = built
+    chromium = _tool("chromium", "chromium-browser")
+    proc = subprocess.run([chromium, *_chromium_args(tmp_path), "--enable-logging=stderr", "--v=0", "--dump-dom",
+                           (out / "report.html").resolve().as_uri()], capture_output=True, text=True, timeout=180,
+                          check=False)
     assert "Laser-tracker parallel robots" in proc.stdout
     bad = [line for line in proc.stderr.splitlines() if "Uncaught" in line or "CONSOLE" in line and "error" in line.lower()]
     assert not bad, bad
 
 
+def test_browser_decodes_every_image(built, tmp_path):
+    # The browser's own verdict: an image it cannot decode has naturalWidth 0.
+    _, out, _ = built
+    chromium = _tool("chromium", "chromium-browser")
+    probe = ("<script>window.addEventListener('load',function(){var im=document.images,bad=0;"
+             "for(var i=0;i<im.length;i++){if(!im[i].complete||im[i].naturalWidth===0){bad++;}}"
+             "document.body.setAttribute('data-images',im.length+' '+bad);});</script>")
+    page = tmp_path / "probe.html"
+    page.write_text((out / "report.html").read_text(encoding="utf-8").replace("</body>", probe + "</body>"),
+                    encoding="utf-8")
+    proc = subprocess.run([chromium, *_chromium_args(tmp_path), "--virtual-time-budget=20000", "--dump-dom",
+                           page.resolve().as_uri()], capture_output=True, text=True, timeout=180, check=False)
+    found = re.search(r'data-images="(\d+) (\d+)"', proc.stdout)
+    assert found, proc.stderr[-2000:]
+    total, broken = map(int, found.groups())
+    assert total >= 10 and broken == 0, (total, broken)
+
+
+def _ink(path) -> tuple[float, float]:
+    """(share of non-white pixels, lowest inked row as a share of the height) of a page image."""
+    with Image.open(path) as im:
+        grey = np.asarray(im.convert("L"), float)
+    ink = grey < 235
+    rows = np.flatnonzero(ink.any(axis=1))
+    return float(ink.mean()), (float(rows.max() + 1) / grey.shape[0] if rows.size else 0.0)
+
+
+def test_html_screenshot_is_not_blank(built, tmp_path):
+    _, out, _ = built
+    chromium = _tool("chromium", "chromium-browser")
+    shot = tmp_path / "shot.png"
+    subprocess.run([chromium, *_chromium_args(tmp_path), "--window-size=1280,2400", f"--screenshot={shot}",
+                    "--virtual-time-budget=20000", (out / "report.html").resolve().as_uri()], capture_output=True,
+                   timeout=180, check=False)
+    assert shot.is_file()
+    share, lowest = _ink(shot)
+    # The first screen holds the title, the answer's paragraphs and the first table.
+    assert share > 0.03 and lowest > 0.5, (share, lowest)
+
+
+@pytest.fixture(scope="module")
+def pdf_pages(built, tmp_path_factory):
+    """Every PDF page as a PNG (pdftoppm) with its footer's section (pdftotext)."""
+    _, out, outputs = built
+    pdftoppm, pdftotext = _tool("pdftoppm"), _tool("pdftotext")
+    folder = tmp_path_factory.mktemp("pages")
+    subprocess.run([pdftoppm, "-r", "40", "-png", str(out / "report.pdf"), str(folder / "p")], check=True,
+                   timeout=300)
+    images = sorted(folder.glob("p-*.png"))
+    sections = []
+    for k in range(1, len(images) + 1):
+        text = subprocess.run([pdftotext, "-f", str(k), "-l", str(k), "-layout", str(out / "report.pdf"), "-"],
+                              capture_output=True, text=True, check=True).stdout
+        footer = [line for line in text.splitlines() if "page " in line and " - " in line]
+        sections.append(footer[-1].split(" - ")[1].strip() if footer else "")
+    return images, sections, outputs
+
+
+def test_no_blank_pdf_page(pdf_pages):
+    images, _, outputs = pdf_pages
+    assert len(images) == len(outputs.pages)
+    for path in images:
+        share, lowest = _ink(path)
+        assert share > 0.004 and lowest > 0.15, f"{path.name}: near-blank (ink {share:.4f}, to {lowest:.2f})"
+
+
+def test_no_page_under_a_quarter_full(pdf_pages):
+    images, sections, _ = pdf_pages
+    for k, path in enumerate(images):
+        last_of_section = k + 1 == len(images) or sections[k + 1] != sections[k]
+        if last_of_section:
+            continue
+        _, lowest = _ink(path)
+        # The footer sits at the bottom: measure the content above it (top margin 6 %, footer 4 %).
+        with Image.open(path) as im:
+            grey = np.asarray(im.convert("L"), float)[: int(0.9 * im.height)]
+        rows = np.flatnonzero((grey < 235).any(axis=1))
+        fill = (rows.max() / grey.shape[0] - 0.06) / 0.85 if rows.size else 0.0
+        assert fill >= 0.25, f"page {k + 1} ({sections[k]}) is {fill:.0%} full and not its section's last"
+
+
+def test_every_figure_has_axis_labels(built):
+    _, _, outputs = built
+    assert len(outputs.figures) >= 10
+    for name, axes in outputs.figures:
+        assert axes, f"figure {name} records no axes"
+        for ax in axes:
+            assert ax.xlabel.strip() and ax.ylabel.strip(), f"figure {name}, axes {ax.title!r}: no axis label"
+
+
+def test_answer_on_page_one(built):
+    _, out, _ = built
+    text = subprocess.run([_tool("pdftotext"), "-f", "1", "-l", "1", str(out / "report.pdf"), "-"],
+                          capture_output=True, text=True, check=True).stdout
+    flat = " ".join(text.split())
+    for phrase in ("Use the ", "Can either robot be a tracker", "How robust", "What limits performance"):
+        assert phrase in flat, phrase
+    # The CI grid has no verdict or robustness stage: the page says what is missing.
+    assert "verdict table" in flat and "absent" in flat
+
+
+def test_animation_saved_and_readable(built):
+    _, out, outputs = built
+    gifs = [p for p in outputs.animations if p.suffix == ".gif"]
+    assert {p.name for p in gifs} == {"animation-3sps.gif", "animation-6pus.gif"}
+    for path in gifs:
+        with Image.open(path) as im:
+            assert im.size[0] >= 800 and im.n_frames >= 60
+    if shutil.which("ffmpeg"):
+        assert {p.name for p in outputs.animations if p.suffix == ".mp4"} == {"animation-3sps.mp4",
+                                                                              "animation-6pus.mp4"}
+
+
+def test_numeric_columns_name_their_unit(page):
+    _, parser = page
+    number = re.compile(r"^\s*(-?[\d.]+(e[-+]?\d+)?|n/a|-|never|inf)\s*\*?\s*$")
+    for table in parser.tables:
+        header, body = table["rows"][0], table["rows"][1:]
+        for j, name in enumerate(header):
+            cells = [r[j] for r in body if j < len(r)]
+            if cells and all(number.match(c) for c in cells) and any(re.search(r"\d", c) for c in cells):
+                assert "(" in name and ")" in name, f"table {table['id']}: column {name!r} has numbers but no unit"
+
+
+def test_claims_headline_counts_both_task_sets(page):
+    text, _ = page
+    assert "On the tasks as printed:" in text
+    assert "On the in-workspace variants" in text
+
+
 def test_partial_sweep_lists_missing(built, capsys):
     # The injected run adds PID to the grid; its other combinations are missing.
-    _, out = built
+    _, out, _ = built
     html = (out / "report.html").read_text()
     assert "missing from the data" in html
     assert "3sps / pid / tracking_scaled / none" in html and "6pus / pid / circle / floor_5hz" in html

@@ -13,12 +13,14 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import lt.robots
+import numpy as np
+
 from lt.io import atomic_open
+from lt.report import answer, baseline, setup, tables
 from lt.report import claims as claims_mod
-from lt.report import figures, setup, tables
 from lt.report.animation import animate
 from lt.report.data import COMBO, ReportData, combo_label, load_report_data
+from lt.report.definitions import definitions_blocks
 from lt.report.document import (
     Animation,
     Cell,
@@ -29,8 +31,11 @@ from lt.report.document import (
     Section,
     Table,
     fmt,
+    num_cell,
     text_cell,
 )
+from lt.report.model_figures import ga_source, robot_of
+from lt.report.render import FigureJob, Progress, render_jobs
 
 __all__ = ["TITLE", "ReportOutputs", "build_document", "write_report"]
 
@@ -47,14 +52,18 @@ _INJECTION = {
 
 @dataclass(frozen=True)
 class ReportOutputs:
-    """What ``write_report`` wrote: the paths, the PDF page count and the build time (s)."""
+    """What ``write_report`` wrote: the paths, the PDF pages (``lt.report.pdf.PageInfo``), the build
+    time (s), the grid's gaps, and for checks every figure's (name, axes labels) and the
+    animation files."""
 
     html: Path
     pdf: Path
-    pages: int
+    pages: list
     seconds: float
     missing: tuple
     not_drawn: tuple
+    figures: tuple = ()
+    animations: tuple = ()
 
 
 def _kv(mapping: dict) -> str:
@@ -63,77 +72,40 @@ def _kv(mapping: dict) -> str:
 
 def _param_table(title: str, mapping: dict, name: str) -> Table:
     rows = tuple((text_cell(k), text_cell(v)) for k, v in mapping.items())
-    return Table(("parameter (SI units)", "value"), rows, title, name=name)
+    return Table(("parameter", "value (SI units: m, rad, kg, N, s; deg where named)"), rows, title, name=name)
 
 
 # ----------------------------------------------------------------------------- sections
-def _summary(data: ReportData, scored) -> list:
-    blocks = []
+def _best_table(scored) -> Table:
     rows = []
     for (robot, task, dist), group in scored.groupby(["robot", "task", "disturbance"], sort=False):
         order = tables.ranked(group)
         best = order.iloc[0]
         fin = order[order["finished"]]
-        if len(fin) >= 2:
-            ratio = fin.iloc[1]["score"] / fin.iloc[0]["score"] if fin.iloc[0]["score"] > 0 else math.inf
-            runner = f"{fin.iloc[1]['ctrl']} (x{fmt(ratio)})"
+        tied = list(fin[fin["rank"] == 1]["ctrl"])
+        later = fin[fin["rank"] > 1]
+        if len(later):
+            r = later.iloc[0]
+            ratio = r["score"] / best["score"] if best["score"] > 0 else math.inf
+            runner = f"{r['ctrl']}: {fmt(r['score'] * 1e3)} (x{fmt(ratio)})"
         else:
             runner = "-"
         rows.append((text_cell(robot), text_cell(task), text_cell(dist),
-                     Cell(best["ctrl"] if best["finished"] else "none finished",
+                     Cell(" = ".join(tied) if best["finished"] else "none finished",
                           tone="good" if best["finished"] else "bad"),
                      text_cell(fmt(best["score"] * 1e3) if best["finished"] else "-"),
                      text_cell(runner), text_cell(fmt(best.get("miss_rms_mm")) if best["finished"] else "-"),
+                     text_cell("yes" if bool(answer.in_workspace(group).all()) else "no"),
                      text_cell(f"{int(group['finished'].sum())}/{len(group)}")))
-    paper_only = scored[scored["ctrl"] != "ctc"]
-    for robot in data.values("robot"):
-        n_groups = scored[scored.robot == robot].groupby(["task", "disturbance"]).ngroups
-        for label, frame in (("all five controllers", scored), ("the paper's four (without our ctc baseline)",
-                                                                 paper_only)):
-            wins = []
-            for _, group in frame[frame.robot == robot].groupby(["task", "disturbance"], sort=False):
-                best = tables.ranked(group).iloc[0] if len(group) else None
-                if best is not None and best["finished"]:
-                    wins.append(best["ctrl"])
-            if not wins:
-                blocks.append(Paragraph(f"{robot}, {label}: no controller finished any task.", kind="warn"))
-                continue
-            counts = {c: wins.count(c) for c in dict.fromkeys(wins)}
-            top = max(counts, key=counts.get)
-            blocks.append(Paragraph(f"{robot}, among {label}: {top} has the lowest score in {counts[top]} of the "
-                                    f"{n_groups} task x disturbance groups (wins: {_kv(counts)}; groups where no "
-                                    f"controller finished: {n_groups - len(wins)})."))
-    # Robots compared where both ran the same orientation task: the beam miss of each one's best run.
-    shared = []
-    for (task, dist), group in scored[scored["task_kind"] == "euler"].groupby(["task", "disturbance"], sort=False):
-        per = {}
-        for robot, sub in group.groupby("robot"):
-            fin = sub[sub["finished"]]
-            per[robot] = float(fin["miss_rms_mm"].min()) if len(fin) else math.inf
-        if len(per) >= 2:
-            shared.append((task, dist, per))
-    if shared:
-        lines = []
-        better = {}
-        for task, dist, per in shared:
-            b = min(per, key=per.get)
-            better[b] = better.get(b, 0) + 1
-            lines.append(f"{task}/{dist}: " + ", ".join(f"{r} {fmt(v) if math.isfinite(v) else 'no finished run'}"
-                                                       for r, v in per.items()))
-        top = max(better, key=better.get)
-        blocks.append(Paragraph(f"Robot against robot on the orientation tasks both ran (best controller's RMS beam "
-                                f"miss at 1 m, mm): {top} is better in {better[top]} of {len(shared)} cases. "
-                                + "; ".join(lines) + "."))
-    blocks.append(Paragraph(
-        "How sure: every run is one deterministic simulation (fixed seed; the controllers' model equals the plant, "
-        "model_mismatch = 1), so there is no sampling error to quote. The uncertainty lies in the model and task "
-        "readings (PAPER_NOTES.md). The evidence for a ranking is its margin (the runner-up's score over the best, "
-        "below) and whether the same controller wins with the disturbance on and off and on the printed and "
-        "in-workspace task variants (Ranking table).", kind="note"))
-    blocks.append(Table(("robot", "task", "disturbance", "best", "score (mrad or mm)", "runner-up (score ratio)",
-                         "best's beam miss RMS (mm)", "finished"), tuple(rows),
-                        "Best controller per robot, task and disturbance. " + tables.SCORE_DOC, name="summary"))
-    return blocks
+    return Table(("robot", "task", "disturbance", "best (ties joined by =)", "best score (mrad; mm on position tasks)",
+                  "runner-up: score (same unit; ratio to best)", "best's beam miss RMS (mm)", "reference in workspace",
+                  "finished (runs)"), tuple(rows),
+                 "Best controller per robot, task and disturbance, by the score (RMS error after the transient).",
+                 name="summary")
+
+
+def _answer(data: ReportData, scored, miss_res_mm: float) -> list:
+    return answer.answer_blocks(data, scored, miss_res_mm) + [_best_table(scored)]
 
 
 def _setup(data: ReportData) -> list:
@@ -196,7 +168,7 @@ def claims_kind(task_cfg: dict) -> str:
     return task_kind(task_cfg) or "?"
 
 
-def _claims(scored) -> list:
+def _claims(scored) -> tuple[list, dict]:
     results = claims_mod.evaluate_claims(scored)
     tone = {claims_mod.AGREE: "good", claims_mod.DISAGREE: "bad", claims_mod.NOT_COMPARABLE: "warn"}
     rows = []
@@ -204,147 +176,129 @@ def _claims(scored) -> list:
         w = dict(r.claim.labels)
         rows.append((text_cell(w.get("robot", ",".join(r.claim.robot))), text_cell(w.get("task", ",".join(r.claim.task))),
                      text_cell(w.get("controller", ",".join(r.claim.ctrl))), text_cell(r.claim.paper),
-                     text_cell(r.measured), Cell(r.verdict, tone=tone[r.verdict]), text_cell(r.reason),
+                     Cell(r.verdict, tone=tone[r.verdict]), text_cell(f"{r.measured}. Rule: {r.reason}"),
                      Cell(r.scaled_verdict or "-", tone=tone.get(r.scaled_verdict, "muted")),
-                     text_cell(r.scaled_reason or "-")))
+                     text_cell(f"{r.scaled_measured}. Rule: {r.scaled_reason}" if r.scaled_verdict else "-")))
     counts = {v: sum(r.verdict == v for r in results) for v in tone}
-    blocks = [Paragraph(f"{len(results)} claims: " + ", ".join(f"{n} {v}" for v, n in counts.items())
-                        + ". Generated from conf/claims.yaml and the runs; the vocabulary and the thresholds that "
-                          "turn the paper's words into numbers are documented there and in lt/report/claims.py. "
-                          "The verdict is on the task as the paper prints it; the last two columns repeat the check "
-                          "on the in-workspace variant.")]
-    blocks.append(Table(("robot", "task", "controller", "paper says", "our numbers", "verdict", "reason",
-                         "in-workspace variant", "variant reason"), tuple(rows),
-                        "Paper versus measured, one row per claim of the paper's summary table.", name="claims"))
-    return blocks, counts
+    variant = {v: sum(r.scaled_verdict == v for r in results) for v in tone}
+    blocks = [Paragraph(claims_mod.headline(results)),
+              Paragraph("Generated from conf/claims.yaml and the runs; the vocabulary and the thresholds that turn "
+                        "the paper's words into numbers are documented there and in lt/report/claims.py. The first "
+                        "verdict is on the task as the paper prints it; a printed task whose reference leaves the "
+                        "workspace is not comparable, since no real mechanism could run it. The in-workspace "
+                        "variant (regulation_scaled, tracking_scaled) is the verdict that can decide such a claim. "
+                        "Numbers are given once, in mrad (angles), mm (positions, beam miss) and s.", kind="note"),
+              Table(("robot", "task", "controller", "paper says", "printed task: verdict",
+                     "printed task: our numbers, then the rule", "in-workspace variant: verdict",
+                     "variant: our numbers, then the rule"), tuple(rows),
+                    "Paper versus measured, one row per claim of the paper's summary table.", name="claims")]
+    return blocks, {"printed": counts, "variant": variant}
 
 
-def _robot(data: ReportData, kind: str):
-    rows = data.runs[data.runs["robot_kind"] == kind]
-    if len(rows):
-        cfg = dict(data.configs[rows["run_id"].iloc[0]].get("robot", {}))
-        try:
-            return lt.robots.from_config(cfg), str(cfg.get("name", kind))
-        except ValueError:
-            pass
-    return lt.robots.make(kind), kind
+def _job(builder, args, caption, name, module="lt.report.compare_figures", **kw) -> FigureJob:
+    return FigureJob(builder, tuple(args), caption, name, module=module, **kw)
 
 
-def _figures(data: ReportData, not_drawn: list) -> list:
-    blocks = []
-    sps, sps_name = _robot(data, "3sps")
-    pus, pus_name = _robot(data, "6pus")
-
-    def plot(fig, caption, name, what):
-        if fig is None:
-            not_drawn.append(what)
-            blocks.append(Paragraph(f"Not drawn: {what}.", kind="warn"))
-        else:
-            blocks.append(Plot(fig, caption, name))
-
-    blocks.append(Paragraph("Workspaces and singularities (model data, computed from the robots' parameters)."))
-    plot(figures.workspace_3sps(sps, f"3-SPS-1S ({sps_name}) orientation workspace"),
-         "3-SPS-1S orientation workspace: the grid poses that pass all five checks (leg lengths, leg collisions, "
-         "Euler limits, joint cones, distance from singularity), and how many each check rejects.", "ws-3sps",
-         "3-SPS-1S workspace")
-    for robot_name in (sps_name, pus_name):
-        fig, note = figures.ga_workspaces(data.results_dir, robot_name, f"Fig. 3 analogue: {robot_name} conventional "
-                                                                        "vs GA-optimised workspace")
-        if fig is None:
-            blocks.append(Paragraph(note, kind="note"))
-            not_drawn.append(f"Fig. 3 for {robot_name} ({note})")
-        else:
-            blocks.append(Plot(fig, f"Conventional and GA-optimised workspace of {robot_name} (lt-optimize). {note}",
-                               f"ga-{robot_name}"))
-    plot(figures.workspace_6pus(pus, f"Fig. 6 analogue: 6-PUS ({pus_name}) workspace and singular loci"),
-         "6-PUS constant-orientation workspace at the home orientation with the loci det J_q = 0 (a rod normal to "
-         "its slider) and det J_x = 0, in 3-D and in the slice through the home height.", "ws-6pus",
-         "6-PUS workspace and singularities")
-
-    blocks.append(Paragraph("Responses: reference (dashed) and output Euler angles per controller, disturbance off "
-                            "(blue) and on (red) (Figs. 9-12 analogues)."))
-    for robot in data.values("robot"):
-        for task in data.values("task"):
-            sub = data.select(robot=robot, task=task)
-            if sub.empty or sub["task_kind"].iloc[0] != "euler":
+def _figure_jobs(data: ReportData, miss_res_mm: float) -> list:
+    """Every figure of the report as (section heading or None, FigureJob) in order."""
+    jobs = []
+    robots = data.values("robot")
+    euler = [t for t in data.values("task") if (data.runs.loc[data.runs["task"] == t, "task_kind"] == "euler").any()]
+    position = [t for t in data.values("task") if t not in euler]
+    jobs.append(("Tracking error against time, every controller overlaid (mrad for angles, mm for positions; "
+                 "log scale where the errors span more than two decades). A combination that was not run is "
+                 "listed in its panel with the reason.", None))
+    for robot in robots:
+        for task in euler + position:
+            if data.select(robot=robot, task=task).empty:
                 continue
-            plot(figures.euler_figure(data, robot, task, f"{robot}, {task}: Euler angles"),
-                 f"{robot}, task {task}: reference and measured Euler angles (rad) per controller.",
-                 f"euler-{robot}-{task}", f"Euler angles for {robot}/{task} (no timeseries)")
-    pos_tasks = [t for t in data.values("task") if not data.select(task=t).empty
-                 and data.select(task=t)["task_kind"].iloc[0] == "position"]
-    if pos_tasks:
-        blocks.append(Paragraph("6-PUS extra tasks (section 6.4.1): actuator forces and lengths (Figs. 13, 15, 17 "
-                                "analogues) and the x-y paths."))
-        for robot in data.values("robot"):
-            for task in pos_tasks:
-                if data.select(robot=robot, task=task).empty:
-                    continue
-                plot(figures.actuator_figure(data, robot, task, f"{robot}, {task}: actuator forces and lengths"),
-                     f"{robot}, task {task}: actuator forces tau (N) and slider positions q (m) per controller.",
-                     f"act-{robot}-{task}", f"actuators for {robot}/{task}")
-            xy = [t for t in ("circle", "letter_m") if t in pos_tasks]
-            if xy and not data.select(robot=robot, task=xy).empty:
-                plot(figures.xy_paths(data, robot, tuple(xy), f"{robot}: x-y paths"),
-                     f"{robot}: platform path in the x-y plane against the reference (mm from home).",
-                     f"xy-{robot}", f"x-y paths for {robot}")
-    else:
-        not_drawn.append("6-PUS extra tasks (no circle / swing3d / letter_m runs)")
-        blocks.append(Paragraph("No 6-PUS extra-task runs (circle, swing3d, letter_m): Figs. 13, 15, 17 and the "
-                                "x-y paths are not drawn.", kind="warn"))
-
-    blocks.append(Paragraph("Fuzzy rule bases: F-PD control surfaces over (e, de/dt) and F-SMC curves over s, "
-                            "normalised universes."))
-    for name, fig in figures.fuzzy_figures():
-        blocks.append(Plot(fig, f"Rule base {name} (conf/ctrl/rules/{name}.yaml).", f"fuzzy-{name}"))
-
-    fig, stats = figures.fk_validation({sps_name: sps, pus_name: pus}, "Forward kinematics: warm vs cold start")
-    text = "; ".join(f"{name} {key}: {s[key][2].mean() * 100:.1f} % converged, mean {s[key][1].mean():.1f} iterations"
-                     for name, s in stats.items() for key in ("warm", "cold"))
-    blocks.append(Plot(fig, "Forward-kinematics validation on 1000 workspace poses (robot.sample_workspace): the "
-                            "pose error and the Newton-Raphson iterations, warm start (the network on the known "
-                            f"assembly branch) against a cold start from the home pose. {text}.", "fk"))
-
-    tracking = [t for t in data.values("task") if t.startswith("tracking")
-                or data.select(task=t)["task_kind"].iloc[0] == "position"]
-    for robot in data.values("robot"):
+            jobs.append((None, _job("error_figure", (robot, task),
+                                    f"{robot}, task {task}: the norm of the tracking error per controller, one panel "
+                                    "per disturbance; the dotted line ends the transient.", f"err-{robot}-{task}")))
+    jobs.append(("Actuator force against its limit: the largest of the actuator forces at each sample, per "
+                 "controller, with the force limit dashed.", None))
+    for robot in robots:
+        for task in euler + position:
+            if data.select(robot=robot, task=task).empty:
+                continue
+            jobs.append((None, _job("force_figure", (robot, task),
+                                    f"{robot}, task {task}: max_i |tau_i| (N) per controller and the actuators' force "
+                                    "limit.", f"force-{robot}-{task}")))
+    jobs.append(("Robot against robot, and the beam miss over time.", None))
+    jobs.append((None, _job("robot_figure", (miss_res_mm,),
+                            "Each robot's best controller by RMS beam miss at 1 m after the transient, on the "
+                            "in-workspace orientation tasks, only where both robots finished.", "robots")))
+    tracking = [t for t in data.values("task") if t.startswith("tracking") or t in position]
+    for robot in robots:
         mine = [t for t in tracking if not data.select(robot=robot, task=t).empty]
         if mine:
-            plot(figures.beam_miss(data, robot, mine, f"{robot}: beam miss distance"),
-                 f"{robot}: the beam's miss distance from its target at 1 m over time (mm, log scale), per tracking "
-                 "task and disturbance.", f"miss-{robot}", f"beam miss for {robot}")
-    return blocks
+            jobs.append((None, _job("beam_miss", (robot, mine, f"{robot}: beam miss distance"),
+                                    f"{robot}: the beam's miss distance from its target at 1 m over time (mm, log "
+                                    "scale), per tracking task and disturbance.", f"miss-{robot}",
+                                    module="lt.report.figures")))
+    xy = [t for t in ("circle", "letter_m") if t in position]
+    for robot in robots:
+        if xy and not data.select(robot=robot, task=xy).empty:
+            jobs.append((None, _job("xy_paths", (robot, tuple(xy), f"{robot}: x-y paths"),
+                                    f"{robot}: platform path in the x-y plane against the reference (mm from home).",
+                                    f"xy-{robot}", module="lt.report.figures")))
+    jobs.append(("Workspaces and singularities (model data, computed from the robots' parameters as the runs "
+                 "stored them), and Fig. 3: the GA's workspaces.", None))
+    for robot in robots:
+        jobs.append((None, _job("workspace_figure", (robot,),
+                                f"{robot}: the workspace that passes every check (leg lengths, collisions, Euler "
+                                "limits, joint cones, distance from singularity), with what bounds it; for a robot "
+                                "with position axes, the constant-orientation workspace and the loci det J_q = 0 and "
+                                "det J_x = 0.", f"ws-{robot}", module="lt.report.model_figures")))
+    for robot in robots:
+        source, note = ga_source(data.results_dir, robot)
+        if source:
+            jobs.append((None, _job("ga_figure", (robot,), f"Conventional and GA-optimised workspace of {robot}. "
+                                    f"{note}", f"ga-{robot}", module="lt.report.model_figures")))
+        else:
+            jobs.append((note, None))
+    jobs.append(("Fuzzy rule bases: F-PD control surfaces over (e, de/dt) and F-SMC curves over s, normalised "
+                 "universes; and the forward-kinematics validation.", None))
+    from lt.report.figures import RULE_BASES
+
+    for name in RULE_BASES:
+        jobs.append((None, _job("fuzzy_figure", (name,), f"Rule base {name} (conf/ctrl/rules/{name}.yaml).",
+                                f"fuzzy-{name}", module="lt.report.model_figures", needs_data=False)))
+    jobs.append((None, _job("fk_figure", (), "Forward-kinematics validation on 1000 workspace poses per robot: the "
+                            "pose error and the Newton-Raphson iterations, warm start (the network on the known "
+                            "assembly branch) against a cold start from the home pose.", "fk",
+                            module="lt.report.model_figures")))
+    return jobs
 
 
-def _animations(data: ReportData, scored, not_drawn: list) -> list:
-    blocks = []
-    for robot in data.values("robot"):
-        sub = scored[scored["robot"] == robot]
-        order = [t for t in data.values("task") if t.startswith("tracking")] + list(data.values("task"))
-        chosen = None
-        for task in dict.fromkeys(order):
-            cand = sub[(sub["task"] == task) & sub["finished"]].sort_values(["disturbance", "rank"], ascending=[True, True])
-            cand = cand[[not data.timeseries(r).empty for r in cand["run_id"]]]
-            if len(cand):
-                chosen = cand.sort_values("rank").iloc[0]
-                break
-        if chosen is None:
-            not_drawn.append(f"animation of {robot} (no finished run with a timeseries)")
-            blocks.append(Paragraph(f"No animation of {robot}: no finished run with a timeseries.", kind="warn"))
-            continue
-        cfg = data.configs[chosen["run_id"]]
-        robot_obj = lt.robots.from_config(dict(cfg["robot"]))
-        axis = (cfg.get("task") or {}).get("beam_axis", (1.0, 0.0, 0.0))
-        label = f"{robot}, {chosen['ctrl']}, {chosen['task']}, {chosen['disturbance']}"
-        gif, strip = animate(robot_obj, data.timeseries(chosen["run_id"]), chosen["pose_names"], label, beam_axis=axis)
-        if gif is None:
-            not_drawn.append(f"animation of {robot}")
-            continue
-        note = "" if chosen["task"].startswith("tracking") else " (no finished tracking run; another task is shown)"
-        blocks.append(Animation(gif, strip, f"{label}: the best-ranked finished run{note}. Grey: base and slider "
-                                            "rails; blue: legs or rods; orange: platform; red: the beam (0.25 m).",
-                                f"anim-{robot}"))
-    return blocks
+def animation_block(data: ReportData, robot: str, out_dir: str):
+    """The animation of a robot's best finished run, tracking tasks first (an ``Animation``)."""
+    scored = tables.with_scores(data.runs)
+    sub = scored[scored["robot"] == robot]
+    order = [t for t in data.values("task") if t.startswith("tracking")] + list(data.values("task"))
+    chosen = None
+    for task in dict.fromkeys(order):
+        cand = sub[(sub["task"] == task) & sub["finished"] & answer.in_workspace(sub)]
+        cand = cand[[not data.timeseries(r).empty for r in cand["run_id"]]]
+        if len(cand):
+            disturbed = cand[cand["disturbance"] != "none"]
+            chosen = (disturbed if len(disturbed) else cand).sort_values(["rank", "score"]).iloc[0]
+            break
+    if chosen is None:
+        return None
+    cfg = data.configs[chosen["run_id"]]
+    label = f"{robot}, {chosen['ctrl']}, {chosen['task']}, disturbance {chosen['disturbance']}"
+    gif, still, files = animate(robot_of(data, robot), cfg, data.timeseries(chosen["run_id"]), chosen["pose_names"],
+                                label, out_stem=Path(out_dir) / f"animation-{robot}")
+    if gif is None:
+        return None
+    caption = (f"{label}: the best-ranked finished in-workspace run. Left: the welding arm (green) carrying the SMR "
+               "(yellow), the tracker (blue box) and its beam (red) against the reference beam (grey, dashed); top "
+               "right: the robot close up (grey: base and rails, blue: legs or rods, orange: platform, red: beam "
+               "axis); bottom right: where the beam crosses the plane of the target at 1 m (mm), with the miss "
+               "against time.")
+    return Animation(gif, Plot(still.png, still.size, caption, f"anim-{robot}", still.axes, still.dpi), caption,
+                     f"anim-{robot}", tuple(p.name for p in files))
 
 
 def _coverage(data: ReportData, not_drawn: list) -> list:
@@ -355,6 +309,12 @@ def _coverage(data: ReportData, not_drawn: list) -> list:
                                 + "; ".join(combo_label(c) for c in data.missing) + ".", kind="warn"))
     else:
         blocks.append(Paragraph("No combination of the grid is missing (apart from those left out on purpose)."))
+    for name in ("verdict", "robustness"):
+        table = getattr(data, name)
+        blocks.append(Paragraph(f"{name} table: " + (f"{len(table)} rows from {data.results_dir}/{name}/."
+                                                     if table is not None else
+                                                     f"absent ({data.results_dir}/{name}/ holds no Parquet file)."),
+                                kind="p" if table is not None else "warn"))
     if data.left_out:
         blocks.append(Table(("robot", "controller", "task", "disturbance", "why absent"),
                             tuple(tuple(text_cell(v) for v in c) for c in data.left_out),
@@ -362,38 +322,147 @@ def _coverage(data: ReportData, not_drawn: list) -> list:
     dup = data.runs.groupby(list(COMBO)).size()
     dup = dup[dup > 1]
     if len(dup):
-        blocks.append(Paragraph("Combinations with more than one run (different configs or code versions; each is "
-                                "shown as its own row): " + "; ".join(f"{combo_label(k)} ({n})" for k, n in dup.items())
+        blocks.append(Paragraph("Combinations with more than one run (several seeds, configs or code versions; each "
+                                "is its own row): " + "; ".join(f"{combo_label(k)} ({n})" for k, n in dup.items())
                                 + ".", kind="note"))
     if not_drawn:
-        blocks.append(Paragraph("Sections or figures that could not be drawn: " + "; ".join(not_drawn) + ".",
-                                kind="warn"))
+        blocks.append(Paragraph("Figures that could not be drawn: " + "; ".join(not_drawn) + ".", kind="warn"))
     return blocks
 
 
-def build_document(data: ReportData) -> tuple[Document, dict]:
-    """The report for one results directory, and a summary (claim counts, gaps)."""
-    scored = tables.with_scores(data.runs)
+def _baseline(data: ReportData, base: ReportData) -> list:
+    comp = baseline.compare(data, base)
+    blocks = [Paragraph(f"This report ({data.results_dir}) against the baseline {base.results_dir}, matched by "
+                        f"robot, controller, task and disturbance: {len(comp.changes.groupby(list(COMBO)))} "
+                        f"combinations on both sides, {len(comp.only_current)} only here, {len(comp.only_baseline)} "
+                        "only in the baseline. Every metric's change is written to baseline_changes.csv beside the "
+                        "report.")]
+    if comp.seeded:
+        blocks.append(Paragraph("Both sides have several seeds for some combinations: a change beyond noise exceeds "
+                                "2 sqrt(s_a^2/n_a + s_b^2/n_b) of the per-seed values.", kind="note"))
+    else:
+        blocks.append(Paragraph("No combination has more than one seed on both sides, so no change can be judged "
+                                "against run-to-run noise (beyond noise: unknown). Run both sets with several seeds "
+                                "to judge it.", kind="warn"))
+    diffs = baseline.config_changes(data, base)
+    if diffs:
+        blocks.append(Table(("config key", "baseline", "this report"),
+                            tuple((text_cell(k), text_cell(b), text_cell(a)) for k, b, a in diffs[:60]),
+                            f"Config keys that differ between the two result sets ({len(diffs)}"
+                            + (", the first 60" if len(diffs) > 60 else "") + ").", name="baseline-config"))
+    if len(comp.statuses):
+        blocks.append(Table(tuple(comp.statuses.columns), tuple(tuple(text_cell(v) for v in r)
+                                                                 for r in comp.statuses.itertuples(index=False)),
+                            "Combinations whose status changed.", name="baseline-status"))
+    ch = comp.changes
+    if len(ch):
+        rows = []
+        for metric, sub in ch.groupby("metric", sort=True):
+            scale, unit = claims_mod.metric_unit(metric)
+            moved = sub[np.abs(sub["change"].to_numpy(float)) > 0]
+            rel = np.abs(sub["relative"].to_numpy(float))
+            rows.append((text_cell(f"{metric} ({unit or '-'})"), num_cell(len(sub), 3),
+                         num_cell(int((sub["change"] < 0).sum()), 3), num_cell(int((sub["change"] > 0).sum()), 3),
+                         num_cell(int((sub["beyond_noise"] == "yes").sum()), 3),
+                         num_cell(float(np.nanmedian(rel)) * 100 if np.isfinite(rel).any() else math.nan),
+                         num_cell(float(np.nanmax(rel)) * 100 if np.isfinite(rel).any() else math.nan),
+                         text_cell(f"{len(moved)} changed")))
+        blocks.append(Table(("metric (unit)", "matched (runs)", "lower now (runs)", "higher now (runs)",
+                             "beyond noise (runs)", "median |change| (%)", "largest |change| (%)", "summary"),
+                            tuple(rows), "Every metric's change against the baseline, over the matched combinations.",
+                            name="baseline-metrics"))
+        key = ch[ch["metric"].isin(["miss_rms_mm", "rmse_angles_after", "rmse_positions_after", "tau_peak"])]
+        rows = []
+        for r in key.itertuples(index=False):
+            scale, unit = claims_mod.metric_unit(r.metric)
+            rows.append((text_cell(r.robot), text_cell(r.ctrl), text_cell(r.task), text_cell(r.disturbance),
+                         text_cell(f"{r.metric} ({unit})"), num_cell(r.baseline * scale), num_cell(r.current * scale),
+                         num_cell(r.change * scale), num_cell(r.relative * 100 if math.isfinite(r.relative) else math.nan),
+                         text_cell(r.beyond_noise)))
+        blocks.append(Table(("robot", "controller", "task", "disturbance", "metric (unit)", "baseline (unit)",
+                             "this report (unit)", "change (unit)", "change (%)", "beyond noise"), tuple(rows),
+                            "Headline metrics per matched combination (the unit is the metric's).",
+                            name="baseline-runs"))
+    return blocks
+
+
+def build_document(data: ReportData, out_dir=None, base: ReportData | None = None, n_jobs: int = 1,
+                   progress: Progress | None = None) -> tuple[Document, dict]:
+    """The report for one results directory, and a summary (claim counts, gaps).
+
+    ``out_dir`` receives the animation files (none without it); ``base`` adds the
+    comparison against a baseline result set; ``n_jobs`` renders the figures in that
+    many processes.
+    """
+    scored = tables.with_scores(data.runs, data.configs)
+    miss_res_mm = _miss_resolution_mm(data, scored)
     not_drawn: list[str] = []
     claim_blocks, counts = _claims(scored)
-    fig_blocks = _figures(data, not_drawn)
-    anim_blocks = _animations(data, scored, not_drawn)
+    if progress:
+        progress.step("tables and claims")
+    specs = _figure_jobs(data, miss_res_mm)
+    jobs = [job for _, job in specs if job is not None]
+    robots = data.values("robot")
+    if out_dir is not None:
+        jobs += [FigureJob("animation_block", (robot, str(out_dir)), "", f"anim-{robot}", module="lt.report.build")
+                 for robot in robots]
+    rendered = dict(zip([j.name for j in jobs], render_jobs(jobs, data.results_dir, data, n_jobs, progress)))
+    fig_blocks = []
+    for heading, job in specs:
+        if job is None:
+            fig_blocks.append(Paragraph(heading, kind="note" if heading.startswith("Fig. 3") else "p"))
+            if heading.startswith("Fig. 3"):
+                not_drawn.append(heading)
+            continue
+        if heading:
+            fig_blocks.append(Paragraph(heading))
+        plot = rendered.get(job.name)
+        if plot is None:
+            not_drawn.append(job.name)
+            fig_blocks.append(Paragraph(f"Not drawn: {job.name} (no stored timeseries for it).", kind="warn"))
+        else:
+            fig_blocks.append(plot)
+    anim_blocks = []
+    for robot in robots:
+        block = rendered.get(f"anim-{robot}")
+        if block is None:
+            why = "no output directory" if out_dir is None else "no finished in-workspace run with a timeseries"
+            not_drawn.append(f"animation of {robot} ({why})")
+            anim_blocks.append(Paragraph(f"No animation of {robot}: {why}.", kind="warn"))
+        else:
+            anim_blocks.append(block)
     sections = [
-        Section("Summary: which robot and controller", "summary", tuple(_summary(data, scored))),
-        Section("Setup", "setup", tuple(_setup(data))),
+        Section("Answer: which robot and controller, and how good", "answer", tuple(_answer(data, scored, miss_res_mm))),
+        Section("Paper versus measured", "claims", tuple(claim_blocks)),
+        Section("Figures that compare", "figures", tuple(fig_blocks)),
+        Section("Animation", "animation", tuple(anim_blocks)),
         Section("Comparison tables", "comparison",
                 tuple([Paragraph(tables.SCORE_DOC)] + tables.comparison_tables(data, scored)
                       + [tables.ranking_table(scored)])),
-        Section("Paper versus measured", "claims", tuple(claim_blocks)),
-        Section("Figures", "figures", tuple(fig_blocks)),
-        Section("Animation", "animation", tuple(anim_blocks)),
         Section("Infeasibility and failures", "failures", (tables.failure_table(scored),)),
-        Section("Coverage: what the data holds and lacks", "coverage", tuple(_coverage(data, not_drawn))),
     ]
+    if base is not None:
+        sections.append(Section("Change against the baseline", "baseline", tuple(_baseline(data, base))))
+    sections += [
+        Section("Setup", "setup", tuple(_setup(data))),
+        Section("Coverage: what the data holds and lacks", "coverage", tuple(_coverage(data, not_drawn))),
+        Section("Appendix: metric definitions", "definitions", tuple(definitions_blocks())),
+    ]
+    printed = counts["printed"]
     subtitle = (f"Experiment {data.experiment}: {len(data.runs)} runs from {data.results_dir}; "
-                f"{len(data.missing)} grid combinations missing; claims: "
-                + ", ".join(f"{n} {v}" for v, n in counts.items()) + ".")
+                f"{len(data.missing)} grid combinations missing; claims on the printed tasks: "
+                + ", ".join(f"{n} {v}" for v, n in printed.items()) + "; on the in-workspace variants: "
+                + ", ".join(f"{n} {v}" for v, n in counts["variant"].items()) + ".")
     return Document(TITLE, subtitle, tuple(sections)), {"claims": counts, "not_drawn": tuple(not_drawn)}
+
+
+def _miss_resolution_mm(data: ReportData, scored) -> float:
+    """The sensor resolution as a beam miss at the beam range (mm); 0 without a sensor model."""
+    res = [float(r) for r, k in zip(scored["tie_abs"], scored["task_kind"]) if k == "euler" and r > 0]
+    if not res:
+        return 0.0
+    ranges = [float((c.get("metrics") or {}).get("beam_range_m", 1.0)) for c in data.configs.values()]
+    return max(res) * max(ranges) * 1e3
 
 
 def _write_text(path: Path, text: str) -> None:
@@ -401,26 +470,53 @@ def _write_text(path: Path, text: str) -> None:
         fh.write(text)
 
 
-def write_report(results_dir, out_dir=None) -> ReportOutputs:
+def write_report(results_dir, out_dir=None, baseline_dir=None, n_jobs: int | None = None,
+                 progress_stream=None) -> ReportOutputs:
     """Build the report of ``results_dir`` into ``out_dir`` (default ``reports/<experiment>``).
 
-    Writes ``report.html`` (self-contained) and ``report.pdf``, each atomically.
+    Writes ``report.html`` (self-contained), ``report.pdf``, the animations
+    (``animation-<robot>.gif`` and ``.mp4`` where ffmpeg exists) and, with
+    ``baseline_dir``, ``baseline_changes.csv``, each atomically. ``n_jobs`` (default:
+    the CPU count, at most 4) renders the figures in parallel; progress goes to
+    ``progress_stream`` (default stderr).
 
     Raises
     ------
     lt.report.data.NoRunsError
-        When the directory does not exist or holds no runs.
+        When a directory does not exist or holds no runs.
     """
+    import os
+
     from lt.report.html import render_html
     from lt.report.pdf import render_pdf
 
     started = time.perf_counter()
     data = load_report_data(results_dir)
+    base = load_report_data(baseline_dir) if baseline_dir is not None else None
     out = Path(out_dir) if out_dir is not None else Path("reports") / data.experiment
-    doc, info = build_document(data)
+    out.mkdir(parents=True, exist_ok=True)
+    if n_jobs is None:
+        n_jobs = max(1, min(os.cpu_count() or 1, 4))
+    n_figures = sum(job is not None for _, job in _figure_jobs(data, 0.0)) + len(data.values("robot"))
+    progress = Progress(n_figures + 4, stream=progress_stream)
+    progress.step("read the runs")
+    doc, info = build_document(data, out, base, n_jobs, progress)
     html_path, pdf_path = out / "report.html", out / "report.pdf"
-    # HTML first: the PDF adds captions to the figures it saves.
     _write_text(html_path, render_html(doc))
+    progress.step("wrote report.html")
     pages = render_pdf(doc, pdf_path)
+    if base is not None:
+        changes = baseline.compare(data, base).changes
+        with atomic_open(out / "baseline_changes.csv", "w") as fh:
+            changes.to_csv(fh, index=False)
+    progress.step(f"wrote report.pdf ({len(pages)} pages)")
+    figures, animations = [], []
+    for section in doc.sections:
+        for block in section.blocks:
+            if isinstance(block, Plot):
+                figures.append((block.name, block.axes))
+            elif isinstance(block, Animation):
+                figures.append((block.still.name, block.still.axes))
+                animations += [out / f for f in block.files]
     return ReportOutputs(html_path, pdf_path, pages, time.perf_counter() - started, tuple(data.missing),
-                         info["not_drawn"])
+                         info["not_drawn"], tuple(figures), tuple(animations))

@@ -28,8 +28,11 @@ Expectations
 ``qualitative: {reason: text}``
     Beyond our metrics: always "not comparable", with the reason.
 
-Verdicts: "agree", "disagree" or "not comparable" (no selected run in the data, or a
-qualitative claim), each with a one-line reason. A claim's ``unchecked`` text names the
+Verdicts: "agree", "disagree" or "not comparable" (no selected run in the data, a
+qualitative claim, or a task whose reference leaves the robot's workspace: no real
+mechanism could run it, so the runs say nothing about the paper's words), each with a
+one-line reason. The numbers are stated once, in the "measured" text, in the report's
+units (``metric_unit``: mrad for angles, mm for positions and the beam miss, s, %). A claim's ``unchecked`` text names the
 parts of the paper's words that the expectation does not test.
 """
 
@@ -55,7 +58,9 @@ __all__ = [
     "ClaimResult",
     "evaluate_claim",
     "evaluate_claims",
+    "headline",
     "load_claims",
+    "metric_unit",
 ]
 
 AGREE, DISAGREE, NOT_COMPARABLE = "agree", "disagree", "not comparable"
@@ -99,12 +104,56 @@ class Claim:
 
 @dataclass(frozen=True)
 class ClaimResult:
+    """A claim's verdict on the printed task and, when it has one, on its in-workspace variant.
+
+    ``measured`` holds the numbers (report units) and ``reason`` the rule applied to them;
+    the ``scaled_*`` fields are the same for the variant ("" when there is none).
+    ``outside_workspace`` is True when the printed task's reference leaves the workspace.
+    """
+
     claim: Claim
     verdict: str
     measured: str
     reason: str
     scaled_verdict: str = ""
+    scaled_measured: str = ""
     scaled_reason: str = ""
+    outside_workspace: bool = False
+
+
+_ANGLE_WORDS = ("omega", "phi", "psi", "angles")
+_POSITION_SUFFIX = ("_x", "_y", "_z")
+
+
+def metric_unit(metric: str) -> tuple[float, str]:
+    """(scale, unit) that turn a runs-table metric (SI) into the report's units.
+
+    Angles (rad) become mrad, positions (m) mm; times stay in s, the beam miss in mm.
+    ``score`` is rad or m by task kind, so it becomes "mrad or mm".
+    """
+    if metric.startswith(("settling_time", "stop_time", "infeasible_time")) or metric.endswith("_s"):
+        return 1.0, "s"
+    if metric.endswith("_mm"):
+        return 1.0, "mm"
+    if metric.startswith("overshoot"):
+        return 1.0, "%"
+    if metric == "score":
+        return 1e3, "mrad or mm"
+    if metric.startswith(("rmse", "max_error", "iae")):
+        if any(w in metric for w in _ANGLE_WORDS):
+            return 1e3, "mrad" if not metric.startswith("iae") else "mrad s"
+        if "positions" in metric or metric.endswith(_POSITION_SUFFIX):
+            return 1e3, "mm" if not metric.startswith("iae") else "mm s"
+    if metric.startswith("tau"):
+        return 1.0, "N"
+    if metric == "rtf":
+        return 1.0, "x real time"
+    return 1.0, ""
+
+
+def _shown(metric: str, value: float) -> str:
+    scale, unit = metric_unit(metric)
+    return f"{fmt(value * scale)} {unit}".rstrip()
 
 
 def _tuple(value) -> tuple:
@@ -174,6 +223,12 @@ def _label(row) -> str:
     return f"{row['robot']}/{row['ctrl']}/{row['task']}/{row['disturbance']}"
 
 
+def _short(row, runs: pd.DataFrame) -> str:
+    """The run's label without the parts every selected run shares."""
+    parts = [str(row[k]) for k in _SELECT if runs[k].nunique() > 1]
+    return "/".join(parts) or _label(row)
+
+
 def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
     """(verdict, measured, reason) of an expectation that every selected run must meet."""
     if runs.empty:
@@ -183,28 +238,37 @@ def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
     for row in runs.to_dict("records"):
         v = _value(row, metric) if metric else math.nan
         ok = row["status"] == "ok"
-        shown = f"{_label(row)}: {row['status']}" + (f", {metric} {fmt(v)}" if metric and ok else "")
+        name = _short(row, runs)
+        if not ok:
+            shown = f"{name} {row['status']} at {fmt(row.get('stop_time'))} s"
+        elif metric and kind == "settles_within" and not math.isfinite(v):
+            shown = f"{name} never settles"
+        elif metric:
+            shown = f"{name} {_shown(metric, v)}"
+        else:
+            shown = f"{name} ok"
         if kind == "fails":
             agree = (not ok) or (metric is not None and not (v <= float(args["above"])))
         elif kind == "tracks_after":
             agree = ok and v <= float(args["max"])
         else:  # settles_within
             agree = ok and float(args.get("min_s", 0.0)) <= v <= float(args["max_s"])
-            if ok and not math.isfinite(v):
-                shown = f"{_label(row)}: ok, {metric} never (no settling)"
         verdicts.append(agree)
         measured.append(shown)
         if not agree:
-            failing.append(shown)
+            failing.append(name)
+    what = f"{metric} ({metric_unit(metric)[1]})" if metric else ""
     if kind == "fails":
-        rule = f"expected failure or {metric} > {args['above']}" if metric else "expected status other than ok"
+        rule = (f"expected failure or {metric} > {_shown(metric, float(args['above']))}" if metric
+                else "expected status other than ok")
     elif kind == "tracks_after":
-        rule = f"expected finished with {metric} <= {args['max']}"
+        rule = f"expected finished with {metric} <= {_shown(metric, float(args['max']))}"
     else:
         rule = f"expected settling in [{args.get('min_s', 0.0)}, {args['max_s']}] s on {metric}"
+    listing = (f"{what}: " if what else "") + "; ".join(measured)
     if all(verdicts):
-        return AGREE, "; ".join(measured), f"{rule}: all {len(verdicts)} runs do"
-    return DISAGREE, "; ".join(measured), f"{rule}: {len(failing)} of {len(verdicts)} do not ({'; '.join(failing)})"
+        return AGREE, listing, f"{rule}: all {len(verdicts)} runs do"
+    return DISAGREE, listing, f"{rule}: {len(failing)} of {len(verdicts)} do not ({', '.join(failing)})"
 
 
 def _mean_ranks(runs: pd.DataFrame, among: tuple) -> dict:
@@ -236,7 +300,7 @@ def _ranks(runs: pd.DataFrame, args: dict) -> tuple[str, str, str]:
         others = [mean[c] for c in mean if c not in order]
         in_order = in_order and (not others or values[-1] < min(others))
         rule = f"expected {' then '.join(order)} at the top"
-        got = f"top {len(order)}: {', '.join(best)}"
+        got = f"top {len(order)} {', '.join(best)}"
     else:
         rule = f"expected the order {' > '.join(order)}"
         got = "order " + " > ".join(sorted(order, key=lambda c: (mean[c], c)))
@@ -269,8 +333,8 @@ def _compares(scored: pd.DataFrame, base: dict, args: dict) -> tuple[str, str, s
         return " ".join(diff) or "selection"
 
     la, lb = name(sel_lo, sel_hi), name(sel_hi, sel_lo)
-    measured = (f"{how} {metric}: {la} {fmt(a)} ({int((lo.status == 'ok').sum())}/{len(lo)} finished), "
-                f"{lb} {fmt(b)} ({int((hi.status == 'ok').sum())}/{len(hi)} finished)")
+    measured = (f"{how} {metric}: {la} {_shown(metric, a)} ({int((lo.status == 'ok').sum())}/{len(lo)} finished), "
+                f"{lb} {_shown(metric, b)} ({int((hi.status == 'ok').sum())}/{len(hi)} finished)")
     rule = f"expected {la} below {lb}"
     if math.isnan(a) and math.isnan(b):
         return NOT_COMPARABLE, measured, f"{rule}: no finished run on either side"
@@ -294,33 +358,78 @@ def _evaluate(expect: dict, scored: pd.DataFrame, base: dict) -> tuple[str, str,
     parts = [_evaluate(p, scored, base) for p in args]
     verdicts = [p[0] for p in parts]
     verdict = DISAGREE if DISAGREE in verdicts else NOT_COMPARABLE if NOT_COMPARABLE in verdicts else AGREE
-    return verdict, " | ".join(p[1] for p in parts), " | ".join(f"{p[0]}: {p[2]}" for p in parts)
+    measured = " | ".join(dict.fromkeys(p[1] for p in parts if p[1] != "-")) or "-"
+    return verdict, measured, " | ".join(f"{p[0]}: {p[2]}" for p in parts)
+
+
+def _outside_workspace(scored: pd.DataFrame, base: dict) -> str:
+    """Why the selected task leaves the workspace ("" when it does not): the first run
+    whose reference failed the feasibility check, or that stopped at a physical limit."""
+    runs = _select(scored, base["robot"], base["task"], base["ctrl"], base["disturbance"])
+    reasons = []
+    for row in runs.to_dict("records"):
+        feasible = row.get("feasible")
+        if row.get("status") == "limit":
+            reasons.append((row["robot"], row["task"], float(row.get("stop_time", math.nan)),
+                            str(row.get("message") or "a physical limit")))
+        elif feasible is not None and not pd.isna(feasible) and not bool(feasible):
+            reasons.append((row["robot"], row["task"], float(row.get("infeasible_time", math.nan)),
+                            str(row.get("infeasible_check") or "the workspace check")))
+    if not reasons:
+        return ""
+    first = {}
+    for robot, task, t, check in reasons:
+        key = (robot, task)
+        if key not in first or (math.isfinite(t) and not t >= first[key][0]):
+            first[key] = (t, check)
+    return "; ".join(f"{robot} {task}: the reference leaves the workspace at t = {fmt(t)} s ({check})"
+                     for (robot, task), (t, check) in first.items())
 
 
 def evaluate_claim(claim: Claim, scored: pd.DataFrame, task_map: dict | None = None) -> ClaimResult:
     """The verdict of one claim on the scored runs (``lt.report.tables.with_scores``).
 
+    The printed task's verdict is "not comparable" when its reference leaves the
+    workspace (a failed feasibility check, or a run stopped with status ``limit``).
     With ``task_map`` (printed task -> its in-workspace variant) the claim is also
-    checked on the variant, reported separately: the main verdict is always the
-    paper's task as printed.
+    checked on the variant, reported separately: that is the verdict that can decide it.
     """
-    def run(tasks):
-        base = {"robot": claim.robot, "task": tasks, "ctrl": claim.ctrl, "disturbance": claim.disturbance or ()}
-        return _evaluate(claim.expect, scored, base)
+    def base(tasks):
+        return {"robot": claim.robot, "task": tasks, "ctrl": claim.ctrl, "disturbance": claim.disturbance or ()}
 
-    verdict, measured, reason = run(claim.task)
+    verdict, measured, reason = _evaluate(claim.expect, scored, base(claim.task))
+    outside = _outside_workspace(scored, base(claim.task)) if verdict != NOT_COMPARABLE or measured != "-" else ""
+    if outside:
+        verdict, reason = NOT_COMPARABLE, f"not comparable: {outside}"
     if claim.unchecked:
         reason = f"{reason}. Not checked: {claim.unchecked}"
-    scaled_v, scaled_r = "", ""
+    scaled = ("", "", "")
     if task_map:
         mapped = tuple(task_map.get(t, t) for t in claim.task)
         if mapped != claim.task:
-            scaled_v, _, scaled_r = run(mapped)
-            scaled_r = f"on {', '.join(mapped)}: {scaled_r}"
-    return ClaimResult(claim, verdict, measured, reason, scaled_v, scaled_r)
+            v, m, r = _evaluate(claim.expect, scored, base(mapped))
+            scaled = (v, m, f"on {', '.join(mapped)}: {r}")
+    return ClaimResult(claim, verdict, measured, reason, *scaled, outside_workspace=bool(outside))
 
 
 def evaluate_claims(scored: pd.DataFrame, path=None) -> list[ClaimResult]:
     """Every claim of ``conf/claims.yaml`` (or ``path``) against the scored runs."""
     claims, task_map = load_claims(path)
     return [evaluate_claim(c, scored, task_map) for c in claims]
+
+
+def headline(results: list[ClaimResult]) -> str:
+    """Both counts in one sentence: the tasks as printed, and their in-workspace variants."""
+    def counts(verdicts):
+        return ", ".join(f"{sum(v == k for v in verdicts)} {k}" for k in (AGREE, DISAGREE, NOT_COMPARABLE))
+
+    printed = [r.verdict for r in results]
+    outside = sum(r.outside_workspace for r in results)
+    variant = [r.scaled_verdict for r in results if r.scaled_verdict]
+    text = (f"{len(results)} claims. On the tasks as printed: {counts(printed)}"
+            + (f" ({outside} because the printed reference leaves the workspace)" if outside else "") + ".")
+    if variant:
+        text += (f" On the in-workspace variants ({len(variant)} claims have one): {counts(variant)}.")
+    else:
+        text += " No claim has an in-workspace variant in the data."
+    return text

@@ -20,7 +20,8 @@ import pandas as pd
 from lt import store
 from lt.sim.experiment import matches_rule
 
-__all__ = ["COMBO", "NoRunsError", "ReportData", "combo_label", "load_report_data", "task_kind"]
+__all__ = ["COMBO", "SHARED_TABLES", "NoRunsError", "ReportData", "combo_label", "load_report_data",
+           "load_shared_table", "task_kind"]
 
 #: The four columns that name a run's place in the grid.
 COMBO = ("robot", "ctrl", "task", "disturbance")
@@ -69,6 +70,9 @@ class ReportData:
         Combinations that are absent because they make no sense (a position task on a
         robot without position axes) or because a ``skip`` rule of the sweep leaves
         them out, each with the reason as a fifth element.
+    verdict, robustness : pandas.DataFrame or None
+        The tracker-verdict and robustness tables (``SHARED_TABLES``), None when the
+        results directory has none.
     """
 
     results_dir: Path
@@ -77,6 +81,8 @@ class ReportData:
     configs: dict
     missing: list = field(default_factory=list)
     left_out: list = field(default_factory=list)
+    verdict: pd.DataFrame | None = None
+    robustness: pd.DataFrame | None = None
     _timeseries: dict = field(default_factory=dict, repr=False)
 
     def values(self, column: str) -> list[str]:
@@ -140,7 +146,39 @@ def load_report_data(results_dir) -> ReportData:
     sort_key = runs.apply(lambda r: tuple(order[k][r[k]] for k in ("robot", "task", "ctrl", "disturbance")), axis=1)
     runs = runs.assign(_order=sort_key).sort_values(["_order", "run_id"]).drop(columns="_order").reset_index(drop=True)
     missing, left_out = _grid_gaps(runs, configs, data)
-    return ReportData(path, path.resolve().name, runs, configs, missing, left_out)
+    return ReportData(path, path.resolve().name, runs, configs, missing, left_out,
+                      load_shared_table(path, "verdict"), load_shared_table(path, "robustness"))
+
+
+#: Tables other stages write beside the runs: name -> the columns the report needs.
+SHARED_TABLES = {
+    "verdict": ("robot", "ctrl", "instrument", "status"),
+    "robustness": ("robot", "ctrl", "task", "draw", "status", "success"),
+}
+
+
+def load_shared_table(results_dir, name: str) -> pd.DataFrame | None:
+    """Every ``<results_dir>/<name>/**/*.parquet`` as one table, or None when there is none.
+
+    A file that cannot be read (cut short) is skipped; a table without the columns the
+    report needs (``SHARED_TABLES``) raises ``ValueError`` naming the file.
+    """
+    folder = Path(results_dir) / name
+    if not folder.is_dir():
+        return None
+    frames = []
+    for path in sorted(folder.rglob("*.parquet")):
+        try:
+            frame = pd.read_parquet(path)
+        except (OSError, ValueError):
+            continue
+        absent = [c for c in SHARED_TABLES[name] if c not in frame.columns]
+        if absent:
+            raise ValueError(f"{path}: the {name} table lacks the columns {', '.join(absent)}")
+        frames.append(frame)
+    if not frames:
+        return None
+    return pd.concat(frames, ignore_index=True)
 
 
 def _grid_gaps(runs: pd.DataFrame, configs: dict, data: ReportData) -> tuple[list, list]:

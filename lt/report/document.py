@@ -13,6 +13,7 @@ from typing import Any, Literal, Union
 
 __all__ = [
     "Animation",
+    "AxesLabels",
     "Block",
     "Cell",
     "Code",
@@ -54,11 +55,15 @@ class Cell:
 
 @dataclass(frozen=True)
 class Table:
-    """A table with a caption; ``rows`` hold ``Cell``s, one per column."""
+    """A table with a title (shown above it); ``rows`` hold ``Cell``s, one per column.
+
+    Every column header that holds numbers names its unit in parentheses, "(-)" for
+    a pure number.
+    """
 
     columns: tuple[str, ...]
     rows: tuple[tuple[Cell, ...], ...]
-    caption: str = ""
+    title: str = ""
     name: str = ""
 
     def __post_init__(self):
@@ -82,23 +87,53 @@ class Code:
     text: str
 
 
+@dataclass(frozen=True)
+class AxesLabels:
+    """The labels of one drawn axes, recorded when its figure is rendered (for checks)."""
+
+    title: str
+    xlabel: str
+    ylabel: str
+    zlabel: str = ""
+    has_data: bool = True
+
+
 @dataclass(frozen=True, eq=False)
 class Plot:
-    """A matplotlib figure (built without pyplot) and its caption."""
+    """A figure rendered once to PNG, shown by both renderers.
 
-    figure: Any
+    Parameters
+    ----------
+    png : bytes
+        The image, drawn at ``dpi``.
+    size : (float, float)
+        Width and height as drawn, in inches.
+    caption, name : str
+    axes : tuple of AxesLabels
+        One per drawn axes.
+    """
+
+    png: bytes
+    size: tuple
     caption: str
     name: str
+    axes: tuple = ()
+    dpi: float = 110.0
 
 
 @dataclass(frozen=True, eq=False)
 class Animation:
-    """An animated GIF for the HTML page and a strip of its frames for the PDF."""
+    """An animation saved as its own file(s), with a still frame for the PDF.
+
+    ``gif`` is the animated GIF (also inlined in the HTML page); ``still`` a ``Plot``
+    of a few frames; ``files`` the paths written (GIF, and MP4 where ffmpeg exists).
+    """
 
     gif: bytes
-    strip: Any
+    still: Plot
     caption: str
     name: str
+    files: tuple = ()
 
 
 Block = Union[Paragraph, Code, Table, Plot, Animation]
@@ -119,7 +154,7 @@ class Document:
 
 
 def fmt(value, digits: int = 3, scale: float = 1.0) -> str:
-    """A number with ``digits`` significant digits ("-" for NaN or None)."""
+    """A number with ``digits`` significant digits ("n/a" for NaN, "-" for None)."""
     if value is None:
         return "-"
     try:
@@ -127,7 +162,7 @@ def fmt(value, digits: int = 3, scale: float = 1.0) -> str:
     except (TypeError, ValueError):
         return str(value)
     if math.isnan(v):
-        return "-"
+        return "n/a"
     if math.isinf(v):
         return "inf" if v > 0 else "-inf"
     if v != 0 and (abs(v) < 10 ** -(digits + 1) or abs(v) >= 10 ** (digits + 3)):

@@ -20,9 +20,7 @@ from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
 
 __all__ = [
     "RULE_BASES",
-    "actuator_figure",
     "beam_miss",
-    "euler_figure",
     "fk_validation",
     "fuzzy_figures",
     "ga_workspaces",
@@ -34,7 +32,6 @@ __all__ = [
 ]
 
 RULE_BASES = ("fpd_3sps", "fpd_6pus", "fsmc_3sps", "fsmc_6pus")
-_DIST_STYLE = {"none": dict(color="C0", lw=1.2), "floor_5hz": dict(color="C3", lw=0.9, alpha=0.85)}
 # Scatter plots are vector in the PDF: a few thousand points keep pages light.
 _MAX_POINTS = 3000
 
@@ -147,69 +144,6 @@ def workspace_6pus(robot, title: str, n: int = 21) -> Figure:
 def _series(data: ReportData, rid: str):
     ts = data.timeseries(rid)
     return None if ts.empty else ts
-
-
-def euler_figure(data: ReportData, robot: str, task: str, title: str) -> Figure | None:
-    """Figs. 9-12: reference and output Euler angles per controller, disturbance off and on."""
-    runs = data.select(robot=robot, task=task)
-    ctrls = [c for c in data.values("ctrl") if c in set(runs["ctrl"])]
-    if not ctrls:
-        return None
-    fig = new_figure(10, 1.7 * len(ctrls) + 0.8, title)
-    axes = fig.subplots(len(ctrls), 3, sharex=True, squeeze=False)
-    drawn = False
-    for i, ctrl in enumerate(ctrls):
-        for row in runs[runs["ctrl"] == ctrl].to_dict("records"):
-            ts = _series(data, row["run_id"])
-            if ts is None:
-                continue
-            style = _DIST_STYLE.get(row["disturbance"], dict(lw=0.9))
-            for j, n in enumerate(ANGLE_NAMES):
-                ax = axes[i, j]
-                if f"x_{n}" not in ts:
-                    continue
-                if row["disturbance"] == "none" or not ax.lines:
-                    ax.plot(ts["t"], ts[f"ref_{n}"], color="k", ls="--", lw=1.0, label="reference")
-                label = row["disturbance"] + ("" if row["status"] == "ok" else f" ({row['status']})")
-                ax.plot(ts["t"], ts[f"x_{n}"], label=label, **style)
-                drawn = True
-        for j, n in enumerate(ANGLE_NAMES):
-            axes[i, j].set_ylabel(f"{ctrl}: {n} (rad)", fontsize=8)
-            axes[i, j].tick_params(labelsize=7)
-            axes[i, j].grid(True, alpha=0.3)
-        handles, labels = axes[i, 0].get_legend_handles_labels()
-        uniq = dict(zip(labels, handles))
-        axes[i, 0].legend(uniq.values(), uniq.keys(), fontsize=6, loc="best")
-    for j in range(3):
-        axes[-1, j].set_xlabel("t (s)")
-    return fig if drawn else None
-
-
-def actuator_figure(data: ReportData, robot: str, task: str, title: str) -> Figure | None:
-    """Figs. 13, 15, 17: actuator forces (N) and actuator coordinates (m) per controller."""
-    runs = data.select(robot=robot, task=task)
-    runs = runs[[_series(data, r) is not None for r in runs["run_id"]]]
-    if runs.empty:
-        return None
-    fig = new_figure(10, 1.7 * len(runs) + 0.8, title)
-    axes = fig.subplots(len(runs), 2, sharex=True, squeeze=False)
-    for i, row in enumerate(runs.to_dict("records")):
-        ts = _series(data, row["run_id"])
-        k = 1
-        while f"tau_{k}" in ts:
-            axes[i, 0].plot(ts["t"], ts[f"tau_{k}"], lw=0.8, label=f"{k}")
-            axes[i, 1].plot(ts["t"], ts[f"q_{k}"], lw=0.8, label=f"{k}")
-            k += 1
-        lab = f"{row['ctrl']}, {row['disturbance']}" + ("" if row["status"] == "ok" else f" ({row['status']})")
-        axes[i, 0].set_ylabel(f"{lab}\ntau (N)", fontsize=7)
-        axes[i, 1].set_ylabel("q (m)", fontsize=7)
-        for ax in axes[i]:
-            ax.tick_params(labelsize=7)
-            ax.grid(True, alpha=0.3)
-    axes[0, 1].legend(fontsize=6, ncol=6, title="actuator", title_fontsize=6)
-    axes[-1, 0].set_xlabel("t (s)")
-    axes[-1, 1].set_xlabel("t (s)")
-    return fig
 
 
 def xy_paths(data: ReportData, robot: str, tasks: tuple, title: str) -> Figure | None:

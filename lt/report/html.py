@@ -1,20 +1,19 @@
 """The report as one self-contained HTML page.
 
-Images are inlined as base64 data URIs (PNG figures, GIF animations); there are no
-external scripts, styles or fonts. Tables are real ``<table>``s, sortable by clicking a
+Images are inlined as base64 data URIs (the PNG figures the PDF also shows, the GIF
+animations); there are no external scripts, styles or fonts. Tables are real ``<table>``s, sortable by clicking a
 header (a small inline script). Every string from the document passes ``html.escape``.
 """
 
 from __future__ import annotations
 
 import base64
-import io
 import math
 from html import escape
 
 from lt.report.document import Animation, Code, Document, Paragraph, Plot, Table
 
-__all__ = ["figure_png", "render_html"]
+__all__ = ["render_html"]
 
 _CSS = """
 body{font-family:-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:0 auto;max-width:1250px;padding:1em 2em;
@@ -28,7 +27,7 @@ th{background:#eef1f5;cursor:pointer;user-select:none;position:sticky;top:0}
 th.sorted-asc::after{content:" \\25B2"}th.sorted-desc::after{content:" \\25BC"}
 td.best{font-weight:bold;background:#e6f4e6}td.best::after{content:" *"}
 td.good{color:#17692b}td.bad{color:#a11d1d;font-weight:bold}td.warn{color:#8a5a00}td.muted{color:#888}
-caption{caption-side:bottom;text-align:left;color:#555;font-size:.95em;padding-top:.3em}
+caption{caption-side:top;text-align:left;color:#333;font-weight:bold;font-size:1.02em;padding-bottom:.3em}
 figure{margin:1em 0 2em}figure img{max-width:100%;border:1px solid #ddd}
 figcaption{color:#444;font-size:.92em}
 pre{background:#f6f8fa;border:1px solid #ddd;padding:.6em;overflow-x:auto;font-size:.85em;white-space:pre-wrap}
@@ -59,13 +58,6 @@ _SCRIPT = """
 """
 
 
-def figure_png(fig, dpi: int = 80) -> bytes:
-    """A figure as PNG bytes (Agg)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
-
-
 def _sort_attr(sort) -> str:
     if sort is None:
         return ""
@@ -76,10 +68,9 @@ def _sort_attr(sort) -> str:
     return f' data-sort="{escape(str(sort))}"'
 
 
-def _table(table: Table) -> str:
-    out = [f'<table class="sortable" id="{escape(table.name)}">']
-    if table.caption:
-        out.append(f"<caption>{escape(table.caption)}</caption>")
+def _table(table: Table, number: int) -> str:
+    out = [f'<table class="sortable" id="{escape(table.name)}">',
+           f"<caption>Table {number}. {escape(table.title)}</caption>"]
     out.append("<thead><tr>" + "".join(f"<th>{escape(c)}</th>" for c in table.columns) + "</tr></thead><tbody>")
     for row in table.rows:
         cells = []
@@ -93,11 +84,12 @@ def _table(table: Table) -> str:
     return "\n".join(out)
 
 
-def _img(data: bytes, mime: str, alt: str) -> str:
-    return f'<img src="data:{mime};base64,{base64.b64encode(data).decode("ascii")}" alt="{escape(alt)}">'
+def _img(data: bytes, mime: str, alt: str, width: int | None = None) -> str:
+    size = f' width="{width}"' if width else ""
+    return f'<img src="data:{mime};base64,{base64.b64encode(data).decode("ascii")}"{size} alt="{escape(alt)}">'
 
 
-def render_html(doc: Document, dpi: int = 80) -> str:
+def render_html(doc: Document) -> str:
     """The document as one HTML page (str)."""
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
              f"<title>{escape(doc.title)}</title>", f"<style>{_CSS}</style></head><body>",
@@ -105,7 +97,7 @@ def render_html(doc: Document, dpi: int = 80) -> str:
              "<nav><h2>Contents</h2><ol>"]
     parts += [f'<li><a href="#{escape(s.anchor)}">{escape(s.title)}</a></li>' for s in doc.sections]
     parts.append("</ol></nav>")
-    n_fig = 0
+    n_fig = n_tab = 0
     for section in doc.sections:
         parts.append(f'<section id="{escape(section.anchor)}"><h2>{escape(section.title)}</h2>')
         for block in section.blocks:
@@ -115,16 +107,19 @@ def render_html(doc: Document, dpi: int = 80) -> str:
             elif isinstance(block, Code):
                 parts.append(f"<pre>{escape(block.text)}</pre>")
             elif isinstance(block, Table):
-                parts.append(_table(block))
+                n_tab += 1
+                parts.append(_table(block, n_tab))
             elif isinstance(block, Plot):
                 n_fig += 1
-                parts.append(f'<figure id="fig-{escape(block.name)}">' + _img(figure_png(block.figure, dpi), "image/png",
-                                                                             block.caption)
+                width = int(round(block.size[0] * block.dpi))
+                parts.append(f'<figure id="fig-{escape(block.name)}">' + _img(block.png, "image/png", block.caption, width)
                              + f"<figcaption>Figure {n_fig}. {escape(block.caption)}</figcaption></figure>")
             elif isinstance(block, Animation):
                 n_fig += 1
+                files = ", ".join(str(f) for f in block.files) or "not saved"
                 parts.append(f'<figure id="anim-{escape(block.name)}">' + _img(block.gif, "image/gif", block.caption)
-                             + f"<figcaption>Figure {n_fig} (animated). {escape(block.caption)}</figcaption></figure>")
+                             + f"<figcaption>Figure {n_fig} (animated; saved as {escape(files)}). "
+                               f"{escape(block.caption)}</figcaption></figure>")
         parts.append("</section>")
     parts.append(f"<script>{_SCRIPT}</script></body></html>")
     return "\n".join(parts)

@@ -7,7 +7,10 @@ is judged by once it has locked on: ``rmse_angles_after`` (rad, over omega, phi,
 for an orientation task, ``rmse_positions_after`` (m, over x, y, z) for a position task
 (``lt.metrics``). Lower is better. A run that did not finish (status other than "ok")
 or has no score ranks after every finished run, the longer-lived first (by
-``stop_time``). Runs are ranked among those with the same robot, task and disturbance.
+``stop_time``). Runs are ranked among those with the same robot, task and disturbance;
+finished runs whose scores tie (``lt.report.resolution``: within the sensor resolution
+mapped to the pose, or 1 %) share a rank. Every table shows one unit per quantity:
+mrad for angles, mm for positions and the beam miss.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import pandas as pd
 
 from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
 from lt.report.document import Cell, Table, fmt, num_cell, text_cell
+from lt.report.resolution import pose_resolution, sensor_resolution_m, ties
 
 __all__ = [
     "SCORE_DOC",
@@ -32,9 +36,9 @@ __all__ = [
     "with_scores",
 ]
 
-SCORE_DOC = ("score = RMS tracking error after the transient: rmse_angles_after (rad) for orientation tasks, "
-             "rmse_positions_after (m) for position tasks; lower is better; runs that did not finish rank last, "
-             "the longer-lived first.")
+SCORE_DOC = ("score = RMS tracking error after the transient: rmse_angles_after in mrad for orientation tasks, "
+             "rmse_positions_after in mm for position tasks; lower is better; scores within the tie resolution "
+             "share a rank; runs that did not finish rank last, the longer-lived first.")
 
 _ANGLE_MRAD = 1e3
 _POS_MM = 1e3
@@ -51,19 +55,60 @@ def score_of(row) -> float:
     return value if math.isfinite(value) else math.nan
 
 
-def with_scores(runs: pd.DataFrame) -> pd.DataFrame:
-    """The runs with columns ``score``, ``finished`` and ``rank`` (1 = best).
+def score_resolutions(runs: pd.DataFrame, configs: dict | None) -> np.ndarray:
+    """Each run's sensor resolution in score units (rad or m; 0 without a sensor model)."""
+    out = np.zeros(len(runs))
+    if not configs:
+        return out
+    import json
 
-    Ranks are within (robot, task, disturbance); see the module docstring.
+    import lt.robots
+
+    cache: dict[str, tuple[float, float]] = {}
+    for k, (rid, kind) in enumerate(zip(runs["run_id"], runs["task_kind"])):
+        cfg = configs.get(rid, {})
+        dq = sensor_resolution_m(cfg)
+        if dq is None:
+            continue
+        key = json.dumps(cfg.get("robot", {}), sort_keys=True, default=str) + repr(dq)
+        if key not in cache:
+            try:
+                cache[key] = pose_resolution(lt.robots.from_config(dict(cfg.get("robot", {}))), dq)
+            except (ValueError, np.linalg.LinAlgError):
+                cache[key] = (math.nan, math.nan)
+        ang, pos = cache[key]
+        value = pos if kind == "position" else ang
+        out[k] = value if math.isfinite(value) else 0.0
+    return out
+
+
+def with_scores(runs: pd.DataFrame, configs: dict | None = None) -> pd.DataFrame:
+    """The runs with columns ``score``, ``finished``, ``tie_abs`` and ``rank`` (1 = best).
+
+    Ranks are within (robot, task, disturbance); see the module docstring. ``tie_abs``
+    is the sensor resolution in score units (0 without a sensor model in ``configs``).
     """
     out = runs.copy()
     out["score"] = [score_of(r) for _, r in out.iterrows()]
     out["finished"] = (out["status"] == "ok") & np.isfinite(out["score"].to_numpy(float))
+    out["tie_abs"] = score_resolutions(out, configs)
     out["rank"] = 0
     for _, group in out.groupby(["robot", "task", "disturbance"], sort=False):
         order = ranked(group)
-        out.loc[order.index, "rank"] = np.arange(1, len(order) + 1)
+        out.loc[order.index, "rank"] = _tied_ranks(order)
     return out
+
+
+def _tied_ranks(order: pd.DataFrame) -> np.ndarray:
+    """Ranks 1..n in ``order``, where consecutive finished runs within the tie resolution share one."""
+    ranks = np.arange(1, len(order) + 1)
+    rows = order.to_dict("records")
+    for k in range(1, len(rows)):
+        a, b = rows[k - 1], rows[k]
+        if a["finished"] and b["finished"] and ties(a["score"], b["score"], max(a.get("tie_abs", 0.0),
+                                                                               b.get("tie_abs", 0.0))):
+            ranks[k] = ranks[k - 1]
+    return ranks
 
 
 def ranked(group: pd.DataFrame) -> pd.DataFrame:
@@ -120,15 +165,20 @@ def _max_after(row, names, scale) -> float:
     return max(values) if values else math.nan
 
 
-def _columns(kind_has_positions: bool):
-    """(header, value function, lower is better) of the comparison table's metric columns."""
+def _columns(kind_has_positions):
+    """(header, value function, lower is better) of the comparison table's metric columns.
+
+    ``kind_has_positions`` is "position" for a position task, True for a robot with
+    position axes on an orientation task, False for a wrist.
+    """
     cols = []
     if kind_has_positions:
         for n in POSITION_NAMES:
             cols.append((f"RMSE {n} (mm)", lambda r, d, n=n: float(r.get(f"rmse_{n}", math.nan)) * _POS_MM, True))
     for n in ANGLE_NAMES:
         cols.append((f"RMSE {n} (mrad)", lambda r, d, n=n: float(r.get(f"rmse_{n}", math.nan)) * _ANGLE_MRAD, True))
-    cols.append(("score (mrad or mm)", lambda r, d: r["score"] * 1e3, True))
+    cols.append((f"score ({'mm' if kind_has_positions == 'position' else 'mrad'})", lambda r, d: r["score"] * 1e3,
+                 True))
     cols.append(("settling (s)", lambda r, d: _settle(d, r)[0], True))
     cols.append(("overshoot (%)", lambda r, d: _overshoot(d, r), True))
     if kind_has_positions:
@@ -137,7 +187,7 @@ def _columns(kind_has_positions: bool):
     cols.append(("peak |tau| (N)", lambda r, d: float(r.get("tau_peak", math.nan)), True))
     cols.append(("miss RMS (mm)", lambda r, d: float(r.get("miss_rms_mm", math.nan)), True))
     cols.append(("miss max (mm)", lambda r, d: float(r.get("miss_max_mm", math.nan)), True))
-    cols.append(("RTF", lambda r, d: float(r.get("rtf", math.nan)), False))
+    cols.append(("RTF (x real time)", lambda r, d: float(r.get("rtf", math.nan)), False))
     return cols
 
 
@@ -150,7 +200,7 @@ def comparison_tables(data: ReportData, scored: pd.DataFrame) -> list[Table]:
     tables = []
     for (robot, task), group in scored.groupby(["robot", "task"], sort=False):
         has_pos = any("x" in names for names in group["pose_names"])
-        cols = _columns(has_pos)
+        cols = _columns("position" if has_pos and (group["task_kind"] == "position").all() else has_pos)
         values = {rid: [fn(row, data) for _, fn, _ in cols] for rid, row in zip(group["run_id"], group.to_dict("records"))}
         best = set()
         for _, sub in group.groupby("disturbance", sort=False):
@@ -160,7 +210,9 @@ def comparison_tables(data: ReportData, scored: pd.DataFrame) -> list[Table]:
                 if len(vals) < 2:
                     continue
                 target = min(v for v, _ in vals) if lower else max(v for v, _ in vals)
-                best |= {(rid, j) for v, rid in vals if v == target}
+                tie_abs = float(ok["tie_abs"].max()) * 1e3 if "tie_abs" in ok and cols[j][0].startswith(
+                    ("RMSE", "score", "max err")) else 0.0
+                best |= {(rid, j) for v, rid in vals if ties(v, target, tie_abs)}
         rows = []
         ordered = group.assign(_disturbed=group["disturbance"] != "none")
         for row in ordered.sort_values(["_disturbed", "disturbance", "rank"]).to_dict("records"):
@@ -178,11 +230,11 @@ def comparison_tables(data: ReportData, scored: pd.DataFrame) -> list[Table]:
                 cells.append(cell)
             cells.append(Cell(rid[:8], tone="muted", title=rid))
             rows.append(tuple(cells))
-        columns = ("controller", "disturbance", "status", "rank") + tuple(h for h, _, _ in cols) + ("run",)
-        caption = (f"{robot}, task {task}. RMSE over the whole run per axis; score, 'max err after' and the beam "
-                   "miss (at 1 m) after the transient; settling = the slowest commanded axis (2 % band), "
-                   "'never' if one does not settle. Bold: best in its column among finished runs with the same "
-                   "disturbance.")
+        columns = ("controller", "disturbance", "status", "rank (-)") + tuple(h for h, _, _ in cols) + ("run (id)",)
+        caption = (f"{robot}, task {task}: RMSE over the whole run per axis; score, max err after and the beam "
+                   "miss (at 1 m) after the transient; settling on the slowest commanded axis (2 % band), "
+                   "never if one does not settle; n/a where a metric does not apply. Bold (*): best in its column "
+                   "among the finished runs with the same disturbance, ties included.")
         tables.append(Table(columns, tuple(rows), caption, name=f"compare-{robot}-{task}"))
     return tables
 
@@ -195,15 +247,17 @@ def ranking_table(scored: pd.DataFrame) -> Table:
         entries = []
         for _, r in order.iterrows():
             if r["finished"]:
-                entries.append(f"{r['ctrl']} ({fmt(r['score'] * 1e3)})")
+                entries.append(f"{r['rank']}. {r['ctrl']} ({fmt(r['score'] * 1e3)})")
             else:
                 entries.append(f"{r['ctrl']} ({r['status']} at {fmt(r['stop_time'])} s)")
         best = order.iloc[0]
+        tied = [r["ctrl"] for _, r in order.iterrows() if r["finished"] and r["rank"] == 1]
         rows.append((text_cell(robot), text_cell(task), text_cell(dist),
-                     Cell(best["ctrl"] if best["finished"] else "none finished",
+                     Cell(" = ".join(tied) if best["finished"] else "none finished",
                           tone="good" if best["finished"] else "bad"),
                      text_cell("  >  ".join(entries))))
-    return Table(("robot", "task", "disturbance", "best", "ranking (score in mrad or mm)"), tuple(rows),
+    return Table(("robot", "task", "disturbance", "best", "ranking (rank. controller (score, mrad; mm on position "
+                                                         "tasks))"), tuple(rows),
                  "Ranking by the score: " + SCORE_DOC, name="ranking")
 
 
@@ -229,7 +283,8 @@ def failure_table(scored: pd.DataFrame) -> Table:
                      num_cell(r.get("clipped_fraction")), num_cell(r.get("stop_time")),
                      Cell(r["run_id"][:8], tone="muted", title=r["run_id"])))
     return Table(("robot", "controller", "task", "disturbance", "status", "message", "why listed",
-                  "first failed workspace check", "infeasible from (s)", "clipped fraction", "stopped at (s)", "run"),
+                  "first failed workspace check", "infeasible from (s)", "clipped fraction (-)", "stopped at (s)",
+                  "run (id)"),
                  tuple(rows), "Runs that diverged, failed, ran into a singularity, whose reference is infeasible "
                  "(lt.tasks.feasibility, before the simulation), or whose actuator forces were clipped.",
                  name="failures")

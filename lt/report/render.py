@@ -1,0 +1,132 @@
+"""Figures rendered once to PNG, in parallel when there are many, with a progress line.
+
+A figure of the report is described by a ``FigureJob``: the name of a builder function
+in ``lt.report.figures`` (or another ``lt.report`` module), its arguments, a caption
+and a name. ``render_jobs`` runs the builders, each in a worker that reads the results
+directory once (joblib's loky processes are reused between jobs), saves each figure as
+PNG and records its axes' labels. The PNG is what both the HTML page and the PDF show,
+so every figure is drawn exactly once.
+"""
+
+from __future__ import annotations
+
+import importlib
+import io
+import sys
+import time
+from dataclasses import dataclass, field
+
+from lt.report.document import AxesLabels, Plot
+
+__all__ = ["FigureJob", "Progress", "axes_labels", "plot_of", "render_jobs"]
+
+DPI = 110.0
+_WORKER_DATA: dict = {}
+
+
+@dataclass(frozen=True)
+class FigureJob:
+    """One figure to build: ``module.builder(data, *args, **kwargs)`` -> Figure or None.
+
+    A builder may also return a finished block (an ``Animation``, a ``Plot``), which is
+    passed through. ``needs_data`` False calls the builder without the report data.
+    ``when_absent`` is the text shown instead when the builder returns None.
+    """
+
+    builder: str
+    args: tuple
+    caption: str
+    name: str
+    module: str = "lt.report.figures"
+    kwargs: tuple = ()
+    needs_data: bool = True
+    when_absent: str = ""
+
+
+@dataclass
+class Progress:
+    """A progress line on stderr: rewritten in place on a terminal, one line per step in a log."""
+
+    total: int
+    label: str = "lt-report"
+    stream: object = None
+    done: int = 0
+    started: float = field(default_factory=time.perf_counter)
+
+    def step(self, what: str, n: int = 1) -> None:
+        self.done += n
+        stream = self.stream or sys.stderr
+        line = (f"{self.label}: [{self.done}/{self.total}] {time.perf_counter() - self.started:5.1f} s  "
+                f"{what}")
+        if getattr(stream, "isatty", lambda: False)():
+            stream.write("\r\033[K" + line)
+            if self.done >= self.total:
+                stream.write("\n")
+        else:
+            stream.write(line + "\n")
+        stream.flush()
+
+
+def axes_labels(fig) -> tuple[AxesLabels, ...]:
+    """The title and axis labels of every visible axes of a figure."""
+    out = []
+    for ax in fig.axes:
+        if not ax.get_visible() or not ax.axison:
+            continue
+        zlabel = ax.get_zlabel() if hasattr(ax, "get_zlabel") else ""
+        has_data = bool(ax.lines or ax.collections or ax.patches or ax.images)
+        out.append(AxesLabels(ax.get_title(), ax.get_xlabel(), ax.get_ylabel(), zlabel, has_data))
+    return tuple(out)
+
+
+def plot_of(fig, caption: str, name: str, dpi: float = DPI) -> Plot:
+    """A ``Plot`` of a matplotlib figure: its PNG, size and axes labels."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return Plot(buf.getvalue(), (float(fig.get_figwidth()), float(fig.get_figheight())), caption, name,
+                axes_labels(fig), dpi)
+
+
+def _data(results_dir: str):
+    if results_dir not in _WORKER_DATA:
+        from lt.report.data import load_report_data
+
+        _WORKER_DATA.clear()
+        _WORKER_DATA[results_dir] = load_report_data(results_dir)
+    return _WORKER_DATA[results_dir]
+
+
+def _run(job: FigureJob, results_dir: str, data=None):
+    builder = getattr(importlib.import_module(job.module), job.builder)
+    args = job.args
+    if job.needs_data:
+        args = (data if data is not None else _data(results_dir),) + args
+    out = builder(*args, **dict(job.kwargs))
+    if out is None or not hasattr(out, "savefig"):
+        return out
+    return plot_of(out, job.caption, job.name)
+
+
+def render_jobs(jobs, results_dir, data=None, n_jobs: int = 1, progress: Progress | None = None) -> list:
+    """Build and render every job; a ``Plot`` (or the builder's block) or None per job, in order.
+
+    With ``n_jobs`` > 1 the jobs run in joblib worker processes, each of which reads
+    ``results_dir`` itself; otherwise they run here on ``data``.
+    """
+    jobs = list(jobs)
+    if n_jobs <= 1 or len(jobs) < 4:
+        out = []
+        for job in jobs:
+            out.append(_run(job, str(results_dir), data))
+            if progress:
+                progress.step(f"figure {job.name}")
+        return out
+    from joblib import Parallel, delayed
+
+    out = []
+    parallel = Parallel(n_jobs=n_jobs, return_as="generator", batch_size=1)
+    for job, plot in zip(jobs, parallel(delayed(_run)(job, str(results_dir)) for job in jobs)):
+        out.append(plot)
+        if progress:
+            progress.step(f"figure {job.name}")
+    return out
