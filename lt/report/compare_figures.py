@@ -63,7 +63,7 @@ def _panels(data: ReportData, robot: str, task: str, rows: int, title: str):
     if runs.empty:
         return None
     dists = data.values("disturbance")
-    fig = new_figure(4.0 * len(dists) + 1.2, 2.6 * rows + 0.9, title)
+    fig = new_figure(4.0 * len(dists) + 1.2, 2.6 * rows + 0.9, title, fixed=True)
     axes = fig.subplots(rows, len(dists), squeeze=False, sharex=True)
     return runs, dists, fig, axes
 
@@ -85,9 +85,11 @@ def _note_missing(ax, data: ReportData, robot: str, task: str, dist: str, presen
 
 
 def _scale(ax, values: list[np.ndarray]):
+    """Log scale when the errors span more than two decades; the bottom at their 0.5th percentile."""
     finite = np.concatenate([v[np.isfinite(v) & (v > 0)] for v in values]) if values else np.zeros(0)
     if finite.size and np.nanpercentile(finite, 99) / max(np.nanpercentile(finite, 1), 1e-12) > 100:
         ax.set_yscale("log")
+        ax.set_ylim(bottom=float(np.nanpercentile(finite, 0.5)) / 2)
 
 
 def _transient(ax, data: ReportData, rid: str):
@@ -132,7 +134,7 @@ def error_figure(data: ReportData, robot: str, task: str) -> object | None:
             _scale(ax, values[name])
             ax.set_ylabel(ylabel, fontsize=8)
             ax.set_title(f"disturbance {dist}" if i == 0 else "", fontsize=9)
-            ax.grid(True, which="both", alpha=0.3)
+            ax.grid(True, alpha=0.3)
             ax.tick_params(labelsize=7)
             if ax.lines:
                 ax.legend(fontsize=6.5, loc="upper right")

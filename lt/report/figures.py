@@ -36,11 +36,19 @@ RULE_BASES = ("fpd_3sps", "fpd_6pus", "fsmc_3sps", "fsmc_6pus")
 _MAX_POINTS = 3000
 
 
-def new_figure(width: float, height: float, title: str = "") -> Figure:
-    fig = Figure(figsize=(width, height), layout="constrained")
+def new_figure(width: float, height: float, title: str = "", fixed: bool = False) -> Figure:
+    """A Figure on the Agg canvas; ``fixed`` uses fixed margins instead of the constrained
+    layout (which costs about half the drawing time of a grid of log-scale panels)."""
+    if fixed:
+        fig = Figure(figsize=(width, height))
+        top = 1.0 - (0.55 if title else 0.3) / height
+        fig.subplots_adjust(left=0.75 / width, right=1.0 - 0.2 / width, bottom=0.55 / height, top=top,
+                            wspace=0.9 / max(width / 4.0, 1.0), hspace=0.6 / max(height / 2.6, 1.0))
+    else:
+        fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     if title:
-        fig.suptitle(title, fontsize=11)
+        fig.suptitle(title, fontsize=11, y=1.0 - 0.12 / height, va="top")
     return fig
 
 
@@ -274,7 +282,7 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
     dists = data.values("disturbance")
     if not present:
         return None
-    fig = new_figure(10, 2.6 * len(present) + 0.6, title)
+    fig = new_figure(10, 2.6 * len(present) + 0.6, title, fixed=True)
     axes = fig.subplots(len(present), len(dists), squeeze=False, sharey=True)
     drawn = False
     for i, task in enumerate(present):

@@ -1,8 +1,9 @@
 """The report as a PDF drawn with matplotlib alone (``PdfPages``, the PDF backend).
 
-A4 landscape pages laid out top-down by a cursor. Text is wrapped by its measured
-width (the Agg renderer's font metrics), so table headers and cells never run into
-each other. Each section starts on a new page; within a section, text, tables and
+A4 landscape pages laid out top-down by a cursor. Text is set in the PDF core fonts
+(Helvetica, Courier: nothing embedded, and an order of magnitude faster to write than
+embedded TrueType) and wrapped by its width from those fonts' metrics, so table headers
+and cells never run into each other. Each section starts on a new page; within a section, text, tables and
 figures flow one after another. A figure is the PNG both renderers share: it is
 placed on the current page if it fits, shrunk a little when that keeps the page from
 ending nearly empty, and otherwise starts the next page. A table's title, header and
@@ -15,10 +16,12 @@ from __future__ import annotations
 
 import functools
 import io
+import logging
 from dataclasses import dataclass
 
+import matplotlib
 import numpy as np
-from matplotlib.backends.backend_agg import RendererAgg
+from matplotlib import _afm, font_manager
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
@@ -50,19 +53,41 @@ class PageInfo:
     last_of_section: bool
 
 
-@functools.lru_cache(maxsize=1)
-def _renderer() -> RendererAgg:
-    return RendererAgg(10, 10, 72)
+_CORE = {"sans-serif": "Helvetica", "monospace": "Courier"}
+_LP = 0.936   # Helvetica's ascender + descender (em): matplotlib's line pitch per unit linespacing
+_RC = {"pdf.use14corefonts": True, "font.family": "sans-serif", "font.sans-serif": ["Helvetica"],
+       "font.monospace": ["Courier"]}
+
+
+@functools.lru_cache(maxsize=8)
+def _advances(weight: str, family: str) -> tuple[dict, float]:
+    """Character advances of a PDF core font (1/1000 em) and the default for others."""
+    prop = FontProperties(family=_CORE.get(family, "Helvetica"), weight=weight)
+    quiet = logging.getLogger("matplotlib.font_manager")
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        path = font_manager.findfont(prop, fontext="afm")
+    finally:
+        quiet.setLevel(level)
+    with open(path, "rb") as fh:
+        afm = _afm.AFM(fh)
+    widths = {}
+    for code in range(32, 256):
+        try:
+            widths[chr(code)] = float(afm.get_width_char(code))
+        except KeyError:
+            continue
+    return widths, 600.0 if family == "monospace" else 1000.0
 
 
 @functools.lru_cache(maxsize=65536)
 def measure(text: str, size: float, weight: str = "normal", family: str = "sans-serif") -> float:
-    """The width of one line of text, in inches (font metrics of the Agg renderer)."""
+    """The width of one line of text in the report's PDF font, in inches (its AFM metrics)."""
     if not text:
         return 0.0
-    prop = FontProperties(family=family, size=size, weight=weight)
-    width, _, _ = _renderer().get_text_width_height_descent(text, prop, ismath=False)
-    return width / 72.0
+    widths, default = _advances("bold" if weight == "bold" else "normal", family)
+    return sum(widths.get(ch, default) for ch in text) * size / 1000.0 / 72.0
 
 
 def wrap_measured(text: str, width: float, size: float, weight: str = "normal",
@@ -179,6 +204,15 @@ class _Pages:
             self.y -= step
         self.y -= step * 0.45
 
+    def _lines(self, x: float, lines: list, size: float, step: float, **kw):
+        """Several lines as one text artist (far cheaper to write than one per line)."""
+        lines = [line for line in lines]
+        while lines and not lines[-1]:
+            lines.pop()
+        if lines:
+            self.fig.text(x / _W, self.y / _H, "\n".join(lines), fontsize=size, va="top", ha="left",
+                          linespacing=step * 72 / size / _LP, **kw)
+
     # ---------------------------------------------------------------- tables
     def table(self, table: Table, number: int):
         usable = _W - 2 * _MARGIN
@@ -190,7 +224,7 @@ class _Pages:
         def cell_text(cell):
             return cell.text + (" *" if cell.best else "")
 
-        step = size * 1.3 / 72
+        step = size * 1.42 / 72
 
         def wrap(text, j, weight="normal"):
             return wrap_measured(text, widths[j] + 1e-6, size, weight) or [""]
@@ -199,7 +233,7 @@ class _Pages:
         head_h = max(len(c) for c in head) * step + 0.06
         body = [[wrap(cell_text(c), j, "bold" if c.best else "normal") for j, c in enumerate(row)]
                 for row in table.rows]
-        row_h = [max(len(c) for c in cells) * step + 0.02 for cells in body]
+        row_h = [max(len(c) for c in cells) * step for cells in body]
         title_lines = wrap_measured(f"Table {number}. {table.title}" if table.title else f"Table {number}.",
                                     usable, 8.0, "bold")
         title_h = len(title_lines) * 8.0 * 1.35 / 72 + 0.05
@@ -213,32 +247,61 @@ class _Pages:
 
         def header():
             for j, c in enumerate(head):
-                for k, t in enumerate(c):
-                    self.fig.text(xs[j] / _W, (self.y - k * step) / _H, t, fontsize=size, va="top", weight="bold")
+                self._lines(xs[j], c, size, step, weight="bold")
             self.y -= head_h - 0.06
             self.fig.add_artist(Line2D([xs[0] / _W, (xs[-1] - gap) / _W], [(self.y + 0.01) / _H] * 2,
                                        transform=self.fig.transFigure, color="#999999", lw=0.6))
             self.y -= 0.06
 
+        # The rows on a page are written column by column, a run of cells of one style
+        # as one multi-line text artist: row k starts at its line offset, so the columns
+        # stay aligned, and the PDF gets a few dozen artists per page instead of thousands.
+        pending: list[list] = [[] for _ in range(len(widths))]
+        state = {"top": 0.0, "offset": 0}
+
+        def flush_rows():
+            for j, entries in enumerate(pending):
+                k = 0
+                while k < len(entries):
+                    style = entries[k][2]
+                    start, lines, cursor = entries[k][0], [], entries[k][0]
+                    while k < len(entries) and entries[k][2] == style:
+                        offset, chunk, _ = entries[k]
+                        lines += [""] * (offset - cursor) + chunk
+                        cursor = offset + len(chunk)
+                        k += 1
+                    y, self.y = self.y, state["top"] - start * step
+                    self._lines(xs[j], lines, size, step, weight=style[0], color=style[1])
+                    self.y = y
+                entries.clear()
+
+        def new_page():
+            flush_rows()
+            self._new()
+            header()
+            state.update(top=self.y, offset=0)
+
         header()
-        for cells, row, h in zip(body, table.rows, row_h):
+        state.update(top=self.y, offset=0)
+        for cells, row in zip(body, table.rows):
             first = 0
             n_lines = max(len(c) for c in cells)
             while first < n_lines:
                 # A row taller than the room left is split between pages, line by line.
                 fit = int((self.room - 0.02) // step)
                 if fit < min(n_lines - first, 2):
-                    self._new()
-                    header()
+                    new_page()
                     continue
                 last = min(n_lines, first + fit)
                 for j, (c, cell) in enumerate(zip(cells, row)):
-                    for k, t in enumerate(c[first:last]):
-                        self.fig.text(xs[j] / _W, (self.y - k * step) / _H, t, fontsize=size, va="top",
-                                      weight="bold" if cell.best else "normal", color=_TONES.get(cell.tone, "#222222"))
+                    chunk = c[first:last]
+                    if any(chunk):
+                        style = ("bold" if cell.best else "normal", _TONES.get(cell.tone, "#222222"))
+                        pending[j].append((state["offset"], chunk, style))
+                state["offset"] += last - first
                 self.y -= (last - first) * step
                 first = last
-            self.y -= 0.02
+        flush_rows()
         self.y -= 0.15
 
     # ---------------------------------------------------------------- figures
@@ -274,6 +337,18 @@ class _Pages:
 
 def render_pdf(doc: Document, path) -> list[PageInfo]:
     """Write the document to ``path`` atomically; returns one ``PageInfo`` per page."""
+    n_fig = n_tab = 0
+    quiet = logging.getLogger("matplotlib.font_manager")
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    try:
+        with matplotlib.rc_context(_RC):
+            return _render(doc, path)
+    finally:
+        quiet.setLevel(level)
+
+
+def _render(doc: Document, path) -> list[PageInfo]:
     n_fig = n_tab = 0
     with atomic_open(path) as fh:
         with PdfPages(fh, metadata={"Title": doc.title, "Creator": "lt-report"}) as pdf:
