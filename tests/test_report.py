@@ -404,3 +404,19 @@ def test_lt_check_fails_on_tightened_and_missing(sweep, tmp_path, capsys):
     assert check.main([str(sweep), "--thresholds", str(absent)]) == 1
     captured = capsys.readouterr()
     assert "matches no run" in captured.err and "missing" in captured.out
+
+
+def test_animation_miss_matches_the_stored_metric(sweep):
+    # The animation recomputes the miss from the stored poses; the run's metric came from
+    # the simulation itself. After the transient, their RMS must agree.
+    from lt.report.animation import scene_of
+    from lt.report.data import load_report_data
+
+    data = load_report_data(sweep)
+    row = data.select(robot="3sps", ctrl="smc", task="tracking_scaled", disturbance="floor_5hz").iloc[0]
+    cfg = data.configs[row["run_id"]]
+    scene = scene_of(cfg, data.timeseries(row["run_id"]), row["pose_names"], frames=30)
+    after = scene.t_all >= float(cfg["metrics"]["transient_s"])
+    rms = float(np.sqrt(np.nanmean(scene.miss_all[after] ** 2)))
+    assert rms == pytest.approx(row["miss_rms_mm"], rel=0.05)
+    assert np.isfinite(scene.smr).all() and len(scene.t) == 30

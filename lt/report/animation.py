@@ -219,6 +219,15 @@ def _dashed(draw, p0, p1, fill, width, dash=10.0):
                   width=width)
 
 
+def _nice(value: float) -> float:
+    """The smallest of 1, 2, 5 x 10^k at least ``value`` (a readable axis limit)."""
+    k = math.floor(math.log10(value))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10.0**k >= value:
+            return m * 10.0**k
+    return 10.0 ** (k + 1)
+
+
 def _frames(robot, scene: Scene, title: str, beam_axis) -> list[Image.Image]:
     W, H = FRAME_SIZE[0] * _SS, FRAME_SIZE[1] * _SS
     f_big, f_small, f_title = _font(13), _font(11), _font(14)
@@ -234,9 +243,7 @@ def _frames(robot, scene: Scene, title: str, beam_axis) -> list[Image.Image]:
     proj = _Projector(pts, scene_box)
     rpts = np.vstack([np.vstack([p for p, _ in robot_lines(robot, x, beam_axis)]) for x in scene.pose[:: max(len(scene.pose) // 8, 1)]])
     rproj = _Projector(rpts, robot_box)
-    lim = max(float(np.nanmax(np.abs(scene.hit))) if np.isfinite(scene.hit).any() else 1.0, 1e-3) * 1.15
-    lim = float(10 ** math.ceil(math.log10(lim))) if lim > 0 else 1.0
-    lim = lim / 2 if np.nanmax(np.abs(scene.hit)) < lim / 2 else lim
+    lim = _nice(1.15 * max(float(np.nanmax(np.abs(scene.hit))) if np.isfinite(scene.hit).any() else 1.0, 1e-3))
     tmax = float(scene.t_all[-1]) if len(scene.t_all) else 1.0
     mfin = scene.miss_all[np.isfinite(scene.miss_all)]
     mmax = float(mfin.max()) if mfin.size else 1.0
@@ -260,8 +267,8 @@ def _frames(robot, scene: Scene, title: str, beam_axis) -> list[Image.Image]:
             r = 7 * _SS
             d.ellipse([sx - r, sy - r, sx + r, sy + r], outline=(20, 20, 20), fill=(250, 210, 60), width=2 * _SS)
             d.text((sx + 10 * _SS, sy - 6 * _SS), "SMR", fill=(20, 20, 20), font=f_big)
-            (ex, ey), = proj(scene.shoulder[k])
-            d.text((ex - 80 * _SS, ey), "welding arm", fill=(44, 120, 44), font=f_small)
+            (ex, ey), = proj(scene.elbow[k])
+            d.text((ex + 8 * _SS, ey - 16 * _SS), "welding arm", fill=(44, 120, 44), font=f_small)
         o = scene.origin[k]
         _dashed(d, *proj([o, ref_ends[k]]), fill=(140, 140, 140), width=2 * _SS)
         d.line(proj([o, ends[k]]), fill=(214, 39, 40), width=3 * _SS)

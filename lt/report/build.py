@@ -296,7 +296,9 @@ def animation_block(data: ReportData, robot: str, out_dir: str):
                "(yellow), the tracker (blue box) and its beam (red) against the reference beam (grey, dashed); top "
                "right: the robot close up (grey: base and rails, blue: legs or rods, orange: platform, red: beam "
                "axis); bottom right: where the beam crosses the plane of the target at 1 m (mm), with the miss "
-               "against time.")
+               "against time. The task's reference aims only phi at the SMR (psi follows the paper's ramp), so the "
+               "beam need not end on the SMR: the miss is measured against the reference beam's target, as in the "
+               "metrics.")
     return Animation(gif, Plot(still.png, still.size, caption, f"anim-{robot}", still.axes, still.dpi), caption,
                      f"anim-{robot}", tuple(p.name for p in files))
 

@@ -8,11 +8,7 @@ forward-kinematics statistics and fuzzy surfaces are model data, computed here.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
-import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -23,7 +19,6 @@ __all__ = [
     "beam_miss",
     "fk_validation",
     "fuzzy_figures",
-    "ga_workspaces",
     "miss_series",
     "new_figure",
     "workspace_3sps",
@@ -74,41 +69,9 @@ def workspace_3sps(robot, title: str, n: int = 31) -> Figure:
     counts = ws.rejection_counts()
     bx.barh(list(counts), [100 * v / len(ws.poses) for v in counts.values()], color="C1")
     bx.set_xlabel("grid poses rejected (%)")
+    bx.set_ylabel("workspace check")
     bx.set_title("what bounds the workspace (a pose may fail several checks)", fontsize=9)
     return fig
-
-
-def ga_workspaces(results_dir: Path, robot_name: str, title: str) -> tuple[Figure | None, str]:
-    """Fig. 3 from ``<results_dir>/optimize/<robot>/workspaces.parquet`` if lt-optimize wrote it."""
-    folder = Path(results_dir) / "optimize" / robot_name
-    path = folder / "workspaces.parquet"
-    if not path.is_file():
-        return None, (f"no GA output: {path} is absent (run lt-optimize with results_dir={results_dir}); "
-                      "Fig. 3 is not drawn.")
-    try:
-        from lt.optimize.design import plot_workspaces
-
-        frame = pd.read_parquet(path)
-        cols = [c for c in frame.columns if c != "design"][:3]
-        conv = frame.loc[frame["design"] == "conventional", cols].to_numpy(float)
-        opt = frame.loc[frame["design"] != "conventional", cols].to_numpy(float)
-        units = "m" if cols and cols[0] in POSITION_NAMES else "rad"
-        fig = plot_workspaces(_thin(conv), _thin(opt), labels=tuple(f"{c} ({units})" for c in cols))
-        FigureCanvasAgg(fig)
-        fig.suptitle(title, fontsize=11)
-    except (ImportError, OSError, ValueError, KeyError) as why:
-        return None, f"the GA output {path} could not be drawn: {why}"
-    note = ""
-    summary = folder / "summary.json"
-    if summary.is_file():
-        try:
-            s = json.loads(summary.read_text())
-            note = (f"Volume {s.get('conventional_volume', float('nan')):.4g} -> {s.get('optimized_volume', float('nan')):.4g} "
-                    f"{s.get('volume_unit', '')} (x{s.get('volume_gain', float('nan')):.3g}); conventional "
-                    f"{s.get('conventional')}, optimised {s.get('optimized')}.")
-        except (OSError, ValueError, TypeError):
-            note = ""
-    return fig, note
 
 
 def workspace_6pus(robot, title: str, n: int = 21) -> Figure:
@@ -236,6 +199,7 @@ def fk_validation(robots: dict, title: str, n: int = 1000) -> tuple[Figure, dict
         axes[i, 0].set_xlabel("log10 max |x_fk - x_true| (m or rad)")
         axes[i, 0].set_ylabel(f"{name}: poses")
         axes[i, 1].set_xlabel("Newton-Raphson iterations")
+        axes[i, 1].set_ylabel(f"{name}: poses")
         for ax in axes[i]:
             ax.legend(fontsize=7)
             ax.grid(True, alpha=0.3)
@@ -298,8 +262,8 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
                 drawn = True
             ax.set_title(f"{task}, disturbance {dist}", fontsize=9)
             ax.set_xlabel("t (s)")
-            ax.grid(True, which="both", alpha=0.3)
+            ax.set_ylabel("beam miss at 1 m (mm)")
+            ax.grid(True, alpha=0.3)
             if ax.lines:
                 ax.legend(fontsize=6)
-        axes[i, 0].set_ylabel("beam miss at 1 m (mm)")
     return fig if drawn else None

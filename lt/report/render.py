@@ -68,10 +68,11 @@ class Progress:
 
 
 def axes_labels(fig) -> tuple[AxesLabels, ...]:
-    """The title and axis labels of every visible axes of a figure."""
+    """The title and axis labels of every visible axes of a figure (colour bars excepted:
+    they carry one label, along the bar)."""
     out = []
     for ax in fig.axes:
-        if not ax.get_visible() or not ax.axison:
+        if not ax.get_visible() or not ax.axison or hasattr(ax, "_colorbar"):
             continue
         zlabel = ax.get_zlabel() if hasattr(ax, "get_zlabel") else ""
         has_data = bool(ax.lines or ax.collections or ax.patches or ax.images)
