@@ -43,6 +43,11 @@ def main(argv=None) -> int:
     except NoRunsError as why:
         print(f"lt-report: {why}", file=sys.stderr)
         return 2
+    from lt import store
+
+    for path in store.corrupt_files(args.results_dir):
+        print(f"lt-report: corrupt: {path} does not read as Parquet (a run cut short; lt-run redoes it); "
+              "the report leaves it out", file=sys.stderr)
     print(f"wrote {out.html}")
     print(f"wrote {out.pdf} ({len(out.pages)} pages) in {out.seconds:.1f} s")
     if out.missing:
@@ -53,3 +58,7 @@ def main(argv=None) -> int:
     for what in out.not_drawn:
         print(f"  not drawn: {what}")
     return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
