@@ -134,8 +134,8 @@ def test_printed_task_outside_workspace_is_not_comparable():
     assert "t = 0.4 s" in result.reason and "euler_limits" in result.reason
     # The variant decides it, with its numbers in mrad, stated once.
     assert result.scaled_verdict == claims_mod.DISAGREE
-    assert "20 mrad" in result.scaled_measured and result.scaled_measured.count("20 mrad") == 1
-    assert "20 mrad" not in result.scaled_reason
+    assert result.scaled_measured == "rmse_angles_after (mrad): a/p/regulation_scaled/none 20"
+    assert "20" not in result.scaled_reason.replace("regulation_scaled", "")
     headline = claims_mod.headline([result])
     assert "On the tasks as printed: 0 agree, 0 disagree, 1 not comparable" in headline
     assert "On the in-workspace variants (1 claims have one): 0 agree, 1 disagree" in headline

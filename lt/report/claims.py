@@ -244,7 +244,7 @@ def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
         elif metric and kind == "settles_within" and not math.isfinite(v):
             shown = f"{name} never settles"
         elif metric:
-            shown = f"{name} {_shown(metric, v)}"
+            shown = f"{name} {fmt(v * metric_unit(metric)[0])}"
         else:
             shown = f"{name} ok"
         if kind == "fails":

@@ -72,7 +72,7 @@ def axes_labels(fig) -> tuple[AxesLabels, ...]:
     they carry one label, along the bar)."""
     out = []
     for ax in fig.axes:
-        if not ax.get_visible() or not ax.axison or hasattr(ax, "_colorbar"):
+        if not ax.get_visible() or not (ax.axison or ax.name == "3d") or hasattr(ax, "_colorbar"):
             continue
         zlabel = ax.get_zlabel() if hasattr(ax, "get_zlabel") else ""
         has_data = bool(ax.lines or ax.collections or ax.patches or ax.images)
