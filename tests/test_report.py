@@ -420,3 +420,24 @@ def test_animation_miss_matches_the_stored_metric(sweep):
     rms = float(np.sqrt(np.nanmean(scene.miss_all[after] ** 2)))
     assert rms == pytest.approx(row["miss_rms_mm"], rel=0.05)
     assert np.isfinite(scene.smr).all() and len(scene.t) == 30
+
+
+def test_lt_report_with_baseline(sweep, tmp_path, capsys):
+    # Two copies of a small slice of the sweep: every matched metric is unchanged.
+    runs = store.load_runs(sweep)
+    keep = runs[(runs.robot == "3sps") & (runs.ctrl == "smc") & (runs.task == "tracking_scaled")]["run_id"]
+    for name in ("a", "b"):
+        for sub in (store.RUNS, store.TIMESERIES):
+            (tmp_path / name / sub).mkdir(parents=True)
+            for rid in keep:
+                src = sweep / sub / f"{rid}.parquet"
+                if src.is_file():
+                    shutil.copy(src, tmp_path / name / sub / src.name)
+    out = tmp_path / "out"
+    assert report.main([str(tmp_path / "a"), "--baseline", str(tmp_path / "b"), "--out", str(out), "--jobs", "1"]) == 0
+    assert "lt-report: [" in capsys.readouterr().err
+    html = (out / "report.html").read_text()
+    assert "Change against the baseline" in html and "beyond noise" in html
+    changes = __import__("pandas").read_csv(out / "baseline_changes.csv")
+    assert len(changes) > 10 and set(changes["robot"]) == {"3sps"}
+    assert (changes["change"].fillna(0.0) == 0.0).all()

@@ -196,3 +196,17 @@ def test_best_marker_counts_in_width():
     table = Table(("v (mm)",), ((Cell("123456789", best=True),),), "t", name="t")
     size, widths, _ = column_layout(table, 10.0)
     assert widths[0] >= measure("123456789 *", size, "bold") - 1e-9
+
+
+def test_progress_writes_whole_lines_in_a_log():
+    import io
+
+    from lt.report.render import Progress
+
+    log = io.StringIO()
+    progress = Progress(3, stream=log)
+    for what in ("a", "b", "c"):
+        progress.step(what)
+    lines = log.getvalue().splitlines()
+    assert [line.split("]")[0] for line in lines] == ["lt-report: [1/3", "lt-report: [2/3", "lt-report: [3/3"]
+    assert "\r" not in log.getvalue()
