@@ -20,9 +20,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from matplotlib.ticker import LogLocator, NullLocator
 
 from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
-from lt.report.figures import new_figure
+from lt.report.figures import fixed_spacing, new_figure
 
 __all__ = ["CTRL_COLORS", "ctrl_color", "error_figure", "force_figure", "not_run_reason", "robot_figure"]
 
@@ -63,7 +64,8 @@ def _panels(data: ReportData, robot: str, task: str, rows: int, title: str):
     if runs.empty:
         return None
     dists = data.values("disturbance")
-    fig = new_figure(4.0 * len(dists) + 1.2, 2.6 * rows + 0.9, title, fixed=True)
+    fig = new_figure(4.0 * len(dists) + 1.2, 2.9 * rows + 0.9, title, fixed=True)
+    fixed_spacing(fig, rows, len(dists))
     axes = fig.subplots(rows, len(dists), squeeze=False, sharex=True)
     return runs, dists, fig, axes
 
@@ -90,6 +92,9 @@ def _scale(ax, values: list[np.ndarray]):
     if finite.size and np.nanpercentile(finite, 99) / max(np.nanpercentile(finite, 1), 1e-12) > 100:
         ax.set_yscale("log")
         ax.set_ylim(bottom=float(np.nanpercentile(finite, 0.5)) / 2)
+        # Decades only: minor ticks on a log axis cost a third of the figure's drawing time.
+        ax.yaxis.set_major_locator(LogLocator(numticks=7))
+        ax.yaxis.set_minor_locator(NullLocator())
 
 
 def _transient(ax, data: ReportData, rid: str):

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import LogLocator, NullLocator
 
 from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
 
@@ -45,6 +46,16 @@ def new_figure(width: float, height: float, title: str = "", fixed: bool = False
     if title:
         fig.suptitle(title, fontsize=11, y=1.0 - 0.12 / height, va="top")
     return fig
+
+
+def fixed_spacing(fig: Figure, rows: int, cols: int, vgap: float = 0.8, hgap: float = 0.9) -> None:
+    """Gaps between a fixed-margin figure's panels of ``vgap`` and ``hgap`` inches (room for
+    a title above and tick labels below every panel)."""
+    p = fig.subplotpars
+    w, h = fig.get_figwidth() * (p.right - p.left), fig.get_figheight() * (p.top - p.bottom)
+    ax_h = max((h - vgap * (rows - 1)) / rows, 0.5)
+    ax_w = max((w - hgap * (cols - 1)) / cols, 0.5)
+    fig.subplots_adjust(hspace=vgap / ax_h, wspace=hgap / ax_w)
 
 
 def _thin(points: np.ndarray, n: int = _MAX_POINTS, seed: int = 0) -> np.ndarray:
@@ -246,7 +257,8 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
     dists = data.values("disturbance")
     if not present:
         return None
-    fig = new_figure(10, 2.6 * len(present) + 0.6, title, fixed=True)
+    fig = new_figure(10, 2.9 * len(present) + 0.6, title, fixed=True)
+    fixed_spacing(fig, len(present), len(dists))
     axes = fig.subplots(len(present), len(dists), squeeze=False, sharey=True)
     drawn = False
     for i, task in enumerate(present):
@@ -263,6 +275,15 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
             ax.set_title(f"{task}, disturbance {dist}", fontsize=9)
             ax.set_xlabel("t (s)")
             ax.set_ylabel("beam miss at 1 m (mm)")
+            if ax.lines:
+                ax.yaxis.set_major_locator(LogLocator(numticks=7))
+                ax.yaxis.set_minor_locator(NullLocator())
+            else:
+                from lt.report.compare_figures import not_run_reason
+
+                why = sorted({not_run_reason(data, (robot, c, task, dist)) for c in data.values("ctrl")})
+                ax.text(0.5, 0.5, "not run: " + "; ".join(why), transform=ax.transAxes, ha="center", va="center",
+                        fontsize=8, color="#8a5a00", wrap=True)
             ax.grid(True, alpha=0.3)
             if ax.lines:
                 ax.legend(fontsize=6)
