@@ -33,7 +33,6 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from lt.report.document import AxesLabels, Plot
-from lt.rotations import rotation_matrix
 
 __all__ = ["FRAME_SIZE", "animate", "robot_lines", "scene_of"]
 
@@ -47,37 +46,8 @@ _DEFAULT_ORIGIN = (2.19, -0.141, 0.8)
 
 
 def robot_lines(robot, x: np.ndarray, beam_axis=(1.0, 0.0, 0.0)) -> list[tuple[np.ndarray, str]]:
-    """Segments of one pose: a list of (points of shape (k, 3) in m, colour).
-
-    A robot with sliders and rods (``rod_points``) draws its rails, rods and platform;
-    a wrist with legs draws the legs A_i B_i, its central leg to P and the platform.
-    """
-    x = np.asarray(x, float)
-    axis = np.asarray(beam_axis, float) / np.linalg.norm(beam_axis)
-    lines = []
-    if hasattr(robot, "rod_points"):
-        R = rotation_matrix(x[3:])
-        U, S = robot.rod_points(x)
-        a, u = robot.base_joints, robot.slider_axes
-        lo, hi = robot.params.d_min, robot.params.d_max
-        for k in range(len(a)):
-            lines.append((np.vstack([a[k] + lo * u[k], a[k] + hi * u[k]]), "0.6"))
-            lines.append((np.vstack([U[k], S[k]]), "C0"))
-        lines.append((np.vstack([a, a[:1]]), "0.5"))
-        lines.append((np.vstack([S, S[:1]]), "C1"))
-        lines.append((np.vstack([x[:3], x[:3] + _BEAM_LENGTH * (R @ axis)]), "C3"))
-    else:
-        R = rotation_matrix(x)
-        A = robot.base_joints
-        P = robot.center
-        B = P + robot.platform_joints @ R.T
-        lines.append((np.vstack([A, A[:1]]), "0.5"))
-        for a, b in zip(A, B):
-            lines.append((np.vstack([a, b]), "C0"))
-        lines.append((np.vstack([np.zeros(3), P]), "C2"))
-        lines.append((np.vstack([B, B[:1]]), "C1"))
-        lines.append((np.vstack([P, P + _BEAM_LENGTH * (R @ axis)]), "C3"))
-    return lines
+    """Segments of one pose: a list of (points of shape (k, 3) in m, colour) (``robot.drawing``)."""
+    return robot.drawing(np.asarray(x, float), beam_axis, _BEAM_LENGTH)
 
 
 @dataclass(frozen=True)

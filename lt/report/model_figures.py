@@ -91,7 +91,7 @@ def ga_figure(data: ReportData, name: str):
     """Fig. 3: the conventional and the GA-optimised workspace of one robot preset."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from lt.optimize.design import plot_workspaces
+    from lt.optimize import plot_workspaces
     from lt.report.figures import _thin
 
     source, _ = ga_source(data.results_dir, name)

@@ -2,7 +2,7 @@
 
 A thin Hydra main around ``run_optimize(cfg)``. For the robot preset named by
 ``optimize.robot`` it maximises the normalised workspace volume minus the weighted
-distance from the desired parameters (``lt.optimize.design``) and writes, under
+distance from the desired parameters (``lt.optimize.objective``) and writes, under
 ``<results_dir>/optimize/<robot>/``:
 
 ``ga_history.parquet``
@@ -37,7 +37,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from lt.config import conf_dir
 from lt.io import write_bytes_atomic
-from lt.optimize.design import (
+from lt.optimize import (
     Objective,
     OptimizeSettings,
     evaluate_batch,
@@ -180,8 +180,7 @@ def run_optimize(cfg: DictConfig) -> dict:
 
     frame = workspace_frame({"conventional": ws0, "optimized": ws1}, conventional.pose_names)
     write_parquet_atomic(frame, out_dir / "workspaces.parquet")
-    labels = ("omega (rad)", "phi (rad)", "psi (rad)") if space.kind == "3sps" else ("x (m)", "y (m)", "z (m)")
-    fig = plot_workspaces(ws0, ws1, labels=labels)
+    fig = plot_workspaces(ws0, ws1, labels=conventional.workspace_labels)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     write_bytes_atomic(out_dir / "workspaces.png", buf.getvalue())
