@@ -22,6 +22,7 @@ __all__ = [
     "fuzzy_figures",
     "miss_series",
     "new_figure",
+    "plot_rule_base",
     "workspace_3sps",
     "workspace_6pus",
     "xy_paths",
@@ -157,9 +158,61 @@ def xy_paths(data: ReportData, robot: str, tasks: tuple, title: str) -> Figure |
     return fig
 
 
+def plot_rule_base(rule_base: RuleBase, points: int = 101) -> Figure:
+    """Draw the control surface (two inputs) or curve (one input) of a rule base.
+
+    Parameters
+    ----------
+    rule_base : RuleBase
+        One or two inputs.
+    points : int
+        Samples per input axis on [-1, 1].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure bound to the Agg canvas (no pyplot state, nothing shown); a filled
+        contour map with a colour bar for two inputs, a curve for one.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from lt.control.fuzzy_inference import UNIVERSE
+
+    if rule_base.n_inputs not in (1, 2):
+        raise ValueError(
+            f"can draw rule bases with 1 or 2 inputs, {rule_base.name!r} has {rule_base.n_inputs}"
+        )
+    if points < 2:
+        raise ValueError(f"points must be at least 2, got {points}")
+    grid = np.linspace(UNIVERSE[0], UNIVERSE[1], points)
+    fig = Figure(figsize=(5.5, 4.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    out_name = rule_base.output.name
+    if rule_base.n_inputs == 1:
+        ax.plot(grid, rule_base.evaluate(grid[:, None]), color="C0")
+        ax.axhline(0.0, color="0.7", linewidth=0.8)
+        ax.axvline(0.0, color="0.7", linewidth=0.8)
+        ax.set_xlabel(f"{rule_base.inputs[0].name} (normalised)")
+        ax.set_ylabel(f"{out_name} (normalised)")
+        ax.set_xlim(*UNIVERSE)
+        ax.grid(True, alpha=0.3)
+    else:
+        first, second = np.meshgrid(grid, grid, indexing="ij")
+        surface = rule_base.evaluate(np.column_stack([first.ravel(), second.ravel()]))
+        surface = surface.reshape(first.shape)
+        filled = ax.contourf(second, first, surface, levels=21, cmap="RdBu_r")
+        ax.contour(second, first, surface, levels=filled.levels[::4], colors="k", linewidths=0.5)
+        fig.colorbar(filled, ax=ax, label=f"{out_name} (normalised)")
+        ax.set_xlabel(f"{rule_base.inputs[1].name} (normalised)")
+        ax.set_ylabel(f"{rule_base.inputs[0].name} (normalised)")
+        ax.set_aspect("equal")
+    ax.set_title(rule_base.description or rule_base.name)
+    return fig
+
+
 def fuzzy_figures() -> list[tuple[str, Figure]]:
     """The F-PD control surfaces and F-SMC curves of the four rule bases."""
-    from lt.control.fuzzy import plot_rule_base
     from lt.control.registry import load_rules
 
     out = []

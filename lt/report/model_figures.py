@@ -122,8 +122,8 @@ def fuzzy_figure(name: str):
     """One fuzzy rule base (F-PD surface or F-SMC curve)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from lt.control.fuzzy import plot_rule_base
     from lt.control.registry import load_rules
+    from lt.report.figures import plot_rule_base
 
     fig = plot_rule_base(load_rules(name))
     FigureCanvasAgg(fig)
