@@ -105,7 +105,9 @@ def _best_table(scored) -> Table:
 
 
 def _answer(data: ReportData, scored, miss_res_mm: float) -> list:
-    return answer.answer_blocks(data, scored, miss_res_mm) + [_best_table(scored)]
+    return answer.answer_blocks(data, scored, miss_res_mm) + [
+        Paragraph("The tables behind these sentences, the best controller of every robot, task and disturbance "
+                  "first, are in the Comparison tables section.", kind="note")]
 
 
 def _setup(data: ReportData) -> list:
@@ -439,7 +441,7 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
         Section("Figures that compare", "figures", tuple(fig_blocks)),
         Section("Animation", "animation", tuple(anim_blocks)),
         Section("Comparison tables", "comparison",
-                tuple([Paragraph(tables.SCORE_DOC)] + tables.comparison_tables(data, scored)
+                tuple([Paragraph(tables.SCORE_DOC), _best_table(scored)] + tables.comparison_tables(data, scored)
                       + [tables.ranking_table(scored)])),
         Section("Infeasibility and failures", "failures", (tables.failure_table(scored),)),
     ]
