@@ -8,43 +8,55 @@ forward-kinematics statistics and fuzzy surfaces are model data, computed here.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
-import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import LogLocator, NullLocator
 
 from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
 
 __all__ = [
     "RULE_BASES",
-    "actuator_figure",
     "beam_miss",
-    "euler_figure",
     "fk_validation",
     "fuzzy_figures",
-    "ga_workspaces",
     "miss_series",
     "new_figure",
+    "plot_rule_base",
     "workspace_3sps",
     "workspace_6pus",
     "xy_paths",
 ]
 
 RULE_BASES = ("fpd_3sps", "fpd_6pus", "fsmc_3sps", "fsmc_6pus")
-_DIST_STYLE = {"none": dict(color="C0", lw=1.2), "floor_5hz": dict(color="C3", lw=0.9, alpha=0.85)}
 # Scatter plots are vector in the PDF: a few thousand points keep pages light.
 _MAX_POINTS = 3000
 
 
-def new_figure(width: float, height: float, title: str = "") -> Figure:
-    fig = Figure(figsize=(width, height), layout="constrained")
+def new_figure(width: float, height: float, title: str = "", fixed: bool = False) -> Figure:
+    """A Figure on the Agg canvas; ``fixed`` uses fixed margins instead of the constrained
+    layout (which costs about half the drawing time of a grid of log-scale panels)."""
+    if fixed:
+        fig = Figure(figsize=(width, height))
+        top = 1.0 - (0.55 if title else 0.3) / height
+        fig.subplots_adjust(left=0.75 / width, right=1.0 - 0.2 / width, bottom=0.55 / height, top=top,
+                            wspace=0.9 / max(width / 4.0, 1.0), hspace=0.6 / max(height / 2.6, 1.0))
+    else:
+        fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     if title:
-        fig.suptitle(title, fontsize=11)
+        fig.suptitle(title, fontsize=11, y=1.0 - 0.12 / height, va="top")
     return fig
+
+
+def fixed_spacing(fig: Figure, rows: int, cols: int, vgap: float = 0.8, hgap: float = 0.9) -> None:
+    """Gaps between a fixed-margin figure's panels of ``vgap`` and ``hgap`` inches (room for
+    a title above and tick labels below every panel)."""
+    p = fig.subplotpars
+    w, h = fig.get_figwidth() * (p.right - p.left), fig.get_figheight() * (p.top - p.bottom)
+    ax_h = max((h - vgap * (rows - 1)) / rows, 0.5)
+    ax_w = max((w - hgap * (cols - 1)) / cols, 0.5)
+    fig.subplots_adjust(hspace=vgap / ax_h, wspace=hgap / ax_w)
 
 
 def _thin(points: np.ndarray, n: int = _MAX_POINTS, seed: int = 0) -> np.ndarray:
@@ -69,41 +81,9 @@ def workspace_3sps(robot, title: str, n: int = 31) -> Figure:
     counts = ws.rejection_counts()
     bx.barh(list(counts), [100 * v / len(ws.poses) for v in counts.values()], color="C1")
     bx.set_xlabel("grid poses rejected (%)")
+    bx.set_ylabel("workspace check")
     bx.set_title("what bounds the workspace (a pose may fail several checks)", fontsize=9)
     return fig
-
-
-def ga_workspaces(results_dir: Path, robot_name: str, title: str) -> tuple[Figure | None, str]:
-    """Fig. 3 from ``<results_dir>/optimize/<robot>/workspaces.parquet`` if lt-optimize wrote it."""
-    folder = Path(results_dir) / "optimize" / robot_name
-    path = folder / "workspaces.parquet"
-    if not path.is_file():
-        return None, (f"no GA output: {path} is absent (run lt-optimize with results_dir={results_dir}); "
-                      "Fig. 3 is not drawn.")
-    try:
-        from lt.optimize import plot_workspaces
-
-        frame = pd.read_parquet(path)
-        cols = [c for c in frame.columns if c != "design"][:3]
-        conv = frame.loc[frame["design"] == "conventional", cols].to_numpy(float)
-        opt = frame.loc[frame["design"] != "conventional", cols].to_numpy(float)
-        units = "m" if cols and cols[0] in POSITION_NAMES else "rad"
-        fig = plot_workspaces(_thin(conv), _thin(opt), labels=tuple(f"{c} ({units})" for c in cols))
-        FigureCanvasAgg(fig)
-        fig.suptitle(title, fontsize=11)
-    except (ImportError, OSError, ValueError, KeyError) as why:
-        return None, f"the GA output {path} could not be drawn: {why}"
-    note = ""
-    summary = folder / "summary.json"
-    if summary.is_file():
-        try:
-            s = json.loads(summary.read_text())
-            note = (f"Volume {s.get('conventional_volume', float('nan')):.4g} -> {s.get('optimized_volume', float('nan')):.4g} "
-                    f"{s.get('volume_unit', '')} (x{s.get('volume_gain', float('nan')):.3g}); conventional "
-                    f"{s.get('conventional')}, optimised {s.get('optimized')}.")
-        except (OSError, ValueError, TypeError):
-            note = ""
-    return fig, note
 
 
 def workspace_6pus(robot, title: str, n: int = 21) -> Figure:
@@ -147,69 +127,6 @@ def workspace_6pus(robot, title: str, n: int = 21) -> Figure:
 def _series(data: ReportData, rid: str):
     ts = data.timeseries(rid)
     return None if ts.empty else ts
-
-
-def euler_figure(data: ReportData, robot: str, task: str, title: str) -> Figure | None:
-    """Figs. 9-12: reference and output Euler angles per controller, disturbance off and on."""
-    runs = data.select(robot=robot, task=task)
-    ctrls = [c for c in data.values("ctrl") if c in set(runs["ctrl"])]
-    if not ctrls:
-        return None
-    fig = new_figure(10, 1.7 * len(ctrls) + 0.8, title)
-    axes = fig.subplots(len(ctrls), 3, sharex=True, squeeze=False)
-    drawn = False
-    for i, ctrl in enumerate(ctrls):
-        for row in runs[runs["ctrl"] == ctrl].to_dict("records"):
-            ts = _series(data, row["run_id"])
-            if ts is None:
-                continue
-            style = _DIST_STYLE.get(row["disturbance"], dict(lw=0.9))
-            for j, n in enumerate(ANGLE_NAMES):
-                ax = axes[i, j]
-                if f"x_{n}" not in ts:
-                    continue
-                if row["disturbance"] == "none" or not ax.lines:
-                    ax.plot(ts["t"], ts[f"ref_{n}"], color="k", ls="--", lw=1.0, label="reference")
-                label = row["disturbance"] + ("" if row["status"] == "ok" else f" ({row['status']})")
-                ax.plot(ts["t"], ts[f"x_{n}"], label=label, **style)
-                drawn = True
-        for j, n in enumerate(ANGLE_NAMES):
-            axes[i, j].set_ylabel(f"{ctrl}: {n} (rad)", fontsize=8)
-            axes[i, j].tick_params(labelsize=7)
-            axes[i, j].grid(True, alpha=0.3)
-        handles, labels = axes[i, 0].get_legend_handles_labels()
-        uniq = dict(zip(labels, handles))
-        axes[i, 0].legend(uniq.values(), uniq.keys(), fontsize=6, loc="best")
-    for j in range(3):
-        axes[-1, j].set_xlabel("t (s)")
-    return fig if drawn else None
-
-
-def actuator_figure(data: ReportData, robot: str, task: str, title: str) -> Figure | None:
-    """Figs. 13, 15, 17: actuator forces (N) and actuator coordinates (m) per controller."""
-    runs = data.select(robot=robot, task=task)
-    runs = runs[[_series(data, r) is not None for r in runs["run_id"]]]
-    if runs.empty:
-        return None
-    fig = new_figure(10, 1.7 * len(runs) + 0.8, title)
-    axes = fig.subplots(len(runs), 2, sharex=True, squeeze=False)
-    for i, row in enumerate(runs.to_dict("records")):
-        ts = _series(data, row["run_id"])
-        k = 1
-        while f"tau_{k}" in ts:
-            axes[i, 0].plot(ts["t"], ts[f"tau_{k}"], lw=0.8, label=f"{k}")
-            axes[i, 1].plot(ts["t"], ts[f"q_{k}"], lw=0.8, label=f"{k}")
-            k += 1
-        lab = f"{row['ctrl']}, {row['disturbance']}" + ("" if row["status"] == "ok" else f" ({row['status']})")
-        axes[i, 0].set_ylabel(f"{lab}\ntau (N)", fontsize=7)
-        axes[i, 1].set_ylabel("q (m)", fontsize=7)
-        for ax in axes[i]:
-            ax.tick_params(labelsize=7)
-            ax.grid(True, alpha=0.3)
-    axes[0, 1].legend(fontsize=6, ncol=6, title="actuator", title_fontsize=6)
-    axes[-1, 0].set_xlabel("t (s)")
-    axes[-1, 1].set_xlabel("t (s)")
-    return fig
 
 
 def xy_paths(data: ReportData, robot: str, tasks: tuple, title: str) -> Figure | None:
@@ -346,6 +263,7 @@ def fk_validation(robots: dict, title: str, n: int = 1000) -> tuple[Figure, dict
         axes[i, 0].set_xlabel("log10 max |x_fk - x_true| (m or rad)")
         axes[i, 0].set_ylabel(f"{name}: poses")
         axes[i, 1].set_xlabel("Newton-Raphson iterations")
+        axes[i, 1].set_ylabel(f"{name}: poses")
         for ax in axes[i]:
             ax.legend(fontsize=7)
             ax.grid(True, alpha=0.3)
@@ -392,7 +310,8 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
     dists = data.values("disturbance")
     if not present:
         return None
-    fig = new_figure(10, 2.6 * len(present) + 0.6, title)
+    fig = new_figure(10, 2.9 * len(present) + 0.6, title, fixed=True)
+    fixed_spacing(fig, len(present), len(dists))
     axes = fig.subplots(len(present), len(dists), squeeze=False, sharey=True)
     drawn = False
     for i, task in enumerate(present):
@@ -408,8 +327,17 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
                 drawn = True
             ax.set_title(f"{task}, disturbance {dist}", fontsize=9)
             ax.set_xlabel("t (s)")
-            ax.grid(True, which="both", alpha=0.3)
+            ax.set_ylabel("beam miss at 1 m (mm)")
+            if ax.lines:
+                ax.yaxis.set_major_locator(LogLocator(numticks=7))
+                ax.yaxis.set_minor_locator(NullLocator())
+            else:
+                from lt.report.compare_figures import not_run_reason
+
+                why = sorted({not_run_reason(data, (robot, c, task, dist)) for c in data.values("ctrl")})
+                ax.text(0.5, 0.5, "not run: " + "; ".join(why), transform=ax.transAxes, ha="center", va="center",
+                        fontsize=8, color="#8a5a00", wrap=True)
+            ax.grid(True, alpha=0.3)
             if ax.lines:
                 ax.legend(fontsize=6)
-        axes[i, 0].set_ylabel("beam miss at 1 m (mm)")
     return fig if drawn else None
