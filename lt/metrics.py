@@ -18,8 +18,15 @@ settling_time_i
     the end of the run, in s. NaN when it never settles, when the run did not finish,
     or when the axis is not commanded to move (S_i < 1e-9).
 overshoot_i
-    For a commanded axis, 100 max(0, max_t sign(D_i) (x_i - x_d,i(end))) / |D_i| %,
-    with D_i = x_d,i(end) - x_i(0), the net commanded change; NaN when |D_i| < 1e-9.
+    Only for a step-like reference: 100 max(0, max_t sign(D_i) (x_i - x_d,i(end))) / |D_i| %,
+    with D_i = x_d,i(end) - x_i(0), the net commanded change. The reference is step-like on
+    axis i (``step_like``) when, starting from x_i(0), it moves only in the direction of
+    D_i and is at rest at its end: a step, a ramp to a plateau, a monotone move to a hold.
+    Overshoot past the final value then measures the controller alone. Otherwise it is NaN:
+    a sinusoid, a circle or a path that reverses has no final value to overshoot, and the
+    old figure (the largest excursion over the net change) grew without bound as the net
+    change went to zero. NaN as well when |D_i| < 1e-9 (the axis is not commanded) and
+    for a run that stopped mid-move (its reference is not at rest at the stop).
 
 Across the actuators: ``tau_rms`` = sqrt(mean over time and actuators of tau^2) and
 ``tau_peak`` = max |tau| (N); ``stroke_used`` = max over actuators of (max q - min q) (m);
@@ -33,7 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["axis_metrics", "run_metrics", "settling_time", "overshoot", "rmse", "iae"]
+__all__ = ["axis_metrics", "run_metrics", "settling_time", "overshoot", "step_like", "rmse", "iae"]
 
 _EPS = 1e-9
 
@@ -81,6 +88,35 @@ def overshoot(x: np.ndarray, final: np.ndarray, change: np.ndarray) -> np.ndarra
     return np.where(np.abs(change) < _EPS, np.nan, out)
 
 
+def step_like(x_d: np.ndarray, start: np.ndarray, rel_tol: float = 1e-9) -> np.ndarray:
+    """Whether a reference is step-like, per column: see ``overshoot_i`` in the module docstring.
+
+    Parameters
+    ----------
+    x_d : ndarray (N, n)
+        The reference samples (rad or m).
+    start : ndarray (n,)
+        Where the axis starts, x(0).
+    rel_tol : float
+        A backward move or a final rate smaller than rel_tol x max(|D|, 1) counts as none
+        (the reference's own rounding).
+
+    Returns
+    -------
+    ndarray of bool (n,)
+        False also where the net change |D| = |x_d(end) - start| is below 1e-9.
+    """
+    x_d = np.asarray(x_d, float)
+    start = np.asarray(start, float)
+    change = x_d[-1] - start
+    tol = rel_tol * np.maximum(np.abs(change), 1.0)
+    path = np.vstack([start[None, :], x_d])
+    moves = np.sign(change) * np.diff(path, axis=0)
+    monotone = np.all(moves >= -tol, axis=0)
+    at_rest = np.abs(x_d[-1] - x_d[-2]) <= tol if x_d.shape[0] > 1 else np.ones(x_d.shape[1], bool)
+    return monotone & at_rest & (np.abs(change) >= _EPS) & np.all(np.isfinite(path), axis=0)
+
+
 def axis_metrics(t, x, x_d, transient: float, finished: bool) -> dict[str, np.ndarray]:
     """The per-axis tracking metrics of the module docstring, each of shape (n_dof,)."""
     e = x_d - x
@@ -94,7 +130,7 @@ def axis_metrics(t, x, x_d, transient: float, finished: bool) -> dict[str, np.nd
         "max_error_after": np.max(np.abs(e[after]), axis=0) if after.any() else np.full(x.shape[1], np.nan),
         "iae": iae(t, e),
         "settling_time": settle,
-        "overshoot": overshoot(x, x_d[-1], change),
+        "overshoot": np.where(step_like(x_d, x[0]), overshoot(x, x_d[-1], change), np.nan),
     }
 
 

@@ -9,7 +9,7 @@ import lt.control
 import lt.robots
 from lt.config import compose
 from lt.integrate import rk4_step
-from lt.metrics import iae, overshoot, rmse, run_metrics, settling_time
+from lt.metrics import axis_metrics, iae, overshoot, rmse, run_metrics, settling_time, step_like
 from lt.sim import SimSettings, simulate
 from lt.sim.experiment import SkippedExperiment, build, run_experiment
 from lt.tasks.references import Reference
@@ -122,6 +122,35 @@ def test_overshoot_of_a_damped_oscillation():
     x = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2) * np.sin(wd * t))
     expected = 100 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2))
     np.testing.assert_allclose(overshoot(x[:, None], np.ones(1), np.ones(1)), expected, rtol=1e-4)
+
+
+def test_overshoot_is_nan_on_a_sinusoid_and_finite_on_a_step():
+    """Columns: a unit step, a ramp to a 0.25 plateau, a 0.5 sin(pi t) sinusoid."""
+    t = np.linspace(0, 20, 20001)
+    zeta, wn = 0.3, 2.0
+    wd = wn * np.sqrt(1 - zeta**2)
+    response = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2) * np.sin(wd * t))
+    x_d = np.column_stack([np.ones_like(t), 0.25 * np.clip(t, 0, 1), 0.5 * np.sin(np.pi * t)])
+    x = np.column_stack([response, 0.25 * np.clip(t - 0.1, 0, 1), 0.5 * np.sin(np.pi * (t - 0.1))])
+    out = axis_metrics(t, x, x_d, transient=5.0, finished=True)["overshoot"]
+    np.testing.assert_allclose(out[0], 100 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2)), rtol=1e-4)
+    assert out[1] == pytest.approx(0.0, abs=1e-9)
+    assert np.isnan(out[2])
+
+
+@pytest.mark.parametrize(
+    "x_d, expected",
+    [
+        pytest.param([0.0, 0.5, 1.0, 1.0], True, id="ramp-to-hold"),
+        pytest.param([1.0, 1.0, 1.0, 1.0], True, id="step-at-t0"),
+        pytest.param([0.0, 0.5, 1.0, 1.5], False, id="still-moving"),
+        pytest.param([0.0, 1.2, 1.0, 1.0], False, id="reverses"),
+        pytest.param([-0.5, 0.5, 1.0, 1.0], False, id="starts-backwards"),
+        pytest.param([0.0, 0.0, 0.0, 0.0], False, id="not-commanded"),
+    ],
+)
+def test_step_like_references(x_d, expected):
+    assert step_like(np.asarray(x_d)[:, None], np.zeros(1))[0] == expected
 
 
 def test_settling_is_nan_when_never_settled_or_not_commanded():
