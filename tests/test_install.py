@@ -117,7 +117,7 @@ def test_wheel_in_a_fresh_venv_finds_its_configs(tmp_path):
     assert values.split() == ["150.0", "0.2"]
 
 
-@pytest.mark.parametrize("script", ["lt-run", "lt-report", "lt-check", "lt-optimize"])
+@pytest.mark.parametrize("script", ["lt-run", "lt-report", "lt-check", "lt-optimize", "lt-tune"])
 def test_every_console_script_starts(script):
     if shutil.which(script) is None:
         pytest.skip(f"{script} is not installed (pip install .)")

@@ -55,7 +55,7 @@ def make(name: str, robot, **overrides) -> Controller:
     return from_config(load_group_yaml("ctrl", name), robot, **overrides)
 
 
-_STRUCTURE = {"scheme", "gains", "rules", *_SETTINGS}
+_STRUCTURE = {"name", "scheme", "gains", "rules", *_SETTINGS}
 
 
 def from_config(cfg: Mapping, robot, **overrides) -> Controller:

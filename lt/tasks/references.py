@@ -7,6 +7,8 @@ as a ``Reference``. Euler-angle tasks (3-SPS-1S and 6-PUS):
 - ``tracking``: omega = 0.01, phi from the arm's SMR through the pointing geometry
   (about 0.5 sin(2 pi 0.5 t)), psi = 3 sat(t) (or, optionally, psi from the geometry).
 - ``paper_literal``: omega = 0.01, phi = 0.5 sin(2 pi 0.5 t), psi = 3 sat(t).
+- ``tuning``: the gain-tuning task of ``lt-tune``, two sinusoids at other frequencies
+  (``TuningTask``); no evaluation uses it.
 
 sat(t) is the unit ramp clipped at 1, stretched over ``ramp_time`` (1 s): psi reaches
 ``psi_amplitude`` (3 rad) at 1 s, which leaves the workspace of every robot we model
@@ -45,6 +47,7 @@ __all__ = [
     "TrackingTask",
     "TrackingScaledTask",
     "PaperLiteralTask",
+    "TuningTask",
     "CircleTask",
     "Swing3DTask",
     "LetterMTask",
@@ -314,6 +317,44 @@ class PaperLiteralTask(_EulerTask):
 
 
 @dataclass(frozen=True)
+class TuningTask(_Task):
+    """The gain-tuning task (``lt-tune``), deliberately none of the evaluation tasks.
+
+    omega held; phi = phi_amplitude sin(2 pi phi_frequency t);
+    psi = psi_offset + psi_sine_amplitude sin(2 pi psi_frequency t). The psi offset from
+    the home pose is a small initial step. All angles in rad, frequencies in Hz.
+    """
+
+    omega: float = 0.01
+    phi_amplitude: float = 0.15
+    phi_frequency: float = 0.3
+    psi_offset: float = 0.15
+    psi_sine_amplitude: float = 0.1
+    psi_frequency: float = 0.7
+
+    name = "tuning"
+    kind = "euler"
+
+    def __post_init__(self):
+        super().__post_init__()
+        _check_finite(self, ("omega", "phi_amplitude", "phi_frequency", "psi_offset", "psi_sine_amplitude",
+                             "psi_frequency"))
+        for key in ("phi_frequency", "psi_frequency"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"task.{key} must be >= 0 Hz, got {getattr(self, key)}")
+
+    def euler_signals(self, t):
+        z = np.zeros_like(t)
+        om = (np.full_like(t, self.omega), z, z)
+        out = []
+        for a, f, c in ((self.phi_amplitude, self.phi_frequency, 0.0),
+                        (self.psi_sine_amplitude, self.psi_frequency, self.psi_offset)):
+            w = 2 * np.pi * f
+            out.append((c + a * np.sin(w * t), a * w * np.cos(w * t), -a * w**2 * np.sin(w * t)))
+        return tuple(np.stack([om[i], out[0][i], out[1][i]], -1) for i in range(3))
+
+
+@dataclass(frozen=True)
 class TrackingTask(_EulerTask):
     """phi follows the arm's SMR through the pointing geometry (section 2).
 
@@ -528,7 +569,7 @@ class LetterMTask(_PositionTask):
 TASKS: dict[str, type[_Task]] = {
     cls.name: cls
     for cls in (RegulationTask, RegulationScaledTask, TrackingTask, TrackingScaledTask,
-                PaperLiteralTask, CircleTask, Swing3DTask, LetterMTask)
+                PaperLiteralTask, CircleTask, Swing3DTask, LetterMTask, TuningTask)
 }
 
 
