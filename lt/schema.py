@@ -26,6 +26,7 @@ class SimConfig:
     angle_error_bound: float = 10.0
     position_error_bound: float = 0.5
     rate_bound: float = 1000.0
+    limits: str = "stop"
 
 
 @dataclass

@@ -71,7 +71,9 @@ def test_fk_measurement_sees_the_true_pose(wrist):
 
 def test_an_unstable_gain_diverges_as_data(wrist):
     ctrl = lt.control.make("pid", wrist, kp=1e5, kd=0.0, ki=0.0)
-    res = simulate(wrist, ctrl, _step_reference(wrist, wrist.home_pose + 0.05, duration=2.0))
+    # With the physical limits on, this run ends at the joint cones first (status limit).
+    res = simulate(wrist, ctrl, _step_reference(wrist, wrist.home_pose + 0.05, duration=2.0),
+                   settings=SimSettings(limits="ignore"))
     assert res.status in ("diverged", "singular", "fk_failed")
     assert res.stop_time < 2.0
     assert res.x.shape == (2001, 3) and res.tau.shape == (2001, 3)

@@ -167,6 +167,8 @@ def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome
         "disturbance": config["disturbance"].get("name", exp.disturbance.kind),
         "status": result.status,
         "message": result.message,
+        "limit_check": result.extras.get("limit_check", ""),
+        "limit_source": result.extras.get("limit_source", ""),
         **metrics,
         "clipped_any": bool(result.clipped[result.valid].any()),
         **record,

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from lt.sim import loop
+from lt.sim.limits import stop_at_limit
 
 __all__ = ["SimSettings", "SimResult", "simulate", "home_offset"]
 
@@ -40,6 +41,10 @@ class SimSettings:
         A run whose error leaves these (rad, m) has diverged.
     rate_bound : float
         Likewise for any |xdot| (rad/s or m/s).
+    limits : {"stop", "ignore"}
+        "stop": a run whose reference or true pose reaches a physical limit (a joint out
+        of its cone, a collision, an end stop) ends there with status "limit"
+        (``lt.sim.limits``); "ignore": the limits are not checked.
     """
 
     plant_substeps: int = 1
@@ -49,6 +54,7 @@ class SimSettings:
     angle_error_bound: float = 10.0
     position_error_bound: float = 0.5
     rate_bound: float = 1e3
+    limits: Literal["stop", "ignore"] = "stop"
 
     def __post_init__(self):
         if int(self.plant_substeps) != self.plant_substeps or self.plant_substeps < 1:
@@ -59,6 +65,8 @@ class SimSettings:
             value = getattr(self, key)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"sim.{key} must be > 0, got {value}")
+        if self.limits not in ("stop", "ignore"):
+            raise ValueError(f"sim.limits must be 'stop' or 'ignore', got {self.limits!r}")
         if int(self.fk_max_iterations) < 1:
             raise ValueError(f"sim.fk_max_iterations must be >= 1, got {self.fk_max_iterations}")
 
@@ -92,7 +100,7 @@ class SimResult:
     condition : ndarray (N + 1,)
         cond(J) at the measured pose.
     fk_iterations : ndarray of int (N + 1,)
-    status : {"ok", "diverged", "fk_failed", "singular"}
+    status : {"ok", "diverged", "fk_failed", "singular", "limit"}
     message : str
     stop_time : float
         Time of the last valid sample, s (the end of the run when status is "ok").
@@ -230,9 +238,10 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
         "fk_failed": f"forward kinematics failed at t = {stop_time:.3f} s",
         "singular": f"cond(J) = {COND[stop]:.3g} exceeded {controller.max_condition:g} at t = {stop_time:.3f} s",
     }[status_name]
-    return SimResult(
+    result = SimResult(
         t=t, pose_names=tuple(robot.pose_names), actuator_names=tuple(robot.actuator_names), x_d=x_d,
         xdot_d=xd_d, xddot_d=xdd_d, x=X, xdot=XD, x_measured=XM, u=U, tau=TAU, q=Q, clipped=CLIPPED,
         condition=COND, fk_iterations=FK_IT, status=status_name, message=message, stop_time=stop_time,
         wall_time_s=wall,
     )
+    return stop_at_limit(result, robot) if settings.limits == "stop" else result

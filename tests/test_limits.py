@@ -1,0 +1,67 @@
+"""Physical limits are results: a run that reaches one stops with status `limit`."""
+
+import numpy as np
+import pytest
+
+import lt.robots
+from lt.config import compose
+from lt.sim.experiment import run_experiment
+from lt.sim.limits import PHYSICAL_CHECKS, first_limit
+
+
+@pytest.fixture(scope="module")
+def wrist():
+    return lt.robots.make("3sps")
+
+
+def test_printed_regulation_on_the_wrist_stops_at_t0_by_default():
+    out = run_experiment(compose(["robot=3sps", "ctrl=pid", "task=regulation", "task.duration=1.0",
+                                  "results_dir=unused"]), feasibility=False)
+    assert out.result.status == "limit"
+    assert out.result.stop_time == 0.0
+    assert out.row["limit_source"] == "reference" and out.row["limit_check"] == "joint_cones"
+    assert "not comparable" in out.result.message and "t = 0.000" in out.result.message
+    assert np.all(np.isnan(out.result.x[1:]))
+
+
+def test_limits_ignore_runs_the_printed_regulation_as_before():
+    out = run_experiment(compose(["robot=3sps", "ctrl=pid", "task=regulation", "task.duration=0.3",
+                                  "sim.limits=ignore", "results_dir=unused"]), feasibility=False)
+    assert out.result.status != "limit"
+    assert out.row["limit_check"] == ""
+
+
+def test_a_feasible_task_is_not_stopped():
+    out = run_experiment(compose(["robot=6pus", "ctrl=ctc", "task=regulation_scaled", "task.duration=0.5",
+                                  "results_dir=unused"]), feasibility=False)
+    assert out.result.status == "ok"
+
+
+@pytest.mark.parametrize("name", ["3sps", "6pus"])
+def test_the_robot_reaching_a_cone_stops_at_its_first_failing_sample(name):
+    """Reference at home throughout; the 'true' pose tilts phi past the joint cones."""
+    robot = lt.robots.make(name)
+    n = 401
+    t = np.arange(n) * 1e-3
+    x_d = np.broadcast_to(robot.home_pose, (n, robot.n_dof)).copy()
+    x = x_d.copy()
+    phi = robot.pose_names.index("phi")
+    x[:, phi] = np.linspace(0.0, 1.2, n)
+    cones = robot.workspace_checks()["joint_cones"](x)
+    assert cones[0] and not cones[-1]
+    hit = first_limit(robot, t, x_d, x)
+    fails = ~np.all([robot.workspace_checks()[c](x) for c in PHYSICAL_CHECKS[robot.kind]], axis=0)
+    assert hit.source == "robot" and hit.index == int(np.argmax(fails))
+    assert hit.time == pytest.approx(t[hit.index])
+    assert hit.check in PHYSICAL_CHECKS[robot.kind]
+
+
+def test_nan_rows_after_a_stop_are_not_checked(wrist):
+    t = np.arange(3) * 1e-3
+    x = np.array([wrist.home_pose, [np.nan] * 3, [np.nan] * 3])
+    assert first_limit(wrist, t, x, x) is None
+
+
+def test_bad_limits_value_names_the_key():
+    with pytest.raises(ValueError, match="sim.limits"):
+        run_experiment(compose(["sim.limits=warn", "results_dir=unused"]))
