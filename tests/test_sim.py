@@ -222,6 +222,7 @@ def test_resolved_config_identifies_the_run():
     c = build(compose_cfg("results_dir=a", "ctrl=smc"))
     assert a.run_id == b.run_id, "where results go is not part of the experiment"
     assert a.run_id != c.run_id
+    assert build(compose_cfg("results_dir=a", "seed=1")).run_id != a.run_id, "the seed is part of the run"
 
 
 @pytest.mark.parametrize(

@@ -107,7 +107,9 @@ def build(cfg) -> Experiment:
     arm_disturbance = disturbance if disturbance.kind != "none" else None
     reference = make_reference(config["task"], robot.pose_names, arm=config.get("arm"), arm_disturbance=arm_disturbance)
     beam_axis = np.asarray(config["task"].get("beam_axis", pointing.E_X), dtype=float)
-    identity = {k: config[k] for k in ("robot", "ctrl", "task", "disturbance", "sim", "metrics", "arm") if k in config}
+    # The seed fixes the sensor noise and the drawn model mismatch: part of what ran.
+    identity = {k: config[k] for k in ("robot", "ctrl", "task", "disturbance", "sim", "metrics", "arm", "sensing",
+                                       "mismatch", "seed") if k in config}
     return Experiment(config=config, robot_name=robot_name, robot=robot, controller=controller, task=task,
                       reference=reference, disturbance=disturbance, settings=settings, transient=transient,
                       beam_range=beam_range, beam_axis=beam_axis, run_id=store.run_id(identity))
@@ -163,6 +165,7 @@ def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome
         "robot": exp.robot_name,
         "robot_kind": exp.robot.kind,
         "ctrl": exp.controller.scheme,
+        "ctrl_preset": str(config["ctrl"].get("name", exp.controller.scheme)),
         "task": exp.task.name,
         "disturbance": config["disturbance"].get("name", exp.disturbance.kind),
         "status": result.status,
