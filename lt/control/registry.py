@@ -111,7 +111,8 @@ def resolve_config(cfg: Mapping, kind: str, **overrides) -> dict:
         else:
             allowed = set(_SETTINGS) | {"rules"} | known
             raise ValueError(f"unknown ctrl.{scheme} key {key!r}; known: {', '.join(sorted(allowed))}")
-    resolved = {"scheme": scheme, **settings, "gains": {kind: gains}}
+    resolved = {"scheme": scheme, **({"name": str(cfg["name"])} if "name" in cfg else {}), **settings,
+                "gains": {kind: gains}}
     if rules is not None:
         resolved["rules"] = {kind: rules}
     return resolved
