@@ -233,3 +233,7 @@ def _hydra_main(cfg: DictConfig) -> None:
 def main() -> None:
     """Console entry point of ``lt-tune``."""
     _hydra_main()
+
+
+if __name__ == "__main__":
+    main()
