@@ -48,7 +48,7 @@ def _step_loop(n, ctrl, model, state, x, xd, xr):
     for k in range(n):
         xk = x + 1e-6 * (k % 7)
         J = kernels.system(model, xk, np.zeros(m))[1]
-        controller_step(ctrl, model, state, k * ctrl.sample_time, xk, xd, xr, z, z, J)
+        controller_step(ctrl, model, state, k * ctrl.sample_time, xk, xd, xr, z, z, J, z)
         acc += state.tau[0]
     return acc
 

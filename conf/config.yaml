@@ -9,6 +9,8 @@ defaults:
   - task: regulation
   - disturbance: none
   - sim: default
+  - sensing: realistic     # quantised, noisy encoders and an observer for the rates; ideal for checks
+  - mismatch: default      # the controller's model differs from the plant; none for checks
   - arm: welding
   - _self_
   - optional experiment: null
@@ -16,7 +18,11 @@ defaults:
   - override hydra/sweeper: covering
 
 results_dir: results       # where runs/ and timeseries/ (Parquet) go
-seed: 0
+seed: 0                    # the sensor noise and the drawn model mismatch (part of the run's hash)
+# How every scheme treats gravity (lt/control/gravity.py): model (each law as written:
+# SMC, F-SMC and CTC through their model, PID and F-PD not at all), feedforward (every
+# scheme gets u += g(x_d) from its model, gravity-free model-based laws) or none.
+gravity: model
 store:
   every: 10                # keep every 10th controller sample in the timeseries (100 Hz)
   overwrite: false         # true: rerun runs that are already complete

@@ -13,6 +13,7 @@ defaults:
 
 results_dir: results         # outputs under <results_dir>/tune/
 seed: 0                      # sensor noise, model mismatch and the search, alike for every scheme
+gravity: model               # the gravity treatment the gains are tuned under (conf/config.yaml)
 
 tune:
   robots: [3sps, 6pus]       # presets; their gains go under the robot kind in the presets

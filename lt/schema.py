@@ -61,6 +61,9 @@ class LTConfig:
     task: Any = MISSING
     disturbance: Any = MISSING
     arm: Any = None
+    sensing: Any = None
+    mismatch: Any = None
+    gravity: str = "model"
     sim: SimConfig = field(default_factory=SimConfig)
     store: StoreConfig = field(default_factory=StoreConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)

@@ -5,6 +5,8 @@ checkout computes (``python tests/reference_grid.py``); ``tests/test_reference_g
 compares the current code against that file. The file was written by the code before
 the single-loop refactor (commit 6f817d8), so the test holds the refactor to the same
 numbers: every ``rmse_*`` and ``settling_time_*`` within 1e-9 relative, same status.
+The runs use ideal sensing, no model mismatch and no physical-limit stop
+(``sensing=ideal mismatch=none sim.limits=ignore``), which is that code's loop.
 """
 
 from __future__ import annotations
@@ -42,8 +44,10 @@ def case_id(case) -> str:
 
 def overrides(case) -> list[str]:
     robot, ctrl, task, disturbance = case
+    # Ideal sensors, the exact model and no physical limits: the loop as the reference was taken.
     return [f"robot={robot}", f"ctrl={ctrl}", f"task={task}", f"disturbance={disturbance}",
-            f"task.duration={DURATION_S}", f"metrics.transient_s={TRANSIENT_S}", "results_dir=unused"]
+            f"task.duration={DURATION_S}", f"metrics.transient_s={TRANSIENT_S}", "results_dir=unused",
+            "sensing=ideal", "mismatch=none", "sim.limits=ignore"]
 
 
 def compared_metrics(metrics: dict) -> dict:

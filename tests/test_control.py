@@ -315,7 +315,7 @@ def test_an_unknown_gains_record_fails_at_typing():
     x = robot.home_pose
     with pytest.raises(TypingError, match="no control law for gains of type PDGains"):
         controller_step(ctrl.record._replace(gains=PDGains(np.ones(3))), robot.model, ctrl.state, 0.0, x, x, x, x,
-                        x, robot.jacobian(x))
+                        x, robot.jacobian(x), np.zeros(3))
 
 
 # -- gain tuning ----------------------------------------------------------------------

@@ -4,13 +4,15 @@
 # the 6-PUS extra tasks (section 6.4.1) with every controller and the disturbance on.
 # The paper's regulation and tracking leave both robots' workspaces (psi = 3 rad; see
 # the feasibility columns), so the grid also runs their scaled variants, which stay inside.
+# Every scheme runs twice, side by side: with the hand tuning (pid, ...) and with the
+# gains lt-tune found (pid_tuned, ...; conf/ctrl/*_tuned.yaml).
 #   lt-run experiment=paper
 hydra:
   mode: MULTIRUN
   sweeper:
     params:
       robot: 3sps,6pus
-      ctrl: pid,smc,fpd,fsmc,ctc
+      ctrl: pid,smc,fpd,fsmc,ctc,pid_tuned,smc_tuned,fpd_tuned,fsmc_tuned,ctc_tuned
       task: regulation,tracking,regulation_scaled,tracking_scaled,circle,swing3d,letter_m
       disturbance: none,floor_5hz
 results_dir: results/paper

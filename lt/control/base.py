@@ -149,7 +149,7 @@ class Controller:
         J = kernels.jacobian_batch(self.robot.model, x[None])[0]
         controller_step(self.record, self.robot.model, self.state, float(t), x, xdot,
                         np.ascontiguousarray(x_d, dtype=float), np.ascontiguousarray(xdot_d, dtype=float),
-                        np.ascontiguousarray(xddot_d, dtype=float), J)
+                        np.ascontiguousarray(xddot_d, dtype=float), J, np.zeros(self.robot.n_dof))
         return self.state.u.copy()
 
     def actuator_forces(self, x, u) -> ActuatorOutput:

@@ -61,7 +61,7 @@ def new_state(n_dof: int, n_act: int) -> ControllerState:
 
 
 @njit(cache=True)
-def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J):
+def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J, u_ff):
     """Take a sample if t has reached the next sample instant; otherwise hold.
 
     Parameters
@@ -78,6 +78,9 @@ def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J):
         The reference.
     J : ndarray (n_act, n)
         The actuator Jacobian at the measured pose.
+    u_ff : ndarray (n,)
+        A feedforward added to the law's u, the same for every scheme (the gravity
+        feedforward of ``lt.control.gravity``; zeros for none), N or N m.
 
     Returns
     -------
@@ -98,7 +101,7 @@ def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J):
         h = ctrl.model_scale * h
     else:
         M, h = np.zeros((n, n)), np.zeros(n)
-    u = control_law(ctrl.gains, state.memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h)
+    u = control_law(ctrl.gains, state.memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h) + u_ff
     tau, clipped, cond = actuator_stage(J, u, ctrl.force_limit, ctrl.max_condition)
     state.memory[2 * n] = 1.0 if clipped else 0.0
     state.u[:] = u

@@ -21,9 +21,13 @@ from omegaconf import DictConfig, OmegaConf
 import lt.control
 import lt.robots
 from lt import store
+from lt.control.gravity import GRAVITY_MODES
 from lt.jit_cache import compile_timer
 from lt.metrics import run_metrics
+from lt.robots.mismatch import mismatch_from_config, perturbed_robot
 from lt.schema import LTConfig
+from lt.seeds import streams
+from lt.sim.sensing import SensorModel, sensor_from_config
 from lt.sim.simulate import SimResult, SimSettings, home_offset, simulate
 from lt.tasks import pointing
 from lt.tasks.disturbance import disturbance_from_config
@@ -63,6 +67,14 @@ class Experiment:
     beam_range: float
     beam_axis: np.ndarray
     run_id: str
+    sensor: SensorModel = SensorModel()
+    gravity: str = "model"
+    seed: int = 0
+
+    @property
+    def model(self):
+        """The controller's model of the robot (``robot`` itself without mismatch)."""
+        return self.controller.robot
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,7 +121,15 @@ def build(cfg) -> Experiment:
             raise ValueError(f"ctrl.gains.{key}: no robot kind {key!r} (known: {', '.join(lt.robots.KINDS)})")
     # The stored config (and the run's hash) holds the controller settings this robot ran with.
     config["ctrl"] = lt.control.resolve_config(config["ctrl"], robot.kind)
-    controller = lt.control.from_config(config["ctrl"], robot)
+    seed = config.get("seed", 0)
+    rngs = streams(seed)
+    sensor = sensor_from_config(config.get("sensing"))
+    gravity = str(config.get("gravity", "model"))
+    if gravity not in GRAVITY_MODES:
+        raise ValueError(f"gravity must be one of {', '.join(GRAVITY_MODES)}, got {gravity!r}")
+    # The controller is built on its model of the robot; the plant stays nominal.
+    model = perturbed_robot(robot, mismatch_from_config(config.get("mismatch")), rngs["mismatch"])
+    controller = lt.control.from_config(config["ctrl"], model)
     disturbance = disturbance_from_config(config["disturbance"])
     sim = dict(config["sim"])
     settings = SimSettings(**sim)
@@ -123,10 +143,11 @@ def build(cfg) -> Experiment:
     beam_axis = np.asarray(config["task"].get("beam_axis", pointing.E_X), dtype=float)
     # The seed fixes the sensor noise and the drawn model mismatch: part of what ran.
     identity = {k: config[k] for k in ("robot", "ctrl", "task", "disturbance", "sim", "metrics", "arm", "sensing",
-                                       "mismatch", "seed") if k in config}
+                                       "mismatch", "gravity", "seed") if k in config}
     return Experiment(config=config, robot_name=robot_name, robot=robot, controller=controller, task=task,
                       reference=reference, disturbance=disturbance, settings=settings, transient=transient,
-                      beam_range=beam_range, beam_axis=beam_axis, run_id=store.run_id(identity))
+                      beam_range=beam_range, beam_axis=beam_axis, run_id=store.run_id(identity), sensor=sensor,
+                      gravity=gravity, seed=int(seed))
 
 
 def miss_distance(exp: Experiment, result: SimResult) -> np.ndarray:
@@ -173,14 +194,16 @@ def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome
     started = time.perf_counter()
     with compile_timer() as compiled:
         record = feasibility_record(exp) if feasibility else {}
-        result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings)
+        result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings,
+                          sensor=exp.sensor, rng=streams(exp.seed)["sensing"], gravity=exp.gravity)
         metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
     config = exp.config
     row = {
         "robot": exp.robot_name,
         "robot_kind": exp.robot.kind,
-        "ctrl": exp.controller.scheme,
-        "ctrl_preset": str(config["ctrl"].get("name", exp.controller.scheme)),
+        # The preset's name: the scheme for the hand tuning, <scheme>_tuned for lt-tune's gains.
+        "ctrl": str(config["ctrl"].get("name", exp.controller.scheme)),
+        "ctrl_scheme": exp.controller.scheme,
         "task": exp.task.name,
         "disturbance": config["disturbance"].get("name", exp.disturbance.kind),
         "status": result.status,
@@ -197,7 +220,10 @@ def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome
         "git_commit": store.git_commit(),
         "source_hash": store.source_hash(),
         "package_versions": store.package_versions(),
-        "seed": int(config.get("seed", 0)),
+        "seed": exp.seed,
+        "sensing": exp.sensor.name,
+        "mismatch": str((config.get("mismatch") or {}).get("name", "none")),
+        "gravity": exp.gravity,
         "config_json": json.dumps(config, sort_keys=True, default=str),
     }
     return ExperimentOutcome(exp, result, metrics, row)

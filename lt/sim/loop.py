@@ -2,12 +2,16 @@
 
 Each controller sample k (t_k = k T_c):
 
-1. the tracker's sensors read the actuator coordinates q = IK(x) and rates J(x) xdot;
-   the measured pose is FK(q) (``lt.robots.kernels.measure``, Newton-Raphson from the
-   previous measured pose), or the true pose when ``measure_fk`` is off;
+1. the tracker's encoders read the actuator coordinates q = IK(x), quantised and noisy
+   (``lt.sim.sensing``, Eq. S1); the measured pose is FK of the readings in the
+   controller's model of the geometry (``lt.robots.kernels.measure``, Newton-Raphson from
+   the previous measured pose), and the rates come from an observer on the readings
+   (Eq. S2) mapped by the model's Jacobian, or, for ideal sensing, from the true
+   J(x) xdot; with ``measure_fk`` off the controller sees the true pose;
 2. the controller step (``lt.control.step.controller_step``) turns the measured state
-   and the reference into u and the actuator forces tau = J^-T u at the measured pose,
-   clipped to the force limits (a pose beyond ``max_condition`` ends the run as singular);
+   and the reference into u (plus a feedforward u_ff, the same for every scheme) and the
+   actuator forces tau = J^-T u at the measured pose, clipped to the force limits (a pose
+   beyond ``max_condition`` ends the run as singular);
 3. the plant integrates M xdd + h = J^T tau + p(t) over T_c with ``substeps`` classical
    RK4 steps (``lt.integrate.rk4``), tau held (zero-order hold) and the disturbance p(t)
    evaluated at every stage.
@@ -30,6 +34,7 @@ from lt.control.step import controller_step
 from lt.integrate import INJECT_ACTUATORS, INJECT_BASE_MOTION, INJECT_POSE, DisturbanceRecord, rk4
 from lt.robots import kernels
 from lt.rotations import mv, solve_small
+from lt.sim import sensing
 
 __all__ = ["closed_loop", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
            "SINGULAR", "INJECT_POSE", "INJECT_ACTUATORS", "INJECT_BASE_MOTION"]
@@ -41,7 +46,8 @@ STATUS = ("ok", "diverged", "fk_failed", "singular")
 class LoopSettings(NamedTuple):
     """substeps: RK4 plant steps per controller sample; measure_fk, fk_tolerance (m),
     fk_max_iterations: the sensor; error_bound, rate_bound (n_dof,): a run whose
-    |x - x_d| or |xdot| exceeds them on any axis has diverged."""
+    |x - x_d| or |xdot| exceeds them on any axis has diverged; same_model: the
+    controller's model is the plant (then the plant's Jacobian is reused)."""
 
     substeps: int
     measure_fk: bool
@@ -49,6 +55,7 @@ class LoopSettings(NamedTuple):
     fk_max_iterations: int
     error_bound: np.ndarray
     rate_bound: np.ndarray
+    same_model: bool = True
 
 
 @njit(cache=True)
@@ -57,7 +64,7 @@ def _finite(v):
 
 
 @njit(cache=True)
-def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, dist, x0, xd0, settings):
+def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x0, xd0, settings, sensor):
     """Simulate the loop over the reference samples; see the module docstring.
 
     Parameters
@@ -65,16 +72,21 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, dist, x0, xd0
     plant : robot model record
         What is integrated.
     model : robot model record
-        The controller's model of the plant (its M, h for the model-based laws).
+        The controller's model of the plant, of the plant's type: its forward kinematics
+        and Jacobian, and M, h for the model-based laws (``lt.robots.mismatch``).
     ctrl : lt.control.step.ControllerRecord
     state : lt.control.step.ControllerState
         Reset by the caller, updated in place.
     ref_x, ref_xd, ref_xdd : ndarray (N + 1, n_dof)
         The reference at the controller samples t_k = k T_c.
+    u_ff : ndarray (N + 1, n_dof)
+        The feedforward of each sample, N or N m (``lt.control.gravity``).
     dist : lt.integrate.DisturbanceRecord
     x0, xd0 : ndarray (n_dof,)
         Initial pose and rate.
     settings : LoopSettings
+    sensor : lt.sim.sensing.SensorRecord
+        The encoders' resolution and noise, and how the rates are estimated.
 
     Returns
     -------
@@ -103,6 +115,9 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, dist, x0, xd0
     x = x0.copy()
     xd = xd0.copy()
     xm = x0.copy()
+    z = np.empty(m)
+    q_hat = np.zeros(m)
+    v_hat = np.zeros(m)
     h_s = t_c / n_sub
     status = OK
     stop = N
@@ -116,22 +131,30 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, dist, x0, xd0
             break
         Q[k] = q
         if settings.measure_fk:
-            xm, it, _, st = kernels.measure(plant, q, xm, settings.fk_tolerance, settings.fk_max_iterations)
+            sensing.read_encoders(q, sensor.noise[k], sensor.resolution, z)
+            xm, it, _, st = kernels.measure(model, z, xm, settings.fk_tolerance, settings.fk_max_iterations)
             FK_ITER[k] = it
             if st != kernels.CONVERGED:
                 status, stop = FK_FAILED, k
                 break
-            Jm = kernels.system(plant, xm, q)[1]
-            xdm = solve_small(Jm, mv(J, xd))[0]
+            Jm = kernels.system(model, xm, z)[1]
+            if sensor.rate_mode == sensing.RATE_OBSERVER:
+                if k == 0:
+                    sensing.observer_reset(q_hat, v_hat, z)
+                else:
+                    sensing.observer_update(q_hat, v_hat, z, sensor.alpha, sensor.beta, t_c)
+                xdm = solve_small(Jm, v_hat)[0]
+            else:
+                xdm = solve_small(Jm, mv(J, xd))[0]
         else:
             xm = x.copy()
             xdm = xd.copy()
-            Jm = J
+            Jm = J if settings.same_model else kernels.system(model, x, q)[1]
         XM[k] = xm
         XDM[k] = xdm
         if k == N:
             break
-        controller_step(ctrl, model, state, t, xm, xdm, ref_x[k], ref_xd[k], ref_xdd[k], Jm)
+        controller_step(ctrl, model, state, t, xm, xdm, ref_x[k], ref_xd[k], ref_xdd[k], Jm, u_ff[k])
         cond = state.condition[0]
         U[k] = state.u
         TAU[k] = state.tau

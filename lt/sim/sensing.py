@@ -32,16 +32,28 @@ actuator coordinates and the true rates.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, Mapping
+from typing import Literal, Mapping, NamedTuple
 
 import numpy as np
 from numba import njit
 
-__all__ = ["SensorModel", "sensor_from_config", "read_encoders", "observer_gains", "observer_update",
+__all__ = ["SensorModel", "SensorRecord", "sensor_from_config", "read_encoders", "observer_gains", "observer_update",
            "observer_reset", "RATE_EXACT", "RATE_OBSERVER"]
 
 RATE_EXACT, RATE_OBSERVER = 0, 1
 _RATES = {"exact": RATE_EXACT, "observer": RATE_OBSERVER}
+
+
+class SensorRecord(NamedTuple):
+    """What the compiled loop reads of the sensors: resolution r (m), the reading noise of
+    every sample (N + 1, n_act) m, the rate mode (``RATE_EXACT`` or ``RATE_OBSERVER``) and
+    the observer's gains alpha, beta."""
+
+    resolution: float
+    noise: np.ndarray
+    rate_mode: int
+    alpha: float
+    beta: float
 
 
 @njit(cache=True)
@@ -141,6 +153,15 @@ class SensorModel:
         if self.noise_std == 0:
             return np.zeros((n_samples, n_act))
         return self.noise_std * rng.standard_normal((n_samples, n_act))
+
+    def record(self, n_samples: int, n_act: int, t_c: float, rng: np.random.Generator | None) -> SensorRecord:
+        """The loop's ``SensorRecord`` for ``n_samples`` samples at period t_c (s); the
+        noise is drawn from ``rng`` (needed when ``noise_std`` > 0)."""
+        if self.noise_std > 0 and rng is None:
+            raise ValueError("a sensor with reading noise needs a random generator")
+        alpha, beta = self.gains(t_c) if self.rate == "observer" else (0.0, 0.0)
+        return SensorRecord(float(self.resolution), np.ascontiguousarray(self.noise(n_samples, n_act, rng)),
+                            self.rate_id, float(alpha), float(beta))
 
     def position_resolution(self, jacobian: np.ndarray) -> np.ndarray:
         """The encoder resolution mapped to the pose, per axis (rad or m), shape (n_dof,).

@@ -14,10 +14,12 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
+from lt.control import gravity as gravity_treatment
 from lt.jit_cache import compile_timer
 from lt.robots import kernels
 from lt.sim import loop
 from lt.sim.limits import stop_at_limit
+from lt.sim.sensing import SensorModel, SensorRecord
 
 __all__ = ["SimSettings", "SimResult", "simulate", "home_offset", "disturbance_record", "loop_settings", "run_loop"]
 
@@ -192,19 +194,29 @@ def disturbance_record(robot, disturbance) -> loop.DisturbanceRecord:
                                   float(disturbance.phase), injection, np.ascontiguousarray(weights, dtype=float))
 
 
-def loop_settings(robot, settings: SimSettings) -> loop.LoopSettings:
+def loop_settings(robot, settings: SimSettings, same_model: bool = True) -> loop.LoopSettings:
     """The loop's settings record for ``robot``."""
     return loop.LoopSettings(int(settings.plant_substeps), settings.measurement == "fk", float(settings.fk_tolerance),
                              int(settings.fk_max_iterations), settings.error_bounds(robot.pose_names),
-                             np.full(robot.n_dof, float(settings.rate_bound)))
+                             np.full(robot.n_dof, float(settings.rate_bound)), bool(same_model))
 
 
-def run_loop(robot, controller, x_d, xd_d, xdd_d, dist: loop.DisturbanceRecord, x0, xd0, settings: loop.LoopSettings):
+def run_loop(robot, controller, x_d, xd_d, xdd_d, dist: loop.DisturbanceRecord, x0, xd0, settings: loop.LoopSettings,
+             *, model=None, u_ff=None, sensor: SensorRecord | None = None):
     """Reset the controller and run the compiled loop.
 
-    Returns its outputs, the wall time of the simulation (s) and the time numba spent
-    compiling or loading the loop (s), which is set-up, not simulation.
+    ``model`` is the robot whose record the loop uses as the controller's model (default:
+    ``controller.robot``), ``u_ff`` the feedforward (N + 1, n_dof) (default zeros) and
+    ``sensor`` the sensor record (default: ideal). Returns the loop's outputs, the wall
+    time of the simulation (s) and the time numba spent compiling or loading the loop
+    (s), which is set-up, not simulation.
     """
+    model = controller.robot if model is None else model
+    n_rows, n_act = x_d.shape[0], len(controller.force_limit)
+    if u_ff is None:
+        u_ff = np.zeros_like(x_d)
+    if sensor is None:
+        sensor = SensorModel().record(n_rows, n_act, controller.sample_time, None)
     unsupported = [op for op in ("system", "dynamics", "measure") if op not in kernels.registered(robot.model)]
     if unsupported:
         raise ValueError(f"robot {type(robot).__name__}: its model record {type(robot.model).__name__} has no "
@@ -212,29 +224,45 @@ def run_loop(robot, controller, x_d, xd_d, xdd_d, dist: loop.DisturbanceRecord, 
     controller.reset()
     started = time.perf_counter()
     with compile_timer() as compiled:
-        out = loop.closed_loop(robot.model, controller.robot.model, controller.record, controller.state, x_d, xd_d,
-                               xdd_d, dist, np.ascontiguousarray(x0, dtype=float),
-                               np.ascontiguousarray(xd0, dtype=float), settings)
+        out = loop.closed_loop(robot.model, model.model, controller.record, controller.state, x_d, xd_d, xdd_d,
+                               np.ascontiguousarray(u_ff, dtype=float), dist, np.ascontiguousarray(x0, dtype=float),
+                               np.ascontiguousarray(xd0, dtype=float), settings, sensor)
     return out, time.perf_counter() - started - compiled.seconds, compiled.seconds
 
 
 def simulate(robot, controller, reference, disturbance=None, settings: SimSettings | None = None,
-             x0=None, xdot0=None) -> SimResult:
+             x0=None, xdot0=None, *, sensor: SensorModel | None = None, rng: np.random.Generator | None = None,
+             gravity: str = "model") -> SimResult:
     """Run the closed loop over the reference's duration at the controller's rate.
 
     Parameters
     ----------
     robot : lt.robots.ParallelRobot
+        The plant.
     controller : lt.control.Controller
-        Reset before the run; its model is the robot's, times ``model_mismatch``.
+        Reset before the run. Its ``robot`` is the controller's model of the plant: the
+        plant itself, or a mismatched robot of the same kind
+        (``lt.robots.mismatch.perturbed_robot``); the measurement's forward kinematics and
+        Jacobian, and a model-based law's M and h (times ``model_mismatch``), are the model's.
     reference : lt.tasks.references.Reference
         Its names must be the robot's pose names; positions relative to home.
     disturbance : lt.tasks.disturbance.Disturbance, optional
     settings : SimSettings, optional
     x0, xdot0 : array-like (n_dof,), optional
         The initial state; by default the robot's home pose at rest.
+    sensor : lt.sim.sensing.SensorModel, optional
+        The encoders and the rate estimate; default ideal.
+    rng : numpy.random.Generator, optional
+        Draws the reading noise; needed when the sensor has any.
+    gravity : {"model", "feedforward", "none"}
+        How every scheme treats gravity (``lt.control.gravity``).
     """
     settings = settings or SimSettings()
+    sensor = sensor or SensorModel()
+    model = controller.robot
+    if type(model.model) is not type(robot.model) or model.n_dof != robot.n_dof:
+        raise ValueError(f"the controller's model ({type(model).__name__}) must be a robot of the plant's kind "
+                         f"({type(robot).__name__})")
     if tuple(reference.names) != tuple(robot.pose_names):
         raise ValueError(f"reference names {reference.names} differ from the robot's {robot.pose_names}")
     t_c = controller.sample_time
@@ -246,8 +274,12 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
     x0 = robot.home_pose if x0 is None else np.asarray(x0, float)
     xd0 = np.zeros(robot.n_dof) if xdot0 is None else np.asarray(xdot0, float)
     dist = disturbance_record(robot, disturbance)
+    law_model = gravity_treatment.law_model(model, gravity)
+    u_ff = gravity_treatment.feedforward(model, x_d, gravity)
+    record = sensor.record(n_samples + 1, robot.n_act, t_c, rng)
     (X, XD, _, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop), wall, compile_s = run_loop(
-        robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, loop_settings(robot, settings))
+        robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, loop_settings(robot, settings, law_model is robot),
+        model=law_model, u_ff=u_ff, sensor=record)
     status_name = loop.STATUS[status]
     stop_time = float(t[stop])
     message = {

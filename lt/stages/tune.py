@@ -115,6 +115,7 @@ class TuningProblem:
         self.model = perturbed_robot(self.plant, mismatch_from_config(cfg.get("mismatch")),
                                      streams(self.seed)["mismatch"])
         self.sensor = sensor_from_config(cfg.get("sensing"))
+        self.gravity = str(cfg.get("gravity", "model"))
         self.reference = make_reference(cfg["task"], self.plant.pose_names)
         self.disturbance = disturbance_from_config(cfg["disturbance"])
         self.settings = SimSettings(**dict(cfg["sim"]))
@@ -128,7 +129,8 @@ class TuningProblem:
 
     def simulate(self, scheme: str, gains: dict):
         controller = lt.control.from_config(self.ctrl_config(scheme), self.model, **gains)
-        return simulate(self.plant, controller, self.reference, self.disturbance, self.settings)
+        return simulate(self.plant, controller, self.reference, self.disturbance, self.settings, sensor=self.sensor,
+                        rng=streams(self.seed)["sensing"], gravity=self.gravity)
 
     def evaluate(self, scheme: str, gains: dict, weights: Weights) -> Score:
         """The objective of ``lt.control.search`` for these gains (the others: hand tuning)."""
