@@ -63,6 +63,9 @@ class LTConfig:
     arm: Any = None
     tracker: Any = None
     verdict: bool = False
+    sensing: Any = None
+    mismatch: Any = None
+    gravity: str = "model"
     sim: SimConfig = field(default_factory=SimConfig)
     store: StoreConfig = field(default_factory=StoreConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)

@@ -166,7 +166,7 @@ def test_editable_install_runs_every_console_script_and_reads_the_clone(tmp_path
     assert row.git_commit == head + "-dirty", "the edited clone's commit, marked as modified"
 
 
-@pytest.mark.parametrize("script", ["lt-run", "lt-report", "lt-check", "lt-optimize"])
+@pytest.mark.parametrize("script", ["lt-run", "lt-report", "lt-check", "lt-optimize", "lt-tune"])
 def test_every_console_script_starts(script):
     if shutil.which(script) is None:
         pytest.skip(f"{script} is not installed (pip install .)")

@@ -55,7 +55,7 @@ def make(name: str, robot, **overrides) -> Controller:
     return from_config(load_group_yaml("ctrl", name), robot, **overrides)
 
 
-_STRUCTURE = {"scheme", "gains", "rules", *_SETTINGS}
+_STRUCTURE = {"name", "scheme", "gains", "rules", *_SETTINGS}
 
 
 def known_gains(scheme: str) -> set[str]:
@@ -111,7 +111,8 @@ def resolve_config(cfg: Mapping, kind: str, **overrides) -> dict:
         else:
             allowed = set(_SETTINGS) | {"rules"} | known
             raise ValueError(f"unknown ctrl.{scheme} key {key!r}; known: {', '.join(sorted(allowed))}")
-    resolved = {"scheme": scheme, **settings, "gains": {kind: gains}}
+    resolved = {"scheme": scheme, **({"name": str(cfg["name"])} if "name" in cfg else {}), **settings,
+                "gains": {kind: gains}}
     if rules is not None:
         resolved["rules"] = {kind: rules}
     return resolved

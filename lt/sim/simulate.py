@@ -14,9 +14,12 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
+from lt.control import gravity as gravity_treatment
 from lt.jit_cache import compile_timer
 from lt.robots import kernels
 from lt.sim import loop
+from lt.sim.limits import stop_at_limit
+from lt.sim.sensing import SensorModel, SensorRecord
 
 __all__ = ["SimSettings", "SimResult", "simulate", "home_offset", "disturbance_record", "loop_settings", "run_loop"]
 
@@ -42,6 +45,10 @@ class SimSettings:
         A run whose error leaves these (rad, m) has diverged.
     rate_bound : float
         Likewise for any |xdot| (rad/s or m/s).
+    limits : {"stop", "ignore"}
+        "stop": a run whose reference or true pose reaches a physical limit (a joint out
+        of its cone, a collision, an end stop) ends there with status "limit"
+        (``lt.sim.limits``); "ignore": the limits are not checked.
     """
 
     plant_substeps: int = 1
@@ -51,6 +58,7 @@ class SimSettings:
     angle_error_bound: float = 10.0
     position_error_bound: float = 0.5
     rate_bound: float = 1e3
+    limits: Literal["stop", "ignore"] = "stop"
 
     def __post_init__(self):
         if int(self.plant_substeps) != self.plant_substeps or self.plant_substeps < 1:
@@ -61,6 +69,8 @@ class SimSettings:
             value = getattr(self, key)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"sim.{key} must be > 0, got {value}")
+        if self.limits not in ("stop", "ignore"):
+            raise ValueError(f"sim.limits must be 'stop' or 'ignore', got {self.limits!r}")
         if int(self.fk_max_iterations) < 1:
             raise ValueError(f"sim.fk_max_iterations must be >= 1, got {self.fk_max_iterations}")
 
@@ -94,7 +104,7 @@ class SimResult:
     condition : ndarray (N + 1,)
         cond(J) at the measured pose.
     fk_iterations : ndarray of int (N + 1,)
-    status : {"ok", "diverged", "fk_failed", "singular"}
+    status : {"ok", "diverged", "fk_failed", "singular", "limit"}
     message : str
     stop_time : float
         Time of the last valid sample, s (the end of the run when status is "ok").
@@ -184,19 +194,29 @@ def disturbance_record(robot, disturbance) -> loop.DisturbanceRecord | loop.Base
     return loop.DisturbanceRecord(*wave, injection, np.ascontiguousarray(weights, dtype=float))
 
 
-def loop_settings(robot, settings: SimSettings) -> loop.LoopSettings:
+def loop_settings(robot, settings: SimSettings, same_model: bool = True) -> loop.LoopSettings:
     """The loop's settings record for ``robot``."""
     return loop.LoopSettings(int(settings.plant_substeps), settings.measurement == "fk", float(settings.fk_tolerance),
                              int(settings.fk_max_iterations), settings.error_bounds(robot.pose_names),
-                             np.full(robot.n_dof, float(settings.rate_bound)))
+                             np.full(robot.n_dof, float(settings.rate_bound)), bool(same_model))
 
 
-def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.LoopSettings):
+def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.LoopSettings,
+             *, model=None, u_ff=None, sensor: SensorRecord | None = None):
     """Reset the controller and run the compiled loop.
 
-    Returns its outputs, the wall time of the simulation (s) and the time numba spent
-    compiling or loading the loop (s), which is set-up, not simulation.
+    ``model`` is the robot whose record the loop uses as the controller's model (default:
+    ``controller.robot``), ``u_ff`` the feedforward (N + 1, n_dof) (default zeros) and
+    ``sensor`` the sensor record (default: ideal). Returns the loop's outputs, the wall
+    time of the simulation (s) and the time numba spent compiling or loading the loop
+    (s), which is set-up, not simulation.
     """
+    model = controller.robot if model is None else model
+    n_rows, n_act = x_d.shape[0], len(controller.force_limit)
+    if u_ff is None:
+        u_ff = np.zeros_like(x_d)
+    if sensor is None:
+        sensor = SensorModel().record(n_rows, n_act, controller.sample_time, None)
     unsupported = [op for op in ("system", "dynamics", "measure") if op not in kernels.registered(robot.model)]
     if unsupported:
         raise ValueError(f"robot {type(robot).__name__}: its model record {type(robot.model).__name__} has no "
@@ -204,29 +224,45 @@ def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.
     controller.reset()
     started = time.perf_counter()
     with compile_timer() as compiled:
-        out = loop.closed_loop(robot.model, controller.robot.model, controller.record, controller.state, x_d, xd_d,
-                               xdd_d, dist, np.ascontiguousarray(x0, dtype=float),
-                               np.ascontiguousarray(xd0, dtype=float), settings)
+        out = loop.closed_loop(robot.model, model.model, controller.record, controller.state, x_d, xd_d, xdd_d,
+                               np.ascontiguousarray(u_ff, dtype=float), dist, np.ascontiguousarray(x0, dtype=float),
+                               np.ascontiguousarray(xd0, dtype=float), settings, sensor)
     return out, time.perf_counter() - started - compiled.seconds, compiled.seconds
 
 
 def simulate(robot, controller, reference, disturbance=None, settings: SimSettings | None = None,
-             x0=None, xdot0=None) -> SimResult:
+             x0=None, xdot0=None, *, sensor: SensorModel | None = None, rng: np.random.Generator | None = None,
+             gravity: str = "model") -> SimResult:
     """Run the closed loop over the reference's duration at the controller's rate.
 
     Parameters
     ----------
     robot : lt.robots.ParallelRobot
+        The plant.
     controller : lt.control.Controller
-        Reset before the run; its model is the robot's, times ``model_mismatch``.
+        Reset before the run. Its ``robot`` is the controller's model of the plant: the
+        plant itself, or a mismatched robot of the same kind
+        (``lt.robots.mismatch.perturbed_robot``); the measurement's forward kinematics and
+        Jacobian, and a model-based law's M and h (times ``model_mismatch``), are the model's.
     reference : lt.tasks.references.Reference
         Its names must be the robot's pose names; positions relative to home.
     disturbance : lt.tasks.disturbance.Disturbance, optional
     settings : SimSettings, optional
     x0, xdot0 : array-like (n_dof,), optional
         The initial state; by default the robot's home pose at rest.
+    sensor : lt.sim.sensing.SensorModel, optional
+        The encoders and the rate estimate; default ideal.
+    rng : numpy.random.Generator, optional
+        Draws the reading noise; needed when the sensor has any.
+    gravity : {"model", "feedforward", "none"}
+        How every scheme treats gravity (``lt.control.gravity``).
     """
     settings = settings or SimSettings()
+    sensor = sensor or SensorModel()
+    model = controller.robot
+    if type(model.model) is not type(robot.model) or model.n_dof != robot.n_dof:
+        raise ValueError(f"the controller's model ({type(model).__name__}) must be a robot of the plant's kind "
+                         f"({type(robot).__name__})")
     if tuple(reference.names) != tuple(robot.pose_names):
         raise ValueError(f"reference names {reference.names} differ from the robot's {robot.pose_names}")
     t_c = controller.sample_time
@@ -238,8 +274,12 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
     x0 = robot.home_pose if x0 is None else np.asarray(x0, float)
     xd0 = np.zeros(robot.n_dof) if xdot0 is None else np.asarray(xdot0, float)
     dist = disturbance_record(robot, disturbance)
+    law_model = gravity_treatment.law_model(model, gravity)
+    u_ff = gravity_treatment.feedforward(model, x_d, gravity)
+    record = sensor.record(n_samples + 1, robot.n_act, t_c, rng)
     (X, XD, _, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop), wall, compile_s = run_loop(
-        robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, loop_settings(robot, settings))
+        robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, loop_settings(robot, settings, law_model is robot),
+        model=law_model, u_ff=u_ff, sensor=record)
     status_name = loop.STATUS[status]
     stop_time = float(t[stop])
     message = {
@@ -248,9 +288,10 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
         "fk_failed": f"forward kinematics failed at t = {stop_time:.3f} s",
         "singular": f"cond(J) = {COND[stop]:.3g} exceeded {controller.max_condition:g} at t = {stop_time:.3f} s",
     }[status_name]
-    return SimResult(
+    result = SimResult(
         t=t, pose_names=tuple(robot.pose_names), actuator_names=tuple(robot.actuator_names), x_d=x_d,
         xdot_d=xd_d, xddot_d=xdd_d, x=X, xdot=XD, x_measured=XM, u=U, tau=TAU, q=Q, clipped=CLIPPED,
         condition=COND, fk_iterations=FK_IT, status=status_name, message=message, stop_time=stop_time,
         wall_time_s=wall, compile_s=compile_s,
     )
+    return stop_at_limit(result, robot) if settings.limits == "stop" else result

@@ -7,6 +7,8 @@ as a ``Reference``. Euler-angle tasks (3-SPS-1S and 6-PUS):
 - ``tracking``: omega = 0.01, phi from the arm's SMR through the pointing geometry
   (about 0.5 sin(2 pi 0.5 t)), psi = 3 sat(t) (or, optionally, psi from the geometry).
 - ``paper_literal``: omega = 0.01, phi = 0.5 sin(2 pi 0.5 t), psi = 3 sat(t).
+- ``tuning``: the gain-tuning task of ``lt-tune``, two sinusoids at other frequencies
+  (``TuningTask``); no evaluation uses it.
 
 sat(t) is the unit ramp clipped at 1, stretched over ``ramp_time`` (1 s): psi reaches
 ``psi_amplitude`` (3 rad) at 1 s, which leaves the workspace of every robot we model
@@ -42,6 +44,7 @@ from lt.tasks.task_settings import (
     RegulationTask,
     Swing3DTask,
     TrackingTask,
+    TuningTask,
     _Task,
 )
 
@@ -50,7 +53,7 @@ __all__ = ["EULER_NAMES", "POSE6_NAMES", "Reference", "TASKS", "task_from_config
 
 TASKS: dict[str, type[_Task]] = {
     cls.name: cls
-    for cls in (RegulationTask, TrackingTask, PaperLiteralTask, CircleTask, Swing3DTask, LetterMTask)
+    for cls in (RegulationTask, TrackingTask, PaperLiteralTask, CircleTask, Swing3DTask, LetterMTask, TuningTask)
 }
 
 

@@ -16,7 +16,8 @@ import numpy as np
 from lt.tasks.pointing import E_X
 from lt.tasks.signals import unit_ramp, unit_step
 
-__all__ = ["RegulationTask", "TrackingTask", "PaperLiteralTask", "CircleTask", "Swing3DTask", "LetterMTask"]
+__all__ = ["RegulationTask", "TrackingTask", "PaperLiteralTask", "TuningTask", "CircleTask", "Swing3DTask",
+           "LetterMTask"]
 
 
 def _check_finite(obj, keys):
@@ -142,6 +143,45 @@ class PaperLiteralTask(_EulerTask):
         a = self.phi_gain * self.phi_amplitude
         phi = (a * np.sin(w * t), a * w * np.cos(w * t), -a * w**2 * np.sin(w * t))
         return tuple(np.stack([om[i], phi[i], ps[i]], -1) for i in range(3))
+
+
+@dataclass(frozen=True)
+class TuningTask(_Task):
+    """The gain-tuning task (``lt-tune``), deliberately none of the evaluation tasks.
+
+    omega held; phi = phi_amplitude sin(2 pi phi_frequency t);
+    psi = psi_offset + psi_sine_amplitude sin(2 pi psi_frequency t). The psi offset from
+    the home pose is a small initial step. All angles in rad, frequencies in Hz.
+    """
+
+    omega: float = 0.01
+    phi_amplitude: float = 0.15
+    phi_frequency: float = 0.3
+    psi_offset: float = 0.15
+    psi_sine_amplitude: float = 0.1
+    psi_frequency: float = 0.7
+
+    name: str = "tuning"
+
+    kind = "euler"
+
+    def __post_init__(self):
+        super().__post_init__()
+        _check_finite(self, ("omega", "phi_amplitude", "phi_frequency", "psi_offset", "psi_sine_amplitude",
+                             "psi_frequency"))
+        for key in ("phi_frequency", "psi_frequency"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"task.{key} must be >= 0 Hz, got {getattr(self, key)}")
+
+    def euler_signals(self, t):
+        z = np.zeros_like(t)
+        om = (np.full_like(t, self.omega), z, z)
+        out = []
+        for a, f, c in ((self.phi_amplitude, self.phi_frequency, 0.0),
+                        (self.psi_sine_amplitude, self.psi_frequency, self.psi_offset)):
+            w = 2 * np.pi * f
+            out.append((c + a * np.sin(w * t), a * w * np.cos(w * t), -a * w**2 * np.sin(w * t)))
+        return tuple(np.stack([om[i], out[0][i], out[1][i]], -1) for i in range(3))
 
 
 @dataclass(frozen=True)
