@@ -7,6 +7,7 @@ outside Hydra's job folders, so a sweep started again skips what is complete.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import os
@@ -23,6 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from lt import store
 from lt.config import conf_dir
+from lt.io import write_bytes_atomic
 from lt.schema import register_schemas
 
 __all__ = ["run", "main", "prepare", "summary_line", "check_results_dir", "ConfigCheck", "start_progress", "job_config", "precompile",
@@ -97,8 +99,25 @@ def _compile_one(config: dict, samples: int) -> float:
     return compiled.seconds
 
 
+#: Config sections that cannot change which kernels a run compiles.
+_NOT_KERNEL_KEYS = ("task", "results_dir", "seed", "store", "metrics", "skip", "hydra")
+
+
+def _marker(config: dict) -> Path:
+    """The file that says ``config``'s kernels are compiled for the present kernel sources."""
+    from lt.jit_cache import kernel_cache_dir
+
+    kept = {k: v for k, v in config.items() if k not in _NOT_KERNEL_KEYS}
+    digest = hashlib.sha256(json.dumps(kept, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    return kernel_cache_dir() / "precompiled" / digest
+
+
 def _compile_group(configs: list[dict], samples: int) -> list[float]:
-    return [_compile_one(config, samples) for config in configs]
+    seconds = []
+    for config in configs:
+        seconds.append(_compile_one(config, samples))
+        write_bytes_atomic(_marker(config), b"")
+    return seconds
 
 
 def precompile(groups: list[list[dict]], n_jobs: int | None = None, samples: int = 5) -> list[list[float]]:
@@ -107,10 +126,13 @@ def precompile(groups: list[list[dict]], n_jobs: int | None = None, samples: int
     Run before a sweep's jobs are launched on a pool of the same size, it leaves every
     kernel compiled once (and cached), instead of once in every worker that meets it.
     The configs of a group are compiled one after the other, so the kernels they share
-    are compiled once. Returns the compile seconds of each config.
+    are compiled once; a config compiled by an earlier sweep (a marker file under the
+    kernel cache) is left out. Returns the compile seconds of each config compiled.
     """
     from joblib import Parallel, delayed
 
+    # A configuration compiled before, for these kernel sources, is not compiled again.
+    groups = [[c for c in g if not _marker(c).is_file()] for g in groups]
     groups = [g for g in groups if g]
     if not groups:
         return []
