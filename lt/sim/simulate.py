@@ -221,6 +221,9 @@ def run_loop(robot, controller, x_d, xd_d, xdd_d, dist: loop.DisturbanceRecord, 
     if unsupported:
         raise ValueError(f"robot {type(robot).__name__}: its model record {type(robot.model).__name__} has no "
                          f"compiled kernels for {unsupported} (lt.robots.kernels.register)")
+    if type(model.model) is not type(robot.model):
+        raise ValueError(f"the controller's model ({type(model.model).__name__}) must be a robot of the plant's kind "
+                         f"({type(robot.model).__name__})")
     controller.reset()
     started = time.perf_counter()
     with compile_timer() as compiled:
@@ -260,9 +263,6 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
     settings = settings or SimSettings()
     sensor = sensor or SensorModel()
     model = controller.robot
-    if type(model.model) is not type(robot.model) or model.n_dof != robot.n_dof:
-        raise ValueError(f"the controller's model ({type(model).__name__}) must be a robot of the plant's kind "
-                         f"({type(robot).__name__})")
     if tuple(reference.names) != tuple(robot.pose_names):
         raise ValueError(f"reference names {reference.names} differ from the robot's {robot.pose_names}")
     t_c = controller.sample_time
