@@ -31,13 +31,13 @@ import numpy as np
 from numba import njit
 
 from lt.control.step import controller_step
-from lt.integrate import INJECT_ACTUATORS, INJECT_BASE_MOTION, INJECT_POSE, DisturbanceRecord, rk4
+from lt.integrate import INJECT_ACTUATORS, INJECT_POSE, BaseMotionRecord, DisturbanceRecord, rk4
 from lt.robots import kernels
 from lt.rotations import mv, solve_small
 from lt.sim import sensing
 
 __all__ = ["closed_loop", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
-           "SINGULAR", "INJECT_POSE", "INJECT_ACTUATORS", "INJECT_BASE_MOTION"]
+           "SINGULAR", "INJECT_POSE", "INJECT_ACTUATORS", "BaseMotionRecord"]
 
 OK, DIVERGED, FK_FAILED, SINGULAR = 0, 1, 2, 3
 STATUS = ("ok", "diverged", "fk_failed", "singular")
@@ -81,7 +81,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         The reference at the controller samples t_k = k T_c.
     u_ff : ndarray (N + 1, n_dof)
         The feedforward of each sample, N or N m (``lt.control.gravity``).
-    dist : lt.integrate.DisturbanceRecord
+    dist : lt.integrate.DisturbanceRecord or lt.integrate.BaseMotionRecord
     x0, xd0 : ndarray (n_dof,)
         Initial pose and rate.
     settings : LoopSettings
