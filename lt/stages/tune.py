@@ -190,7 +190,8 @@ def run_tune(cfg) -> dict:
                 "tuned_error_mm": outcome.best.error_mm, "tuned_clipped_fraction": outcome.best.clipped_fraction,
                 "tuned_force_noise_n": outcome.best.force_noise_n, "tuned_status": outcome.best.status,
                 "log10_multipliers": dict(zip(space.names, map(float, outcome.best_z))),
-                "gains": {k: _rounded(v) for k, v in outcome.best_gains.items()},
+                # Exact, so that they reproduce the objective; the presets round to 6 digits.
+                "gains": outcome.best_gains,
                 "evaluations": len(outcome.history), "wall_time_s": time.perf_counter() - t0,
             })
             print(f"{robot_name:>14} {scheme:>5}  hand {outcome.hand.objective:10.4g} mm  "
