@@ -70,15 +70,15 @@ def git_commit() -> str:
     """
     here = Path(__file__).resolve().parent
 
-    def git(*args) -> str:
-        return subprocess.run(["git", *args], cwd=here, capture_output=True, text=True, timeout=5,
+    def git(*args, cwd=here) -> str:
+        return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, timeout=5,
                               check=True).stdout.strip()
 
     try:
         top = Path(git("rev-parse", "--show-toplevel")).resolve()
         if top / "lt" != here:
             return ""
-        dirty = git("status", "--porcelain", "--untracked-files=no", "--", "lt", "conf")
+        dirty = git("status", "--porcelain", "--untracked-files=no", "--", "lt", "conf", cwd=top)
         return git("rev-parse", "HEAD") + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return ""
