@@ -196,11 +196,12 @@ def _fk_part(n, plant, m, x, xd, tol, max_iter):
 
 
 @njit(cache=True)
-def _controller_part(n, ctrl, model, state, x, xd, xr, J):
+def _controller_part(n, t0, ctrl, model, state, x, xd, xr, J):
     z = np.zeros(x.shape[0])
     acc = 0.0
     for k in range(n):
-        controller_step(ctrl, model, state, k * 1e-3, x + 1e-7 * (k % 5), xd, xr, z, z, J)
+        # Every call is a new sample instant (t runs on across calls), so the law runs each time.
+        controller_step(ctrl, model, state, t0 + k * ctrl.sample_time, x + 1e-7 * (k % 5), xd, xr, z, z, J)
         acc += state.tau[0]
     return acc
 
@@ -281,8 +282,13 @@ def breakdown_table(repeats: int, duration: float) -> None:
             J = r.jacobian(x)
             fk = _per_call_us(lambda k: _fk_part(k, r.model, m, x, xd, 1e-10, 20), n, repeats)
             ctrl.reset()
-            law = _per_call_us(lambda k: _controller_part(k, ctrl.record, ctrl.robot.model, ctrl.state, x, xd,
-                                                          x + 0.01, J), n, repeats)
+            clock = [0.0]
+
+            def law_calls(k):
+                _controller_part(k, clock[0], ctrl.record, ctrl.robot.model, ctrl.state, x, xd, x + 0.01, J)
+                clock[0] += k * ctrl.sample_time
+
+            law = _per_call_us(law_calls, n, repeats)
             quiet = dist._replace(amplitude=0.0)
             plant = _per_call_us(lambda k: _plant_part(k, r.model, x, xd, tau, quiet), n, repeats)
             disturb = _per_call_us(lambda k: _disturbance_part(k, dist.amplitude, dist.frequency_hz, dist.phase,
@@ -329,11 +335,15 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--duration", type=float, default=2.0, help="simulated s per timed run")
     parser.add_argument("--study-draws", type=int, default=2, help="draws per robot x controller for table 3")
+    parser.add_argument("--tables", default="123", help="which tables to print, e.g. 2 or 13")
     args = parser.parse_args()
     print(machine())
-    rtf_table(args.repeats, args.duration)
-    breakdown_table(args.repeats, args.duration)
-    throughput_table(args.study_draws)
+    if "1" in args.tables:
+        rtf_table(args.repeats, args.duration)
+    if "2" in args.tables:
+        breakdown_table(args.repeats, args.duration)
+    if "3" in args.tables:
+        throughput_table(args.study_draws)
 
 
 if __name__ == "__main__":
