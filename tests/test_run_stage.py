@@ -137,7 +137,7 @@ def test_provenance_of_a_checkout():
     if head.returncode != 0:
         pytest.skip("not a git checkout")
     assert commit.removesuffix("-dirty") == head.stdout.strip()
-    version, _, digest = store.source_hash().partition("+")
+    version, _, digest = store.source_hash().rpartition("+")
     assert version == store.package_version() and len(digest) == 16
 
 

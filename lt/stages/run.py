@@ -106,7 +106,8 @@ def _compile_one(config: dict, samples: int) -> float:
 
 
 #: Config sections that cannot change which kernels a run compiles.
-_NOT_KERNEL_KEYS = ("task", "results_dir", "seed", "store", "metrics", "skip", "hydra")
+_NOT_KERNEL_KEYS = ("task", "results_dir", "seed", "store", "metrics", "skip", "hydra", "robustness", "tracker",
+                    "verdict")
 
 
 def _marker(config: dict) -> Path:
