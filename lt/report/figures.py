@@ -13,6 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import LogLocator, NullLocator
 
+from lt.control.fuzzy import RuleBase
 from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
 
 __all__ = [
