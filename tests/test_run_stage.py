@@ -34,8 +34,10 @@ def lt_run(*args, cwd):
         ("+ctrl.gains.kpp=5", "ctrl.gains.kpp"),
         ("+ctrl.lam=0.5", "ctrl.lam"),
         ("disturbance=floor_5hz disturbance.amplitude=abc", "disturbance.amplitude"),
+        ("+sim.foo=3", "sim.foo"),
     ],
-    ids=["text-duration", "unknown-top-key", "unknown-gain-table", "gain-outside-the-table", "text-amplitude"],
+    ids=["text-duration", "unknown-top-key", "unknown-gain-table", "gain-outside-the-table", "text-amplitude",
+         "unknown-sim-key"],
 )
 def test_bad_input_is_one_line_naming_the_key_and_leaves_nothing(tmp_path, override, names):
     results = tmp_path / "results"

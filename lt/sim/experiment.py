@@ -22,6 +22,7 @@ import lt.control
 import lt.robots
 from lt import store
 from lt.control.gravity import GRAVITY_MODES
+from lt.config import check_scalar_fields
 from lt.jit_cache import compile_timer
 from lt.metrics import run_metrics
 from lt.robots.mismatch import mismatch_from_config, perturbed_robot
@@ -132,7 +133,11 @@ def build(cfg) -> Experiment:
     controller = lt.control.from_config(config["ctrl"], model)
     disturbance = disturbance_from_config(config["disturbance"])
     sim = dict(config["sim"])
-    settings = SimSettings(**sim)
+    known = {f.name for f in dataclasses.fields(SimSettings)}
+    unknown = sorted(set(sim) - known)
+    if unknown:
+        raise ValueError(f"sim.{unknown[0]} is not a sim setting (known: {', '.join(sorted(known))})")
+    settings = SimSettings(**check_scalar_fields(SimSettings, sim, "sim"))
     metrics_cfg = dict(config.get("metrics") or {})
     transient = float(config["task"].get("transient", metrics_cfg.get("transient_s", 5.0)))
     beam_range = float(metrics_cfg.get("beam_range_m", 1.0))
