@@ -161,8 +161,12 @@ def test_comparison_numbers_match_parquet(page, sweep):
     for cells in body:
         row = runs[(runs.robot == "3sps") & (runs.task == "tracking_scaled") & (runs.ctrl == cells[ctrl])
                    & (runs.disturbance == cells[dist])].iloc[0]
-        assert float(cells[col]) == pytest.approx(row["miss_rms_mm"], rel=5e-3)
-        assert float(cells[rmse]) == pytest.approx(row["rmse_phi"] * 1e3, rel=5e-3)
+        for shown, stored in ((cells[col], row["miss_rms_mm"]), (cells[rmse], row["rmse_phi"] * 1e3)):
+            # A run that stopped before the transient ended has no value after it: "n/a".
+            if shown == "n/a":
+                assert not np.isfinite(stored)
+            else:
+                assert float(shown) == pytest.approx(stored, rel=5e-3)
 
 
 def _notes_claim_rows():
