@@ -20,6 +20,7 @@ from __future__ import annotations
 import ast
 import hashlib
 import os
+import pickle
 from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
@@ -129,11 +130,30 @@ class SourceTreeLocator(caching._CacheLocator):
         return self
 
 
+_load_index = caching.IndexDataCacheFile._load_index
+
+
+def _tolerant_load_index(self):
+    """numba's index of a kernel's compiled signatures, or none when it cannot be read here.
+
+    The index pickles the argument types of every signature compiled, by reference: a
+    robot record defined in a module this process cannot import (a user's own robot, the
+    tests' gimbal) makes unpickling fail, and numba would raise instead of compiling.
+    Treated as empty, the kernel is compiled again and the index rewritten.
+    """
+    try:
+        return _load_index(self)
+    except (ImportError, AttributeError, pickle.UnpicklingError, EOFError):
+        return {}
+
+
 def install() -> None:
-    """Put ``SourceTreeLocator`` first among numba's cache locators (idempotent)."""
+    """Put ``SourceTreeLocator`` first among numba's cache locators (idempotent), and read
+    caches whose index names a type this process cannot import as empty."""
     locators = caching.CacheImpl._locator_classes
     if SourceTreeLocator not in locators:
         locators.insert(0, SourceTreeLocator)
+    caching.IndexDataCacheFile._load_index = _tolerant_load_index
 
 
 @dataclass

@@ -99,7 +99,7 @@ def test_compile_timer_counts_compiling_only():
 
 
 def test_rows_time_the_simulation_apart_from_compiling():
-    exp = build(compose(["task.duration=0.5", "results_dir=unused"]))
+    exp = build(compose(["task=regulation_scaled", "task.duration=0.5", "results_dir=unused"]))
     outcome = run_built(exp, feasibility=False)
     row, result = outcome.row, outcome.result
     assert row["compile_s"] >= 0.0 and np.isfinite(row["compile_s"])
