@@ -3,6 +3,7 @@
 # x none, floor_5hz, plus 6pus circle with fpd and ctc, plus the printed 6pus regulation
 # with PID). Same honesty rule as conf/thresholds.yaml: every upper bound is our measured
 # value on that grid (commit 22384a9, 2026-12-13) x 1.25, written next to it.
+# Measured with ideal sensing, the exact model and physical limits ignored: the grid runs so.
 thresholds:
   - name: 3sps CTC scaled regulation settles (phi)
     select: {robot: 3sps, ctrl: ctc, task: regulation_scaled, disturbance: none}

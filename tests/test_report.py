@@ -35,8 +35,13 @@ MARKUP = "<script>alert(1)</script>"
 
 
 def _grid(results_dir):
-    """The reduced grid that conf/thresholds_ci.yaml is measured on (keep the two in step)."""
-    common = ["task.duration=3", "metrics.transient_s=1.5", f"results_dir={results_dir}"]
+    """The reduced grid that conf/thresholds_ci.yaml is measured on (keep the two in step).
+
+    The thresholds were measured with ideal sensing, the exact model and physical limits
+    ignored, so the grid runs under those settings.
+    """
+    common = ["task.duration=3", "metrics.transient_s=1.5", "sensing=ideal", "mismatch=none", "sim.limits=ignore",
+              f"results_dir={results_dir}"]
     jobs = [[f"robot={r}", f"ctrl={c}", f"task={t}", f"disturbance={d}"]
             for r, c, t, d in itertools.product(["3sps", "6pus"], ["smc", "fpd", "ctc"],
                                                 ["regulation_scaled", "tracking_scaled"], ["none", "floor_5hz"])]
