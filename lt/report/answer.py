@@ -101,8 +101,10 @@ def tracker_choice(scored: pd.DataFrame, miss_resolution_mm: float = 0.0) -> dic
                          groups=groups.ngroups, finished=finished, seeds=int(sub.groupby(["task", "disturbance"]).size().max())))
     table = pd.DataFrame(rows, columns=["robot", "ctrl", "miss_mm", "miss_max_mm", "spread_mm", "groups", "finished",
                                         "seeds"])
-    ranked = table[table["finished"]].sort_values(["miss_mm", "robot", "ctrl"]).reset_index(drop=True)
-    return {"what": what, "table": table, "ranked": ranked, "unfinished": table[~table["finished"]],
+    # As a boolean mask even when no pair qualifies: an empty object column would select columns.
+    finished = table["finished"].astype(bool)
+    ranked = table[finished].sort_values(["miss_mm", "robot", "ctrl"]).reset_index(drop=True)
+    return {"what": what, "table": table, "ranked": ranked, "unfinished": table[~finished],
             "resolution_mm": miss_resolution_mm}
 
 
