@@ -37,6 +37,7 @@ from omegaconf import DictConfig, OmegaConf
 import lt.control
 import lt.robots
 from lt.config import conf_dir, load_group_yaml
+from lt.schema import register_schemas
 from lt.control.search import Score, SearchSpace, Weights, score_run, search_gains, spaces_from_config
 from lt.io import write_bytes_atomic
 from lt.robots.mismatch import mismatch_from_config, perturbed_robot
@@ -235,6 +236,7 @@ def _hydra_main(cfg: DictConfig) -> None:
 
 def main() -> None:
     """Console entry point of ``lt-tune``."""
+    register_schemas()
     _hydra_main()
 
 
