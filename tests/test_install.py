@@ -81,18 +81,56 @@ def test_lt_run_rejects_an_unknown_robot(tmp_path):
     assert "hexapod" in proc.stderr
 
 
-def _venv_over_this_environment(env_dir: Path) -> Path:
-    """A fresh venv that also sees this interpreter's packages; its python.
+def _is_ours(name: str) -> bool:
+    """Whether a site-packages entry belongs to an installed lt (package, metadata, editable hook)."""
+    return name == "lt" or name.startswith(("lt-", "__editable__.lt-", "__editable___lt_"))
 
-    A ``.pth`` file names this environment's site-packages, so nothing is downloaded,
-    and this works from inside a venv too (``system_site_packages`` would expose the
-    base interpreter's packages instead of this venv's).
+
+def _view_without_lt(site: Path, view: Path) -> None:
+    """``view``: links to everything in ``site`` except lt itself (and its sweeper plugin)."""
+    view.mkdir()
+    for entry in site.iterdir():
+        if _is_ours(entry.name):
+            continue
+        if entry.name == "hydra_plugins" and entry.is_dir():
+            plugins = view / entry.name
+            plugins.mkdir()
+            for plugin in entry.iterdir():
+                if plugin.name != "lt_sweeper":
+                    (plugins / plugin.name).symlink_to(plugin)
+            continue
+        (view / entry.name).symlink_to(entry)
+
+
+def _site_dirs() -> list[Path]:
+    """This interpreter's package folders, in import order (a venv's own, then any it inherits)."""
+    found = [Path(sysconfig.get_paths()[key]) for key in ("purelib", "platlib")]
+    found += [Path(p) for p in sys.path if Path(p).name in ("site-packages", "dist-packages")]
+    unique = []
+    for folder in found:
+        if folder.is_dir() and folder.resolve() not in [u.resolve() for u in unique]:
+            unique.append(folder)
+    return unique
+
+
+def _venv_over_this_environment(env_dir: Path) -> Path:
+    """A fresh venv that also sees this interpreter's packages, except lt; its python.
+
+    A ``.pth`` file names a view of this environment's site-packages, so nothing is
+    downloaded, and this works from inside a venv too (``system_site_packages`` would
+    expose the base interpreter's packages instead of this venv's). The view leaves out
+    any lt installed here: an installed wheel would otherwise win over an editable
+    install, whose finder Python consults only after the ordinary path entries.
     """
     venv.create(env_dir, with_pip=False)
     py = env_dir / "bin" / "python"
     site = _run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).stdout.strip()
-    ours = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
-    Path(site, "outer_environment.pth").write_text("\n".join(sorted(ours)) + "\n")
+    views = []
+    for i, ours in enumerate(_site_dirs()):
+        view = env_dir / f"outer_environment_{i}"
+        _view_without_lt(ours, view)
+        views.append(str(view))
+    Path(site, "outer_environment.pth").write_text("\n".join(views) + "\n")
     return py
 
 
@@ -153,6 +191,8 @@ def test_editable_install_runs_every_console_script_and_reads_the_clone(tmp_path
     for script in ("lt-run", "lt-report", "lt-check", "lt-optimize"):
         proc = _run([str(bin_dir / script), "--help"], cwd=tmp_path, env=env)
         assert proc.returncode == 0 and proc.stdout.strip(), f"{script}: {proc.stderr}"
+    where = _run([str(py), "-c", "import lt; print(lt.__file__)"], cwd=tmp_path, env=env)
+    assert where.stdout.strip() == str(clone / "lt" / "__init__.py"), where.stdout + where.stderr
     # An edit to the clone's conf/ takes effect, and the sweeper plugin is found (-m).
     task = clone / "conf" / "task" / "regulation.yaml"
     task.write_text(task.read_text().replace("omega: 0.01 ", "omega: 0.02 "))
