@@ -17,9 +17,9 @@ asks for a kernel's cache.
 
 from __future__ import annotations
 
-import ast
 import hashlib
 import os
+import re
 import pickle
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -39,14 +39,27 @@ def cache_root() -> Path:
     return Path(os.environ.get("LT_CACHE_DIR") or Path.home() / ".cache" / "lt")
 
 
+_FROM = re.compile(r"^[ \t]*from[ \t]+([\w.]+)[ \t]+import[ \t]+(\([^)]*\)|[^\n#;]*)", re.M)
+_IMPORT = re.compile(r"^[ \t]*import[ \t]+([^\n#;]+)", re.M)
+
+
 def _imports(path: Path) -> list[str]:
-    """The absolute module names a source file imports (``from a.b import c`` gives a.b, a.b.c)."""
+    """The absolute module names a source file imports (``from a.b import c`` gives a.b, a.b.c).
+
+    A scan of the import statements' text, not a parse: it runs in every process that
+    imports lt, and parsing every module took seconds. A line inside a string that reads
+    like an import only adds a file to the hash, never leaves one out.
+    """
+    text = path.read_text(encoding="utf-8", errors="replace")
     names = []
-    for node in ast.walk(ast.parse(path.read_bytes())):
-        if isinstance(node, ast.Import):
-            names += [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names += [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+    for line in _IMPORT.findall(text):
+        names += [part.split()[0] for part in line.split(",") if part.strip()]
+    for module, what in _FROM.findall(text):
+        if module.startswith("."):
+            continue
+        names.append(module)
+        names += [f"{module}.{part.split()[0]}" for part in what.strip("()").replace("\\", " ").split(",")
+                  if part.split()]
     return names
 
 

@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def dot(a, b):
     """a . b for small vectors, as a loop (see ``mm``)."""
     acc = 0.0
@@ -49,7 +49,7 @@ def dot(a, b):
     return acc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def mm(A, B):
     """A @ B for small matrices, as loops: numba's ``@`` goes through BLAS, whose call
     overhead dominates at 3x3 and 6x6."""
@@ -64,7 +64,7 @@ def mm(A, B):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def mtm(A, B):
     """A.T @ B for small matrices."""
     n, k, m = A.shape[1], A.shape[0], B.shape[1]
@@ -78,7 +78,7 @@ def mtm(A, B):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def mv(A, v):
     """A @ v for a small matrix and vector."""
     out = np.zeros(A.shape[0])
@@ -190,7 +190,10 @@ def skew_one(v):
 def _rotation_batch(X):
     out = np.empty((X.shape[0], 3, 3))
     for n in range(X.shape[0]):
-        out[n] = rot_one(X[n])
+        r = rot_one(X[n])
+        for i in range(3):
+            for j in range(3):
+                out[n, i, j] = r[i, j]
     return out
 
 
@@ -198,7 +201,10 @@ def _rotation_batch(X):
 def _euler_rate_batch(X):
     out = np.empty((X.shape[0], 3, 3))
     for n in range(X.shape[0]):
-        out[n] = euler_rate_one(X[n])
+        r = euler_rate_one(X[n])
+        for i in range(3):
+            for j in range(3):
+                out[n, i, j] = r[i, j]
     return out
 
 
@@ -208,43 +214,43 @@ def _euler_rate_batch(X):
 # several kHz from the compiled closed loop).
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def dot3(a, b):
     """a . b for 3-tuples (or any indexable of length 3)."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cross3(a, b):
     """a x b as a 3-tuple."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def add3(a, b):
     """a + b as a 3-tuple."""
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sub3(a, b):
     """a - b as a 3-tuple."""
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def scale3(s, a):
     """s a for a scalar s and a 3-tuple a."""
     return (s * a[0], s * a[1], s * a[2])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rows_mv3(M, v):
     """M v for M given as three rows (tuples or a (3, 3) array) and a 3-vector v."""
     return (dot3(M[0], v), dot3(M[1], v), dot3(M[2], v))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rot_rows_one(x):
     """R(x) of Eq. 2 as three row tuples (the entries of ``rot_one``)."""
     ca, sa = np.cos(x[0]), np.sin(x[0])
@@ -257,7 +263,7 @@ def rot_rows_one(x):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def euler_axes_one(x):
     """The columns a_0, a_1, a_2 of E(x) as 3-tuples: w = sum_k a_k xdot_k.
 
@@ -269,7 +275,7 @@ def euler_axes_one(x):
     return (1.0, 0.0, 0.0), (0.0, ca, sa), (sb, -sa * cb, ca * cb)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def euler_axis_derivatives_one(x):
     """The nonzero partial derivatives of E's columns: (da_1/domega, da_2/domega, da_2/dphi).
 

@@ -104,8 +104,10 @@ def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J, u_ff):
     u = control_law(ctrl.gains, state.memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h) + u_ff
     tau, clipped, cond = actuator_stage(J, u, ctrl.force_limit, ctrl.max_condition)
     state.memory[2 * n] = 1.0 if clipped else 0.0
-    state.u[:] = u
-    state.tau[:] = tau
+    for i in range(u.shape[0]):  # element-wise: a slice copy compiles numba's string-formatting error path
+        state.u[i] = u[i]
+    for i in range(tau.shape[0]):
+        state.tau[i] = tau[i]
     state.condition[0] = cond
     counters[NEXT_SAMPLE] = int(np.floor(t / dt + 1e-9)) + 1
     counters[SAMPLES] += 1

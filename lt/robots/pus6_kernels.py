@@ -63,12 +63,12 @@ class PUS6RodClosure(NamedTuple):
     model: PUS6Model
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _angles(x):
     return (x[3], x[4], x[5])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _limb(model, i, p, R):
     """Limb i at platform position p and rotation rows R: (q_i, rho_i, R b_i), 3-tuples;
     q_i is the root of Eq. 10 on the limb's branch.
@@ -86,7 +86,7 @@ def _limb(model, i, p, R):
     return q, sub3(v, scale3(q, u)), b
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _jacobian_row(J, i, rho, b, u, a0, a1, a2):
     """Row i of dq/dx by implicit differentiation of |rho|^2 = r^2: dq = rho.dv / rho.u."""
     ru = dot3(rho, u)

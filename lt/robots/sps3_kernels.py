@@ -105,7 +105,7 @@ def _jacobian(model, X):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _leg_energy_gradient(beta, b, s, d, c, u, su, quad, w):
     """d/dx_k of c |Pi (b x w)|^2 at fixed w, where beta = db/dx_k = a_k x b.
 
