@@ -21,6 +21,7 @@ tune:
   budget: 240                # simulations per robot x scheme, the same for every scheme
   population: 12             # differential-evolution population, the same for every scheme
   write_presets: false       # true: copy the presets to conf/ctrl/<scheme>_tuned.yaml
+  n_jobs: 2                  # robot x scheme searches run in parallel (results do not depend on it)
   weights:
     transient_s: 1.5         # errors count after this, s (the tuning task lasts 4 s)
     beam_range_m: 1.0        # an angle error of 1 mrad counts as 1 mm

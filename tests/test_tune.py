@@ -63,9 +63,11 @@ def test_outputs_are_presets_and_a_history(small_run):
 
 @pytest.mark.slow
 def test_same_seed_gives_the_same_gains(small_run, tmp_path):
+    # The module's run searched its pairs on two workers; this one, alone, in this process.
     cfg, _, summary = small_run
-    again = run_tune(compose([*SMALL, f"results_dir={tmp_path}", "tune.robots=[3sps]", "tune.schemes=[fpd]"],
-                             config_name="tune_config"))
+    assert cfg.tune.n_jobs == 2
+    again = run_tune(compose([*SMALL, f"results_dir={tmp_path}", "tune.robots=[3sps]", "tune.schemes=[fpd]",
+                              "tune.n_jobs=1"], config_name="tune_config"))
     first = next(r for r in summary["runs"] if r["robot"] == "3sps" and r["scheme"] == "fpd")
     assert again["runs"][0]["gains"] == first["gains"]
     other = run_tune(compose([*SMALL, f"results_dir={tmp_path}", "tune.robots=[3sps]", "tune.schemes=[fpd]",
@@ -120,6 +122,7 @@ def test_a_failed_run_scores_worse_than_any_finished_one_and_better_the_longer_i
     "override, message",
     [
         pytest.param("tune.budget=0", "tune.budget", id="budget"),
+        pytest.param("tune.n_jobs=0", "tune.n_jobs", id="n_jobs"),
         pytest.param("tune.schemes=[pdi]", "unknown scheme 'pdi'", id="scheme"),
         pytest.param("tune.robots=[3sps,3sps_offset60]", "one preset per robot kind", id="same-kind"),
         pytest.param("tune.space.pid.kp=[0.5,2.0]", "tune.space.pid.kp", id="box-excludes-hand"),

@@ -35,7 +35,7 @@ __all__ = ["run", "main", "prepare", "summary_line", "check_results_dir", "Confi
 log = logging.getLogger("lt.run")
 
 
-def _limit_threads() -> None:
+def limit_threads() -> None:
     # Parallel jobs must not each start a full BLAS thread pool on a 2-core machine.
     try:
         from threadpoolctl import threadpool_limits
@@ -94,7 +94,7 @@ def _compile_one(config: dict, samples: int) -> float:
     from lt.jit_cache import compile_timer
     from lt.sim.experiment import run_built
 
-    _limit_threads()
+    limit_threads()
     short = json.loads(json.dumps(config))
     rate = float(short["ctrl"].get("rate_hz", 1000.0))
     short["task"]["duration"] = samples / rate
@@ -186,7 +186,7 @@ def run(cfg: DictConfig) -> dict:
     """
     from lt.sim.experiment import SkippedExperiment, build, run_built
 
-    _limit_threads()
+    limit_threads()
     if cfg.get("verdict"):
         from lt.tracker.verdict import run_verdict
 

@@ -65,11 +65,12 @@ class TuneSettings:
     write_presets: bool
     weights: Weights
     spaces: dict[str, SearchSpace]
+    n_jobs: int = 1
 
     @classmethod
     def from_config(cls, cfg) -> "TuneSettings":
         cfg = dict(_plain(cfg))
-        known = {"robots", "schemes", "budget", "population", "write_presets", "weights", "space"}
+        known = {"robots", "schemes", "budget", "population", "write_presets", "weights", "space", "n_jobs"}
         unknown = sorted(set(cfg) - known)
         if unknown:
             raise ValueError(f"unknown tune key(s) {unknown}; known: {', '.join(sorted(known))}")
@@ -86,13 +87,13 @@ class TuneSettings:
         for robot in robots:
             if robot not in lt.robots.available():
                 raise ValueError(f"tune.robots: unknown robot {robot!r}; known: {', '.join(lt.robots.available())}")
-        for key in ("budget", "population"):
-            value = cfg.get(key)
+        for key in ("budget", "population", "n_jobs"):
+            value = cfg.get(key, 1)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"tune.{key} must be a positive integer, got {value!r}")
         weights = Weights(**{k: float(v) for k, v in dict(cfg.get("weights") or {}).items()})
         return cls(robots, schemes, int(cfg["budget"]), int(cfg["population"]), bool(cfg.get("write_presets", False)),
-                   weights, spaces)
+                   weights, spaces, int(cfg.get("n_jobs", 1)))
 
 
 class TuningProblem:
@@ -155,6 +156,34 @@ def preset_text(scheme: str, gains_by_kind: dict[str, dict], header: str) -> str
     return "\n".join(lines) + "\n"
 
 
+def _tune_pair(cfg: dict, settings: TuneSettings, robot_name: str, scheme: str, kind: str, seed: int):
+    """One robot x scheme search: its history, preset gains and summary row."""
+    from lt.stages.run import limit_threads
+
+    limit_threads()
+    t0 = time.perf_counter()
+    problem = TuningProblem(robot_name, cfg)
+    space = settings.spaces[scheme]
+    outcome = search_gains(lambda g: problem.evaluate(scheme, g, settings.weights), problem.hand_gains(scheme), space,
+                           budget=settings.budget, population=settings.population, rng=streams(seed)["search"])
+    history = outcome.history.assign(robot=robot_name, kind=kind, scheme=scheme)
+    table = problem.ctrl_config(scheme)["gains"][kind]
+    row = {
+        "robot": robot_name, "kind": kind, "scheme": scheme,
+        "hand_objective_mm": outcome.hand.objective, "tuned_objective_mm": outcome.best.objective,
+        "tuned_error_mm": outcome.best.error_mm, "tuned_clipped_fraction": outcome.best.clipped_fraction,
+        "tuned_force_noise_n": outcome.best.force_noise_n, "tuned_status": outcome.best.status,
+        "log10_multipliers": dict(zip(space.names, map(float, outcome.best_z))),
+        # Exact, so that they reproduce the objective; the presets round to 6 digits.
+        "gains": outcome.best_gains,
+        "evaluations": len(outcome.history), "wall_time_s": time.perf_counter() - t0,
+    }
+    print(f"{robot_name:>14} {scheme:>5}  hand {outcome.hand.objective:10.4g} mm  "
+          f"tuned {outcome.best.objective:10.4g} mm  ({len(outcome.history)} simulations, "
+          f"{time.perf_counter() - t0:.1f} s)", flush=True)
+    return history, {**table, **outcome.best_gains}, row
+
+
 def run_tune(cfg) -> dict:
     """Tune every robot x scheme of a composed ``tune_config`` and write the outputs.
 
@@ -171,33 +200,23 @@ def run_tune(cfg) -> dict:
                          f"got {sorted(kinds.values())}")
     out_dir = Path(str(cfg["results_dir"])) / "tune"
     seed = int(cfg.get("seed", 0))
+    plain = _plain(cfg)
+    pairs = [(robot_name, scheme) for robot_name in settings.robots for scheme in settings.schemes]
+    # Every search is seeded alike and independent of the others: the pairs' order and the
+    # number of workers change nothing but the wall time.
+    if settings.n_jobs > 1 and len(pairs) > 1:
+        from joblib import Parallel, delayed
+
+        outcomes = Parallel(n_jobs=min(settings.n_jobs, len(pairs)))(
+            delayed(_tune_pair)(plain, settings, r, s, kinds[r], seed) for r, s in pairs)
+    else:
+        outcomes = [_tune_pair(plain, settings, r, s, kinds[r], seed) for r, s in pairs]
     histories, summary_rows = [], []
     presets: dict[str, dict[str, dict]] = {scheme: {} for scheme in settings.schemes}
-    for robot_name in settings.robots:
-        problem = TuningProblem(robot_name, cfg)
-        for scheme in settings.schemes:
-            t0 = time.perf_counter()
-            space = settings.spaces[scheme]
-            outcome = search_gains(lambda g, s=scheme: problem.evaluate(s, g, settings.weights),
-                                   problem.hand_gains(scheme), space, budget=settings.budget,
-                                   population=settings.population, rng=streams(seed)["search"])
-            history = outcome.history.assign(robot=robot_name, kind=kinds[robot_name], scheme=scheme)
-            histories.append(history)
-            table = problem.ctrl_config(scheme)["gains"][kinds[robot_name]]
-            presets[scheme][kinds[robot_name]] = {**table, **outcome.best_gains}
-            summary_rows.append({
-                "robot": robot_name, "kind": kinds[robot_name], "scheme": scheme,
-                "hand_objective_mm": outcome.hand.objective, "tuned_objective_mm": outcome.best.objective,
-                "tuned_error_mm": outcome.best.error_mm, "tuned_clipped_fraction": outcome.best.clipped_fraction,
-                "tuned_force_noise_n": outcome.best.force_noise_n, "tuned_status": outcome.best.status,
-                "log10_multipliers": dict(zip(space.names, map(float, outcome.best_z))),
-                # Exact, so that they reproduce the objective; the presets round to 6 digits.
-                "gains": outcome.best_gains,
-                "evaluations": len(outcome.history), "wall_time_s": time.perf_counter() - t0,
-            })
-            print(f"{robot_name:>14} {scheme:>5}  hand {outcome.hand.objective:10.4g} mm  "
-                  f"tuned {outcome.best.objective:10.4g} mm  ({len(outcome.history)} simulations, "
-                  f"{time.perf_counter() - t0:.1f} s)", flush=True)
+    for (robot_name, scheme), (history, preset, row) in zip(pairs, outcomes):
+        histories.append(history)
+        presets[scheme][kinds[robot_name]] = preset
+        summary_rows.append(row)
 
     frame = pd.concat(histories, ignore_index=True)
     lead = ["robot", "kind", "scheme", "evaluation"]
