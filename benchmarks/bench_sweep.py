@@ -6,7 +6,10 @@
    plant, FK measurement), compiled (``lt.sim.simulate``), against the same loop written
    in Python (``lt.control`` + a Python RK4 + ``robot.forward_dynamics``) measured on 1 s
    in the same run. Medians of ``--repeats`` runs after a warm-up.
-2. ``lt-run experiment=paper`` into a fresh results directory on 2 joblib workers and
+2. The cost of realistic sensing: the same compiled loops with ``sensing: realistic``
+   (encoder counts and noise, rates from the observer) and ``sensing: ideal``, alternated
+   run by run, and their ratio (``--sensing-only`` prints this table alone).
+3. ``lt-run experiment=paper`` into a fresh results directory on 2 joblib workers and
    on 1, and the speed-up.
 """
 
@@ -27,6 +30,7 @@ import lt.control
 import lt.robots
 from lt.config import load_group_yaml
 from lt.sim import simulate
+from lt.sim.sensing import sensor_from_config
 from lt.tasks.references import make_reference
 from common import machine
 
@@ -76,6 +80,27 @@ def closed_loop_rows(repeats: int) -> list[tuple]:
     return rows
 
 
+def sensing_rows(repeats: int) -> list[tuple]:
+    """RTF with realistic and with ideal sensing, alternated so that drift hits both alike."""
+    realistic = sensor_from_config(load_group_yaml("sensing", "realistic"))
+    ideal = sensor_from_config(load_group_yaml("sensing", "ideal"))
+    rows = []
+    for name in ("3sps", "6pus"):
+        robot = lt.robots.make(name)
+        ref = make_reference(load_group_yaml("task", TASKS[name]), robot.pose_names)
+        for scheme in lt.control.available():
+            ctrl = lt.control.make(scheme, robot)
+            rtf = {"realistic": [], "ideal": []}
+            for i in range(repeats + 1):
+                for label, sensor in (("realistic", realistic), ("ideal", ideal)):
+                    result = simulate(robot, ctrl, ref, sensor=sensor, rng=np.random.default_rng(0))
+                    if i:  # the first round compiles
+                        rtf[label].append(result.real_time_factor)
+            real, perfect = statistics.median(rtf["realistic"]), statistics.median(rtf["ideal"])
+            rows.append((name, scheme, f"{real:.0f}", f"{perfect:.0f}", f"{real / perfect:.2f}"))
+    return rows
+
+
 def sweep_seconds(n_jobs: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         started = time.perf_counter()
@@ -89,16 +114,29 @@ def sweep_seconds(n_jobs: int) -> float:
         return time.perf_counter() - started
 
 
+def print_sensing(repeats: int) -> None:
+    print(f"| robot | controller | RTF realistic sensing | RTF ideal sensing | realistic / ideal |")
+    print("|---|---|---|---|---|")
+    for row in sensing_rows(repeats):
+        print("| " + " | ".join(row) + " |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--skip-sweep", action="store_true")
+    parser.add_argument("--sensing-only", action="store_true", help="only the realistic-against-ideal sensing table")
     args = parser.parse_args()
     print(f"Machine: {machine()}. Medians of {args.repeats} runs after a warm-up.\n")
+    if args.sensing_only:
+        print_sensing(args.repeats)
+        return
     print("| robot | controller | task | status | RTF compiled (20 s at 1 kHz) | wall | RTF Python loop | ratio |")
     print("|---|---|---|---|---|---|---|---|")
     for row in closed_loop_rows(args.repeats):
         print("| " + " | ".join(row) + " |")
+    print()
+    print_sensing(args.repeats)
     if not args.skip_sweep:
         two = statistics.median(sweep_seconds(2) for _ in range(args.repeats))
         one = statistics.median(sweep_seconds(1) for _ in range(args.repeats))

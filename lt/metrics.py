@@ -10,6 +10,9 @@ rmse_after_i
     The same over t >= transient (the task's ``transient`` in s).
 max_error_after_i
     max_t |e_i| over t >= transient.
+mean_error_after_i
+    mean_t e_i over t >= transient: the steady offset (a platform sagging under its
+    weight has x_d,z - x_z > 0).
 iae_i
     integral |e_i| dt (trapezoidal), rad s or m s.
 settling_time_i
@@ -128,6 +131,7 @@ def axis_metrics(t, x, x_d, transient: float, finished: bool) -> dict[str, np.nd
         "rmse": rmse(e),
         "rmse_after": rmse(e[after]),
         "max_error_after": np.max(np.abs(e[after]), axis=0) if after.any() else np.full(x.shape[1], np.nan),
+        "mean_error_after": np.mean(e[after], axis=0) if after.any() else np.full(x.shape[1], np.nan),
         "iae": iae(t, e),
         "settling_time": settle,
         "overshoot": np.where(step_like(x_d, x[0]), overshoot(x, x_d[-1], change), np.nan),

@@ -125,6 +125,16 @@ def test_metrics_of_a_first_order_step():
     np.testing.assert_allclose(overshoot(x, np.ones(1), np.ones(1)), 0.0)
 
 
+def test_mean_error_after_is_the_steady_offset():
+    """A sag of 2 mm plus a 1 mm sinusoid: the mean keeps the sag, the RMS mixes both."""
+    t = np.linspace(0, 10, 10001)
+    x_d = np.zeros((t.size, 1))
+    x = -0.002 + 0.001 * np.sin(2 * np.pi * t)[:, None]
+    out = axis_metrics(t, x, x_d, transient=5.0, finished=True)
+    np.testing.assert_allclose(out["mean_error_after"], [0.002], atol=1e-7)
+    np.testing.assert_allclose(out["rmse_after"], [np.sqrt(0.002**2 + 0.001**2 / 2)], rtol=1e-3)
+
+
 def test_overshoot_of_a_damped_oscillation():
     t = np.linspace(0, 20, 20001)
     zeta, wn = 0.3, 2.0

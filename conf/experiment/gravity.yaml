@@ -1,9 +1,10 @@
 # @package _global_
-# The same gravity treatment for every scheme, with and without it (lt/control/gravity.py):
-# gravity=model leaves each law as written (the model-based laws cancel gravity through
-# their model, PID and F-PD carry none), gravity=feedforward gives every scheme the static
-# force that holds the reference pose. Both robots, every scheme, the in-workspace tasks
-# under the floor vibration.
+# Gravity treated alike (issue: a fair comparison): both robots x the five controllers
+# under gravity=model (each law as written), feedforward (the same static force that
+# holds the reference pose, for every scheme) and none, on the scaled tracking task and
+# the 6-PUS circle, with the floor vibration. It writes into the paper grid's results
+# directory; lt-report then adds the comparison (its "Gravity" section) and keeps the
+# other sections on gravity=model. Runs that the paper grid already holds are done already.
 #   lt-run experiment=gravity
 hydra:
   mode: MULTIRUN
@@ -11,7 +12,7 @@ hydra:
     params:
       robot: 3sps,6pus
       ctrl: pid,smc,fpd,fsmc,ctc
-      task: regulation_scaled,tracking_scaled
+      task: tracking_scaled,circle
       disturbance: floor_5hz
-      gravity: model,feedforward
-results_dir: results/gravity
+      gravity: model,feedforward,none
+results_dir: results/paper

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from lt.io import atomic_open
-from lt.report import answer, baseline, setup, tables
+from lt.report import answer, baseline, gravity, setup, tables
 from lt.report import claims as claims_mod
 from lt.report.animation import animate
 from lt.report.data import COMBO, ReportData, combo_label, load_report_data
@@ -444,6 +444,8 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
                 tuple([Paragraph(tables.SCORE_DOC), _best_table(scored)] + tables.comparison_tables(data, scored)
                       + [tables.ranking_table(scored)])),
         Section("Infeasibility and failures", "failures", (tables.failure_table(scored),)),
+        Section("Gravity: each law as written against a shared feedforward", "gravity",
+                tuple(gravity.gravity_blocks(data))),
     ]
     if base is not None:
         sections.append(Section("Change against the baseline", "baseline", tuple(_baseline(data, base))))

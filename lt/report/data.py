@@ -73,6 +73,11 @@ class ReportData:
     verdict, robustness : pandas.DataFrame or None
         The tracker-verdict and robustness tables (``SHARED_TABLES``), None when the
         results directory has none.
+    gravity_runs : pandas.DataFrame or None
+        Every run, when the runs treat gravity in more than one way (``lt-run
+        experiment=gravity``); ``runs`` then holds only those of the main treatment
+        (``model``, the default, where present), so that each grid cell has one run.
+        None when all runs treat gravity alike.
     """
 
     results_dir: Path
@@ -83,6 +88,7 @@ class ReportData:
     left_out: list = field(default_factory=list)
     verdict: pd.DataFrame | None = None
     robustness: pd.DataFrame | None = None
+    gravity_runs: pd.DataFrame | None = None
     _timeseries: dict = field(default_factory=dict, repr=False)
 
     def values(self, column: str) -> list[str]:
@@ -141,6 +147,14 @@ def load_report_data(results_dir) -> ReportData:
     runs = runs.copy()
     for key in COMBO:
         runs[key] = runs[key].astype(str)
+    gravity_runs = None
+    if "gravity" in runs.columns and runs["gravity"].nunique() > 1:
+        runs["gravity"] = runs["gravity"].astype(str)
+        main = "model" if (runs["gravity"] == "model").any() else runs["gravity"].mode().iloc[0]
+        gravity_runs = runs.reset_index(drop=True)
+        gravity_runs["task_kind"] = [task_kind(configs[r].get("task", {})) for r in gravity_runs["run_id"]]
+        runs = runs[runs["gravity"] == main].reset_index(drop=True)
+        configs = {rid: configs[rid] for rid in runs["run_id"]}
     runs["task_kind"] = [task_kind(configs[r].get("task", {})) for r in runs["run_id"]]
     runs["pose_names"] = [_pose_names(row) for _, row in runs.iterrows()]
     data = ReportData(path, path.resolve().name, runs, configs)
@@ -149,7 +163,7 @@ def load_report_data(results_dir) -> ReportData:
     runs = runs.assign(_order=sort_key).sort_values(["_order", "run_id"]).drop(columns="_order").reset_index(drop=True)
     missing, left_out = _grid_gaps(runs, configs, data)
     return ReportData(path, path.resolve().name, runs, configs, missing, left_out,
-                      load_shared_table(path, "verdict"), load_shared_table(path, "robustness"))
+                      load_shared_table(path, "verdict"), load_shared_table(path, "robustness"), gravity_runs)
 
 
 #: Tables other stages write beside the runs: name -> the columns the report needs.

@@ -21,6 +21,12 @@ DEFINITIONS = (
                                                "omega, phi, psi, for an orientation task, and rmse_positions_after, over "
                                                "x, y, z, for a position task. Lower is better."),
     ("max err after", "mrad or mm", "max_t |e| after the transient, the largest over the axes of that kind."),
+    ("mean err after", "mrad or mm", "mean_t e after the transient, per axis (mean_error_after_<axis>): the steady "
+                                     "offset; a platform that sags under its weight has a positive z error."),
+    ("gravity", "-", "how every scheme treats gravity (conf/config.yaml, lt/control/gravity.py): model, each law as "
+                     "written (SMC, F-SMC, CTC cancel it through their model, PID and F-PD carry no gravity term); "
+                     "feedforward, every scheme adds the static force that holds the reference pose in its model; "
+                     "none, no scheme compensates it."),
     ("IAE", "mrad s or mm s", "integral of |e| dt (trapezoidal rule)."),
     ("settling", "s", "with S the largest commanded excursion from the start, the time after which |e| stays within "
                       "2 % of S until the end, on the slowest commanded axis; 'never' when one axis does not settle; "
@@ -54,7 +60,7 @@ DEFINITIONS = (
                                           "stays within the lock radius; MPE = A + B L, the 95th percentile of "
                                           "the transverse error fitted over the range L."),
     ("success (robustness)", "-", "a draw of the robustness experiment that finished (status ok) and met its "
-                                  "error criterion; rates are given with a Wilson 95 % interval."),
+                                  "error criterion; rates are given with a Clopper-Pearson (exact) 95 % interval."),
 )
 
 
