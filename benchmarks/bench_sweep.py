@@ -63,20 +63,25 @@ def python_loop_rtf(robot, ctrl, ref, seconds: float = 1.0) -> float:
     return seconds / (time.perf_counter() - started)
 
 
-def closed_loop_rows(repeats: int) -> list[tuple]:
-    rows = []
+def cases():
+    """(robot name, robot, controller, reference) of every robot x scheme on its task."""
     for name in ("3sps", "6pus"):
         robot = lt.robots.make(name)
         ref = make_reference(load_group_yaml("task", TASKS[name]), robot.pose_names)
         for scheme in lt.control.available():
-            ctrl = lt.control.make(scheme, robot)
-            simulate(robot, ctrl, ref)
-            results = [simulate(robot, ctrl, ref) for _ in range(repeats)]
-            rtf = statistics.median(r.real_time_factor for r in results)
-            wall = statistics.median(r.wall_time_s for r in results)
-            py = python_loop_rtf(robot, ctrl, ref)
-            rows.append((name, scheme, TASKS[name], results[0].status, f"{rtf:.0f}", f"{wall * 1e3:.0f} ms",
-                         f"{py:.1f}", f"{rtf / py:.0f}x"))
+            yield name, robot, lt.control.make(scheme, robot), ref
+
+
+def closed_loop_rows(repeats: int) -> list[tuple]:
+    rows = []
+    for name, robot, ctrl, ref in cases():
+        simulate(robot, ctrl, ref)
+        results = [simulate(robot, ctrl, ref) for _ in range(repeats)]
+        rtf = statistics.median(r.real_time_factor for r in results)
+        wall = statistics.median(r.wall_time_s for r in results)
+        py = python_loop_rtf(robot, ctrl, ref)
+        rows.append((name, ctrl.scheme, TASKS[name], results[0].status, f"{rtf:.0f}", f"{wall * 1e3:.0f} ms",
+                     f"{py:.1f}", f"{rtf / py:.0f}x"))
     return rows
 
 
@@ -85,19 +90,15 @@ def sensing_rows(repeats: int) -> list[tuple]:
     realistic = sensor_from_config(load_group_yaml("sensing", "realistic"))
     ideal = sensor_from_config(load_group_yaml("sensing", "ideal"))
     rows = []
-    for name in ("3sps", "6pus"):
-        robot = lt.robots.make(name)
-        ref = make_reference(load_group_yaml("task", TASKS[name]), robot.pose_names)
-        for scheme in lt.control.available():
-            ctrl = lt.control.make(scheme, robot)
-            rtf = {"realistic": [], "ideal": []}
-            for i in range(repeats + 1):
-                for label, sensor in (("realistic", realistic), ("ideal", ideal)):
-                    result = simulate(robot, ctrl, ref, sensor=sensor, rng=np.random.default_rng(0))
-                    if i:  # the first round compiles
-                        rtf[label].append(result.real_time_factor)
-            real, perfect = statistics.median(rtf["realistic"]), statistics.median(rtf["ideal"])
-            rows.append((name, scheme, f"{real:.0f}", f"{perfect:.0f}", f"{real / perfect:.2f}"))
+    for name, robot, ctrl, ref in cases():
+        rtf = {"realistic": [], "ideal": []}
+        for i in range(repeats + 1):
+            for label, sensor in (("realistic", realistic), ("ideal", ideal)):
+                result = simulate(robot, ctrl, ref, sensor=sensor, rng=np.random.default_rng(0))
+                if i:  # the first round compiles
+                    rtf[label].append(result.real_time_factor)
+        real, perfect = statistics.median(rtf["realistic"]), statistics.median(rtf["ideal"])
+        rows.append((name, ctrl.scheme, f"{real:.0f}", f"{perfect:.0f}", f"{real / perfect:.2f}"))
     return rows
 
 
