@@ -1,9 +1,9 @@
-# fpd_tuned: written by lt-tune: differential evolution, seed 0, 120 simulations per robot, population 12, on task 'tuning' with disturbance 'floor_5hz', sensing 'realistic', mismatch 'default'.
-# Objective (lt/control/search.py) on the tuning task: 3sps: hand 4.449 mm -> tuned 0.7662 mm; 6pus: hand 36.36 mm -> tuned 0.4523 mm.
+# fpd_tuned: written by lt-tune: differential evolution, seed 0, 240 simulations per robot, population 12, on task 'tuning' with disturbance 'floor_5hz', sensing 'realistic', mismatch 'default'.
+# Objective (lt/control/search.py) on the tuning task: 3sps: hand 4.449 mm -> tuned 0.7575 mm; 6pus: hand 36.36 mm -> tuned 0.3599 mm.
 defaults:
   - fpd
   - _self_
 name: fpd_tuned
 gains:
-  3sps: {"ke": [78.9121, 78.9121, 26.304], "kde": [1.53271, 1.53271, 0.510904], "ku": [1.15236, 1.09479, 5.82288]}
-  6pus: {"ke": [1330.49, 1330.49, 469.988, 66.5245, 66.5245, 22.1748], "kde": [8.06139, 8.06139, 2.84763, 0.403069, 0.403069, 0.134356], "ku": [50.934, 50.934, 144.189, 4.57902, 2.85008, 7.52906]}
+  3sps: {"ke": [94.7465, 94.7465, 31.5821], "kde": [1.39776, 1.39776, 0.465919], "ku": [1.0114, 0.960867, 5.11059]}
+  6pus: {"ke": [1998.42, 1998.42, 705.931, 99.9211, 99.9211, 33.307], "kde": [8.00931, 8.00931, 2.82924, 0.400464, 0.400464, 0.133488], "ku": [46.4467, 46.4467, 131.486, 4.17561, 2.59899, 6.86575]}
