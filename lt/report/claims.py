@@ -370,8 +370,10 @@ def _outside_workspace(scored: pd.DataFrame, base: dict) -> str:
     for row in runs.to_dict("records"):
         feasible = row.get("feasible")
         if row.get("status") == "limit":
-            reasons.append((row["robot"], row["task"], float(row.get("stop_time", math.nan)),
-                            str(row.get("message") or "a physical limit")))
+            check = str(row.get("limit_check") or "") or "a physical limit"
+            if str(row.get("limit_source") or "") == "robot":
+                check = f"{check}, on the robot's pose"
+            reasons.append((row["robot"], row["task"], float(row.get("stop_time", math.nan)), check))
         elif feasible is not None and not pd.isna(feasible) and not bool(feasible):
             reasons.append((row["robot"], row["task"], float(row.get("infeasible_time", math.nan)),
                             str(row.get("infeasible_check") or "the workspace check")))
