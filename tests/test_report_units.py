@@ -210,3 +210,28 @@ def test_progress_writes_whole_lines_in_a_log():
     lines = log.getvalue().splitlines()
     assert [line.split("]")[0] for line in lines] == ["lt-report: [1/3", "lt-report: [2/3", "lt-report: [3/3"]
     assert "\r" not in log.getvalue()
+
+
+def _verdict(lock_losses):
+    rows = []
+    for robot, ctrl, lock, factor in (("a", "p", 0.45, "servo"), ("b", "q", 0.52, "servo"), ("b", "r", 0.3, "geometry")):
+        rows.append(dict(robot=robot, ctrl=ctrl, instrument="robot", status="ok", lock_fraction=lock,
+                         lock_losses=lock_losses, time_to_lock_s=0.1, lock_radius_mm=0.9, miss_rms_mm=1.0,
+                         mpe_a_um=10.0, mpe_b_um_per_m=20.0, detection_limit_joint_deg=0.03,
+                         limiting_factor=factor))
+    rows.append(dict(robot="a", ctrl="p", instrument="commercial", status="ok", mpe_a_um=15.0, mpe_b_um_per_m=6.0))
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize("losses, opening", [(3, "No: neither robot"), (0, "Yes: the a under p and the b under q")])
+def test_tracker_answer_opens_with_a_conclusion(losses, opening):
+    from lt.report.answer import _question_tracker
+
+    data = _data("v", [1.0])
+    data = ReportData(data.results_dir, data.experiment, data.runs, data.configs, verdict=_verdict(losses))
+    text = _question_tracker(data, {"ranked": pd.DataFrame()})[0].text
+    assert text.startswith(opening)
+    if losses:
+        assert "(the best lock fractions: a 45 % under p; b 52 % under q)" in text
+        assert "what limits it is servo (2 of 3 verdicts)" in text
+    assert "detects a 0.03 deg joint offset" in text and "15 um + 6 um/m" in text

@@ -216,7 +216,7 @@ def _question_tracker(data: ReportData, choice: dict) -> list:
         return [Paragraph(text, kind="warn")]
     robot_rows = verdict[verdict["instrument"] == "robot"]
     commercial = verdict[verdict["instrument"] == "commercial"]
-    sentences = []
+    sentences, holding, best_lock = [], [], {}
     for robot, sub in robot_rows.groupby("robot", sort=False):
         ok = sub[sub["status"] == "ok"]
         if ok.empty:
@@ -224,6 +224,9 @@ def _question_tracker(data: ReportData, choice: dict) -> list:
             continue
         best = ok.sort_values(["lock_fraction", "miss_rms_mm"], ascending=[False, True]).iloc[0]
         holds = int(best.get("lock_losses", 1)) == 0 and math.isfinite(float(best.get("time_to_lock_s", math.nan)))
+        best_lock[robot] = (str(best["ctrl"]), float(best["lock_fraction"]))
+        if holds:
+            holding.append(f"the {robot} under {best['ctrl']}")
         s = (f"the {robot} under {best['ctrl']} {'holds' if holds else 'does not hold'} the lock "
              f"({100 * float(best['lock_fraction']):.1f} % of the time within {fmt(best.get('lock_radius_mm'))} mm, "
              f"{int(best.get('lock_losses', 0))} losses)")
@@ -232,8 +235,11 @@ def _question_tracker(data: ReportData, choice: dict) -> list:
         if "arm_error_after_mean_mm" in best and math.isfinite(float(best.get("arm_error_after_mean_mm", math.nan))):
             s += (f"; calibrating the welding arm with it takes its error from "
                   f"{fmt(best['arm_error_before_mean_mm'])} to {fmt(best['arm_error_after_mean_mm'])} mm (mean)")
+        if math.isfinite(float(best.get("detection_limit_joint_deg", math.nan))):
+            s += f" and detects a {fmt(best['detection_limit_joint_deg'])} deg joint offset"
         sentences.append(s)
     text = "Can either robot be a tracker: " + "; ".join(sentences) + "."
+    text = _tracker_conclusion(robot_rows, holding, best_lock) + " " + text
     if len(commercial):
         c = commercial.iloc[0]
         text += (f" The commercial tracker model, for reference: MPE = {fmt(c.get('mpe_a_um'))} um + "
@@ -244,6 +250,21 @@ def _question_tracker(data: ReportData, choice: dict) -> list:
     else:
         text += " The verdict table has no commercial-tracker row to compare with."
     return [Paragraph(text)]
+
+
+def _tracker_conclusion(robot_rows: pd.DataFrame, holding: list[str], best_lock: dict) -> str:
+    """One sentence: can either robot do the job, and if not, what limits it."""
+    if holding:
+        return f"Yes: {' and '.join(holding)} keep{'s' if len(holding) == 1 else ''} the beam on the SMR throughout."
+    limits = robot_rows.get("limiting_factor")
+    counts = limits.dropna().astype(str).value_counts() if limits is not None else pd.Series(dtype=int)
+    counts = counts[counts.index != "none"]
+    best = "; ".join(f"{robot} {100 * f:.0f} % under {ctrl}" for robot, (ctrl, f) in best_lock.items())
+    text = "No: neither robot can do a tracker's job as simulated, since neither keeps the beam on the SMR"
+    text += f" (the best lock fractions: {best})" if best else ""
+    if len(counts):
+        text += f"; what limits it is {counts.index[0]} ({counts.iloc[0]} of {int(counts.sum())} verdicts)"
+    return text + "."
 
 
 def _question_robust(data: ReportData, scored: pd.DataFrame, choice: dict) -> list:
