@@ -141,6 +141,19 @@ def test_printed_task_outside_workspace_is_not_comparable():
     assert "On the in-workspace variants (1 claims have one): 0 agree, 1 disagree" in headline
 
 
+def test_runs_stopped_at_a_limit_are_stated_once_with_their_check():
+    runs = _runs([dict(robot="a", ctrl="p", task="regulation", disturbance=d, status="limit", stop_time=0.0,
+                       limit_check="joint_cones", limit_source="reference", rmse_after_phi=math.nan,
+                       rmse_after_psi=math.nan, miss_rms_mm=math.nan, message="not comparable: the reference ...")
+                  for d in ("none", "floor_5hz")])
+    claim = claims_mod.Claim("c", ("a",), ("regulation",), ("p",), None, "fails",
+                             {"all_of": [{"fails": {"metric": "rmse_after_phi", "above": 0.01}},
+                                         {"fails": {"metric": "rmse_after_psi", "above": 0.01}}]})
+    result = claims_mod.evaluate_claim(claim, with_scores(runs))
+    assert result.measured == "none limit at 0 s; floor_5hz limit at 0 s"
+    assert result.reason.endswith("the reference leaves the workspace at t = 0 s (joint_cones)")
+
+
 @pytest.mark.parametrize("metric, unit", [("rmse_after_phi", "mrad"), ("rmse_positions_after", "mm"),
                                           ("settling_time_psi", "s"), ("miss_rms_mm", "mm"), ("overshoot_phi", "%"),
                                           ("iae_x", "mm s")], ids=lambda v: str(v))

@@ -257,7 +257,10 @@ def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
         measured.append(shown)
         if not agree:
             failing.append(name)
-    what = f"{metric} ({metric_unit(metric)[1]})" if metric else ""
+    # With no run finished the listing is the runs' statuses, the same for every metric of
+    # the claim: unlabelled, so that a claim's cell states them once.
+    finished = any(row["status"] == "ok" for row in runs.to_dict("records"))
+    what = f"{metric} ({metric_unit(metric)[1]})" if metric and finished else ""
     if kind == "fails":
         rule = (f"expected failure or {metric} > {_shown(metric, float(args['above']))}" if metric
                 else "expected status other than ok")
