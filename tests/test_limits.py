@@ -6,7 +6,7 @@ import pytest
 import lt.robots
 from lt.config import compose
 from lt.sim.experiment import run_experiment
-from lt.sim.limits import PHYSICAL_CHECKS, first_limit
+from lt.sim.limits import first_limit
 
 
 @pytest.fixture(scope="module")
@@ -50,10 +50,10 @@ def test_the_robot_reaching_a_cone_stops_at_its_first_failing_sample(name):
     cones = robot.workspace_checks()["joint_cones"](x)
     assert cones[0] and not cones[-1]
     hit = first_limit(robot, t, x_d, x)
-    fails = ~np.all([robot.workspace_checks()[c](x) for c in PHYSICAL_CHECKS[robot.kind]], axis=0)
+    fails = ~np.all([robot.workspace_checks()[c](x) for c in robot.physical_checks], axis=0)
     assert hit.source == "robot" and hit.index == int(np.argmax(fails))
     assert hit.time == pytest.approx(t[hit.index])
-    assert hit.check in PHYSICAL_CHECKS[robot.kind]
+    assert hit.check in robot.physical_checks
 
 
 def test_nan_rows_after_a_stop_are_not_checked(wrist):

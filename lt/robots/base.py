@@ -104,6 +104,10 @@ class ParallelRobot:
     workspace_labels: ClassVar[tuple[str, str, str]]
     fk_tolerance: ClassVar[float] = 1e-11
     fk_max_iterations: ClassVar[int] = 50
+    #: The checks of ``workspace_checks()`` that are physical stops (a passive joint out of
+    #: its cone, a collision, an actuator end stop), in the order reported; a run that
+    #: fails one ends with status ``limit`` (``lt.sim.limits``). Empty: it has no such limits.
+    physical_checks: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, params):
         self.params = params

@@ -277,6 +277,7 @@ class PUS6(ParallelRobot):
 
     kind = "6pus"
     pose_names = ("x", "y", "z", "omega", "phi", "psi")
+    physical_checks = ("joint_cones", "rod_clearance", "stroke")
     workspace_labels = ("x (m)", "y (m)", "z (m)")
     actuator_names = ("d1", "d2", "d3", "d4", "d5", "d6")
     kinematic_fields = ("base_radius", "base_pair_angle_deg", "platform_radius", "platform_pair_angle_deg",

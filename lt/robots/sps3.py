@@ -152,6 +152,7 @@ class SPS3(ParallelRobot):
 
     kind = "3sps"
     pose_names = ("omega", "phi", "psi")
+    physical_checks = ("joint_cones", "collisions", "leg_lengths")
     workspace_labels = ("omega (rad)", "phi (rad)", "psi (rad)")
     #: Derived design variables of ``lt-optimize``: name -> (apply(cfg, value) -> field
     #: changes, value_of(cfg) -> the preset's value). ``platform_offset_deg`` turns the

@@ -4,7 +4,7 @@ actuator at its end stop.
 A real mechanism cannot pass through these, so a run that reaches one is not a tracking
 result: it stops with status ``limit`` at the first sample where either the reference
 (what the controller is told to reach) or the robot's true pose fails one of the robot's
-physical checks (``PHYSICAL_CHECKS``, from ``robot.workspace_checks()``). The Euler-angle
+physical checks (``robot.physical_checks``, of ``robot.workspace_checks()``). The Euler-angle
 box and the distance from a singularity are not physical stops; the loop has its own
 ``singular`` status for the latter.
 
@@ -20,13 +20,7 @@ from typing import Literal
 
 import numpy as np
 
-__all__ = ["PHYSICAL_CHECKS", "LimitHit", "first_limit", "stop_at_limit"]
-
-#: Per robot kind, the workspace checks that are physical stops, in the order reported.
-PHYSICAL_CHECKS: dict[str, tuple[str, ...]] = {
-    "3sps": ("joint_cones", "collisions", "leg_lengths"),
-    "6pus": ("joint_cones", "rod_clearance", "stroke"),
-}
+__all__ = ["LimitHit", "first_limit", "stop_at_limit"]
 
 
 @dataclass(frozen=True)
@@ -34,7 +28,7 @@ class LimitHit:
     """The first sample at which a physical check fails, and what failed.
 
     index : sample number; time : s; check : the check's name (the first of
-    ``PHYSICAL_CHECKS`` that fails there); source : "reference" or "robot".
+    ``robot.physical_checks`` that fails there); source : "reference" or "robot".
     """
 
     index: int
@@ -51,22 +45,23 @@ class LimitHit:
 
 def _first_failure(robot, poses: np.ndarray) -> tuple[int, str] | None:
     """(first failing row, its first failing check) over finite rows of poses (n, n_dof)."""
-    if robot.kind not in PHYSICAL_CHECKS:
+    names = tuple(getattr(robot, "physical_checks", ()))
+    if not names:
         return None  # a mechanism that declares no passive-joint or collision limits has none to violate
     checks = robot.workspace_checks()
     rows = np.flatnonzero(np.all(np.isfinite(poses), axis=1))
     if rows.size == 0:
         return None
     x = np.ascontiguousarray(poses[rows])
-    failed = np.empty((rows.size, len(PHYSICAL_CHECKS[robot.kind])), dtype=bool)
-    for c, name in enumerate(PHYSICAL_CHECKS[robot.kind]):
+    failed = np.empty((rows.size, len(names)), dtype=bool)
+    for c, name in enumerate(names):
         with np.errstate(invalid="ignore", divide="ignore"):
             failed[:, c] = ~np.asarray(checks[name](x), dtype=bool)
     bad = failed.any(axis=1)
     if not bad.any():
         return None
     j = int(np.argmax(bad))
-    return int(rows[j]), PHYSICAL_CHECKS[robot.kind][int(np.argmax(failed[j]))]
+    return int(rows[j]), names[int(np.argmax(failed[j]))]
 
 
 def first_limit(robot, t: np.ndarray, x_d: np.ndarray, x: np.ndarray) -> LimitHit | None:
