@@ -223,8 +223,21 @@ def test_unguarded_unstable_gain_degrades_to_zero(tmp_path):
     assert set(rows[rows.p_inertia_scale < 0.45].status) == {"diverged"}
 
 
-NEEDS_SLURM = pytest.mark.skipif(shutil.which("sbatch") is None,
-                                 reason="sbatch not found: no SLURM here (scripts/setup_slurm.sh sets one up)")
+def _slurm_missing() -> str:
+    """Why no SLURM job can run here ("" when a controller answers)."""
+    if shutil.which("sbatch") is None:
+        return "sbatch not found: no SLURM here (scripts/setup_slurm.sh sets one up)"
+    try:
+        answer = subprocess.run(["sinfo", "-h"], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as why:
+        return f"sinfo failed ({why}): no SLURM controller answers (scripts/setup_slurm.sh starts one)"
+    if answer.returncode != 0:
+        return (f"SLURM is installed but no controller answers ({answer.stderr.strip()}); "
+                "scripts/setup_slurm.sh starts one")
+    return ""
+
+
+NEEDS_SLURM = pytest.mark.skipif(bool(_slurm_missing()), reason=_slurm_missing() or "SLURM answers")
 
 
 @NEEDS_SLURM
