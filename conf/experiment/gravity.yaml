@@ -1,5 +1,5 @@
 # @package _global_
-# Gravity treated alike (issue: a fair comparison): both robots x the five controllers
+# Gravity treated alike for every scheme (lt/control/gravity.py): both robots x the five controllers
 # under gravity=model (each law as written), feedforward (the same static force that
 # holds the reference pose, for every scheme) and none, on the scaled tracking task and
 # the 6-PUS circle, with the floor vibration. It writes into the paper grid's results

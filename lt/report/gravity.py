@@ -91,7 +91,7 @@ def gravity_blocks(data: ReportData) -> list:
     for key, group in runs.groupby(keys, sort=True):
         if group["gravity"].nunique() < 2:
             continue
-        by = {g: r for g, r in zip(group["gravity"], [row for _, row in group.iterrows()])}
+        by = {row["gravity"]: row for _, row in group.iterrows()}
         unit = "mm" if group["task_kind"].iloc[0] == "position" else "mrad"
         cells = [text_cell(v) for v in key] + [text_cell(unit)]
         scores = {t: (_score_mm_mrad(by[t]) if t in by and by[t]["status"] == "ok" else math.nan) for t in treatments}
@@ -110,7 +110,7 @@ def gravity_blocks(data: ReportData) -> list:
     columns = (*keys, "unit") + tuple(f"RMSE after, gravity={t} (mrad or mm)" for t in treatments) + \
         ("mean z error after, gravity=model (mm)",)
     blocks = [Paragraph("The same runs under each gravity treatment (the gravity entry of the appendix defines "
-                        "them): the RMS error after the transient, and the steady z offset of the position tasks "
+                        "them): the RMS error after the transient, and the steady z offset (robots with a z axis) "
                         "under each law as written. A run that did not finish shows its status.")]
     if not rows:
         blocks.append(Paragraph("No robot, task and controller was run under more than one gravity treatment.",
