@@ -18,6 +18,7 @@ asks for a kernel's cache.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import os
 import re
 import pickle
@@ -81,10 +82,11 @@ def kernel_sources(root: Path = PACKAGE_DIR) -> list[Path]:
 
     A compiled kernel holds the machine code of the kernels it calls and the values of
     the globals it reads, so these files are what its cache depends on; an edit
-    elsewhere (the report, a stage) leaves the compiled kernels valid.
+    elsewhere (the report, a stage) leaves the compiled kernels valid. This module is
+    among them: a change to how the cache is written starts a fresh one.
     """
     todo = [p for p in root.rglob("*.py")
-            if p.name != "jit_cache.py" and any(n.split(".")[0] == "numba" for n in _imports(p))]
+            if any(n.split(".")[0] == "numba" for n in _imports(p))]
     seen: set[Path] = set()
     while todo:
         path = todo.pop()
@@ -160,13 +162,56 @@ def _tolerant_load_index(self):
         return {}
 
 
+@contextmanager
+def _exclusive(path: str):
+    """An exclusive lock on ``path`` (created if missing) across processes; none where
+    the platform has no ``fcntl``."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    with open(path, "a+b") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _locked_save(self, key, data):
+    """numba's ``IndexDataCacheFile.save``, safe when processes save at the same time.
+
+    numba reads the index, picks the first data-file number the index does not use,
+    writes the index, then the data. Two processes compiling one kernel for different
+    types (a sweep's workers, one per robot) could both pick number 1: the index then
+    names one type's signature and the file holds the other's machine code, which the
+    next process loads and runs. Here the read-pick-write runs under a lock on the
+    index; a number is never reused while its file exists, even when the index could
+    not be read (``_tolerant_load_index``); and the data is written before the index
+    names it.
+    """
+    with _exclusive(self._index_path + ".lock"):
+        overloads = self._load_index()
+        data_name = overloads.get(key)
+        if data_name is None:
+            prefix, suffix = self._data_name_pattern.split("{number:d}")
+            used = set(overloads.values()) | {p.name for p in Path(self._cache_path).glob(f"{prefix}*{suffix}")}
+            data_name = next(self._data_name(i) for i in itertools.count(1) if self._data_name(i) not in used)
+            overloads[key] = data_name
+        self._save_data(data_name, data)
+        self._save_index(overloads)
+
+
 def install() -> None:
-    """Put ``SourceTreeLocator`` first among numba's cache locators (idempotent), and read
-    caches whose index names a type this process cannot import as empty."""
+    """Put ``SourceTreeLocator`` first among numba's cache locators (idempotent); read
+    caches whose index names a type this process cannot import as empty; save under a
+    lock, so that processes compiling at once cannot mix up their kernels."""
     locators = caching.CacheImpl._locator_classes
     if SourceTreeLocator not in locators:
         locators.insert(0, SourceTreeLocator)
     caching.IndexDataCacheFile._load_index = _tolerant_load_index
+    caching.IndexDataCacheFile.save = _locked_save
 
 
 @dataclass

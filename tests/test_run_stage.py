@@ -133,6 +133,51 @@ def test_source_hash_follows_kernel_sources_only(tmp_path):
     assert jit_cache.sources_hash(copy) != before
 
 
+def _save_many(folder: str, tag: str, n: int) -> None:
+    from numba.core import caching
+
+    jit_cache.install()
+    cache = caching.IndexDataCacheFile(folder, "kernel-1.py311", "stamp")
+    for k in range(n):
+        cache.save((tag, k), f"{tag}-{k}")
+
+
+def test_processes_saving_one_kernel_at_once_never_mix_their_entries(tmp_path):
+    """numba picks a data file by reading the index first: unlocked, two workers could both
+    take file 1, and one type's signature then named the other's machine code."""
+    import multiprocessing
+
+    from numba.core import caching
+
+    ctx = multiprocessing.get_context("spawn")
+    workers = [ctx.Process(target=_save_many, args=(str(tmp_path), tag, 60)) for tag in ("sps3", "pus6")]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(120)
+        assert w.exitcode == 0
+    jit_cache.install()
+    cache = caching.IndexDataCacheFile(str(tmp_path), "kernel-1.py311", "stamp")
+    index = cache._load_index()
+    assert len(index) == 120 and len(set(index.values())) == 120
+    for (tag, k) in index:
+        assert cache.load((tag, k)) == f"{tag}-{k}"
+
+
+def test_an_unreadable_index_never_reuses_a_data_file(tmp_path):
+    from numba.core import caching
+
+    jit_cache.install()
+    cache = caching.IndexDataCacheFile(str(tmp_path), "kernel-1.py311", "stamp")
+    cache.save("first", "one")
+    index = tmp_path / "kernel-1.py311.nbi"
+    index.write_bytes(index.read_bytes()[:-5])  # a type this process cannot unpickle reads the same way
+    cache.save("second", "two")
+    assert sorted(p.name for p in tmp_path.glob("*.nbc")) == ["kernel-1.py311.1.nbc", "kernel-1.py311.2.nbc"]
+    assert cache.load("second") == "two"
+    assert cache._load_data("kernel-1.py311.1.nbc") == "one"
+
+
 def test_provenance_of_a_checkout():
     commit = store.git_commit()
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True)
