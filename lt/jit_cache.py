@@ -20,8 +20,8 @@ from __future__ import annotations
 import hashlib
 import itertools
 import os
-import re
 import pickle
+import re
 from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
