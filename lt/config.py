@@ -14,7 +14,23 @@ import numpy as np
 
 from omegaconf import OmegaConf
 
-__all__ = ["conf_dir", "load_group_yaml", "group_options", "compose", "check_scalar_fields", "number"]
+__all__ = ["conf_dir", "load_group_yaml", "group_options", "compose", "check_scalar_fields", "number",
+           "reject_unknown", "nonnegative"]
+
+
+def reject_unknown(keys, known, section: str) -> None:
+    """ValueError naming the keys of a config ``section`` that are not in ``known``."""
+    unknown = sorted(set(keys) - set(known))
+    if unknown:
+        raise ValueError(f"unknown {section} key(s) {unknown}; known: {', '.join(sorted(known))}")
+
+
+def nonnegative(value, key: str) -> float:
+    """``value`` as a float, or ValueError naming ``key`` unless it is a finite number >= 0."""
+    if isinstance(value, bool) or not (isinstance(value, (int, float, np.integer, np.floating))
+                                       and np.isfinite(value) and value >= 0):
+        raise ValueError(f"{key} must be a finite number >= 0, got {value!r}")
+    return float(value)
 
 
 def number(value, key: str, *, integer: bool = False) -> float | int:

@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from lt.config import nonnegative
+
 __all__ = ["SearchSpace", "Weights", "Score", "score_run", "scaled_gains", "TuneOutcome", "search_gains",
            "spaces_from_config"]
 
@@ -112,9 +114,7 @@ class Weights:
 
     def __post_init__(self):
         for key in ("saturation_mm", "force_noise_mm_per_n", "failure_mm", "beam_range_m", "transient_s"):
-            value = getattr(self, key)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"tune.weights.{key} must be a finite number >= 0, got {value!r}")
+            nonnegative(getattr(self, key), f"tune.weights.{key}")
         if not self.failure_mm > 0 or not self.beam_range_m > 0:
             raise ValueError("tune.weights.failure_mm and beam_range_m must be > 0")
 

@@ -31,6 +31,8 @@ from typing import Mapping
 
 import numpy as np
 
+from lt.config import nonnegative, reject_unknown
+
 __all__ = ["Mismatch", "mismatch_from_config", "perturbed_robot", "PERTURBED_FIELDS"]
 
 #: Per robot kind, which parameter fields each error term perturbs. Angle fields name the
@@ -84,10 +86,7 @@ class Mismatch:
 
     def __post_init__(self):
         for key in ("mass_rel_std", "inertia_rel_std", "com_std", "leg_inertia_rel_std", "geometry_std"):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"mismatch.{key} must be a finite number >= 0, got {value!r}")
-            object.__setattr__(self, key, float(value))
+            object.__setattr__(self, key, nonnegative(getattr(self, key), f"mismatch.{key}"))
 
     @property
     def none(self) -> bool:
@@ -101,10 +100,7 @@ def mismatch_from_config(cfg: Mapping | None) -> Mismatch:
     if cfg is None:
         return Mismatch()
     cfg = dict(cfg)
-    known = set(Mismatch.__dataclass_fields__)
-    unknown = sorted(set(cfg) - known)
-    if unknown:
-        raise ValueError(f"unknown mismatch key(s) {unknown}; known: {', '.join(sorted(known))}")
+    reject_unknown(cfg, Mismatch.__dataclass_fields__, "mismatch")
     return Mismatch(**cfg)
 
 

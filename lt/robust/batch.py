@@ -39,6 +39,7 @@ import pyarrow.parquet as pq
 from omegaconf import DictConfig, OmegaConf
 
 from lt import store
+from lt.config import reject_unknown
 from lt.io import atomic_open
 from lt.metrics import run_metrics
 from lt.robust.draws import UncertaintySpec, draw
@@ -99,9 +100,7 @@ class RobustnessSettings:
     @classmethod
     def from_config(cls, section, seed: int) -> "RobustnessSettings":
         section = dict(section)
-        unknown = sorted(set(section) - _SECTION_KEYS)
-        if unknown:
-            raise ValueError(f"unknown robustness key(s) {unknown}; known: {', '.join(sorted(_SECTION_KEYS))}")
+        reject_unknown(section, _SECTION_KEYS, "robustness")
         success = dict(section.get("success") or {})
         if set(success) != {"rmse_after_angles_mrad"}:
             raise ValueError(f"robustness.success needs exactly rmse_after_angles_mrad, got {sorted(success)}")

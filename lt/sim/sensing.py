@@ -37,6 +37,8 @@ from typing import Literal, Mapping, NamedTuple
 import numpy as np
 from numba import njit
 
+from lt.config import reject_unknown
+
 __all__ = ["SensorModel", "SensorRecord", "sensor_from_config", "read_encoders", "observer_gains", "observer_update",
            "observer_reset", "RATE_EXACT", "RATE_OBSERVER"]
 
@@ -178,10 +180,7 @@ def sensor_from_config(cfg: Mapping | None) -> SensorModel:
     if cfg is None:
         return SensorModel()
     cfg = dict(cfg)
-    known = set(SensorModel.__dataclass_fields__)
-    unknown = sorted(set(cfg) - known)
-    if unknown:
-        raise ValueError(f"unknown sensing key(s) {unknown}; known: {', '.join(sorted(known))}")
+    reject_unknown(cfg, SensorModel.__dataclass_fields__, "sensing")
     for key in ("resolution", "noise_std", "observer_bandwidth_hz"):
         if key in cfg and isinstance(cfg[key], int) and not isinstance(cfg[key], bool):
             cfg[key] = float(cfg[key])

@@ -30,13 +30,12 @@ from pathlib import Path
 from typing import Any
 
 import hydra
-import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 import lt.control
 import lt.robots
-from lt.config import conf_dir, load_group_yaml
+from lt.config import conf_dir, load_group_yaml, reject_unknown
 from lt.schema import register_schemas
 from lt.control.search import Score, SearchSpace, Weights, score_run, search_gains, spaces_from_config
 from lt.io import write_bytes_atomic
@@ -71,9 +70,7 @@ class TuneSettings:
     def from_config(cls, cfg) -> "TuneSettings":
         cfg = dict(_plain(cfg))
         known = {"robots", "schemes", "budget", "population", "write_presets", "weights", "space", "n_jobs"}
-        unknown = sorted(set(cfg) - known)
-        if unknown:
-            raise ValueError(f"unknown tune key(s) {unknown}; known: {', '.join(sorted(known))}")
+        reject_unknown(cfg, known, "tune")
         spaces = spaces_from_config(cfg.get("space") or {})
         schemes = tuple(str(s) for s in cfg.get("schemes") or ())
         robots = tuple(str(r) for r in cfg.get("robots") or ())
