@@ -22,12 +22,13 @@ import itertools
 import os
 import pickle
 import re
+import secrets
 from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from numba.core import caching, event
+from numba.core import bytecode, caching, event
 
 __all__ = ["install", "cache_root", "sources_hash", "kernel_cache_dir", "SourceTreeLocator", "CompileTime",
            "compile_timer"]
@@ -203,15 +204,39 @@ def _locked_save(self, key, data):
         self._save_index(overloads)
 
 
+class _RandomIds:
+    """Function ids for numba's symbol names, drawn at random instead of counted from 1.
+
+    numba names a compiled function by module, qualified name, argument types and an id
+    from a per-process counter. Two functions with one qualified name and one signature
+    (``lt.robots.kernels``' per-operation overloads are all ``_typed.<locals>.<lambda>``)
+    compiled in different processes could then get the same symbol. Both cached, a
+    process that loads the two links every call to the first one loaded: the 3-SPS-1S
+    Jacobian kernel ran its inverse kinematics. numba issue 10486 is this fault. 64
+    random bits per function make such a clash as good as impossible, in spawned and in
+    forked processes alike.
+    """
+
+    def __iter__(self):
+        return self
+
+    def __next__(self) -> int:
+        return secrets.randbits(64)
+
+
 def install() -> None:
     """Put ``SourceTreeLocator`` first among numba's cache locators (idempotent); read
     caches whose index names a type this process cannot import as empty; save under a
-    lock, so that processes compiling at once cannot mix up their kernels."""
+    lock, so that processes compiling at once cannot mix up their kernels; and give
+    compiled functions random ids, so that kernels compiled in different processes
+    never share a symbol name (``_RandomIds``)."""
     locators = caching.CacheImpl._locator_classes
     if SourceTreeLocator not in locators:
         locators.insert(0, SourceTreeLocator)
     caching.IndexDataCacheFile._load_index = _tolerant_load_index
     caching.IndexDataCacheFile.save = _locked_save
+    if not isinstance(bytecode.FunctionIdentity._unique_ids, _RandomIds):
+        bytecode.FunctionIdentity._unique_ids = _RandomIds()
 
 
 @dataclass

@@ -178,6 +178,38 @@ def test_an_unreadable_index_never_reuses_a_data_file(tmp_path):
     assert cache._load_data("kernel-1.py311.1.nbc") == "one"
 
 
+_KERNEL_FROM_CACHE = """
+import sys
+import numpy as np
+import lt.robots
+from lt.robots import kernels
+robot = lt.robots.make("3sps")
+x = robot.home_pose + np.array([0.02, -0.03, 0.01])
+for op in sys.argv[1:]:
+    if op == "ik":
+        kernels.ik_batch(robot.model, x[None])
+    else:
+        J = kernels.jacobian_batch(robot.model, x[None])[0]
+        h = 1e-6
+        fd = np.stack([(robot.inverse_kinematics(x + h * e) - robot.inverse_kinematics(x - h * e)) / (2 * h)
+                       for e in np.eye(3)], axis=1)
+        assert J.shape == fd.shape, J.shape
+        assert np.allclose(J, fd, atol=1e-6), (J, fd)
+"""
+
+
+@pytest.mark.slow
+def test_kernels_compiled_in_different_processes_never_share_a_symbol(tmp_path):
+    """numba numbered compiled functions per process, so the inverse-kinematics and
+    Jacobian overloads, compiled first each in its own process, got one symbol name; a
+    process loading both from the cache then ran IK for the Jacobian (numba issue 10486)."""
+    env = {**os.environ, "LT_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(REPO)}
+    for ops in (["ik"], ["jac"], ["ik", "jac"]):
+        run = subprocess.run([sys.executable, "-c", _KERNEL_FROM_CACHE, *ops], env=env, capture_output=True,
+                             text=True, timeout=600)
+        assert run.returncode == 0, f"{ops}: {run.stderr[-2000:]}"
+
+
 def test_provenance_of_a_checkout():
     commit = store.git_commit()
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True)
