@@ -147,14 +147,19 @@ def corrupt_files(results_dir, table: str = RUNS) -> list[Path]:
     return [p for p in sorted(folder.glob("*.parquet")) if not _readable(p)]
 
 
-def _read_dir(folder: Path, columns=None, filters=None) -> pd.DataFrame:
-    frames = []
+def _read_dir(folder: Path) -> pd.DataFrame:
+    """Every readable file of a folder as one frame. The files are joined as Arrow tables
+    and converted once (columns absent from a file are null in its rows): converting
+    each one-row file to pandas cost more than reading it."""
+    tables = []
     for path in sorted(folder.glob("*.parquet")):
         try:
-            frames.append(pq.read_table(path, columns=columns, filters=filters).to_pandas())
+            tables.append(pq.ParquetFile(path).read(use_pandas_metadata=True))
         except (OSError, pa.ArrowException):
             continue  # an unreadable file is a run that did not finish: see corrupt_files
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if not tables:
+        return pd.DataFrame()
+    return pa.concat_tables(tables, promote_options="permissive").to_pandas()
 
 
 def load_runs(results_dir) -> pd.DataFrame:

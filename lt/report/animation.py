@@ -293,7 +293,7 @@ def _frames(robot, scene: Scene, title: str, beam_axis) -> list[Image.Image]:
         d.line([(cur, b0), (cur, b1)], fill=(20, 20, 20), width=_SS)
         d.text((a0, b0 - 16 * _SS), f"miss (mm, 0 to {mmax:.3g}) against t (s, 0 to {tmax:g})", fill=(80, 80, 80),
                font=f_small)
-        out.append(im.resize(FRAME_SIZE, Image.LANCZOS))
+        out.append(im.reduce(_SS))  # the supersampled frame averaged down to FRAME_SIZE
     return out
 
 
@@ -359,7 +359,8 @@ def _mp4(images: list[Image.Image], path: Path, fps: int) -> Path | None:
     tmp = path.with_name(f".{path.name}.tmp.mp4")
     raw = b"".join(im.tobytes() for im in images)
     proc = subprocess.run([ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
-                           "-r", str(fps), "-i", "-", "-pix_fmt", "yuv420p", "-vcodec", "libx264", str(tmp)],
+                           "-r", str(fps), "-i", "-", "-pix_fmt", "yuv420p", "-vcodec", "libx264", "-preset", "veryfast",
+                           str(tmp)],
                           input=raw, capture_output=True, check=False)
     if proc.returncode != 0 or not tmp.is_file():
         tmp.unlink(missing_ok=True)
