@@ -408,8 +408,9 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     jobs = [job for _, job in specs if job is not None]
     robots = data.values("robot")
     if out_dir is not None:
-        jobs += [FigureJob("animation_block", (robot, str(out_dir)), "", f"anim-{robot}", module="lt.report.build")
-                 for robot in robots]
+        # The animations take longest: started first, they do not finish last on their own.
+        jobs = [FigureJob("animation_block", (robot, str(out_dir)), "", f"anim-{robot}", module="lt.report.build")
+                for robot in robots] + jobs
     rendered = dict(zip([j.name for j in jobs], render_jobs(jobs, data.results_dir, data, n_jobs, progress)))
     fig_blocks = []
     for heading, job in specs:
