@@ -181,7 +181,9 @@ def newton_batch(model, Q, X0, tol, max_iter):
     resid = np.empty(n)
     status = np.empty(n, dtype=np.int64)
     for k in range(n):
-        X[k], iters[k], resid[k], status[k] = measure(model, Q[k], X0[k], tol, max_iter)
+        x, iters[k], resid[k], status[k] = measure(model, Q[k], X0[k], tol, max_iter)
+        for i in range(x.shape[0]):  # element-wise: a row assignment compiles a string-formatting error path
+            X[k, i] = x[i]
     return X, iters, resid, status
 
 

@@ -59,6 +59,14 @@ class LoopSettings(NamedTuple):
 
 
 @njit(cache=True)
+def _put(A, k, v):
+    """A[k] = v element by element: a row assignment compiles numba's shape check and
+    its string-formatting error path, seconds of compile time in the loop."""
+    for i in range(v.shape[0]):
+        A[k, i] = v[i]
+
+
+@njit(cache=True)
 def _finite(v):
     return np.all(np.isfinite(v))
 
@@ -123,13 +131,13 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     stop = N
     for k in range(N + 1):
         t = k * t_c
-        X[k] = x
-        XD[k] = xd
+        _put(X, k, x)
+        _put(XD, k, xd)
         q, J = kernels.system(plant, x, np.zeros(m))
         if not (_finite(q) and _finite(J)):
             status, stop = DIVERGED, k
             break
-        Q[k] = q
+        _put(Q, k, q)
         if settings.measure_fk:
             sensing.read_encoders(q, sensor.noise[k], sensor.resolution, z)
             xm, it, _, st = kernels.measure(model, z, xm, settings.fk_tolerance, settings.fk_max_iterations)
@@ -150,14 +158,14 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
             xm = x.copy()
             xdm = xd.copy()
             Jm = J if settings.same_model else kernels.system(model, x, q)[1]
-        XM[k] = xm
-        XDM[k] = xdm
+        _put(XM, k, xm)
+        _put(XDM, k, xdm)
         if k == N:
             break
         controller_step(ctrl, model, state, t, xm, xdm, ref_x[k], ref_xd[k], ref_xdd[k], Jm, u_ff[k])
         cond = state.condition[0]
-        U[k] = state.u
-        TAU[k] = state.tau
+        _put(U, k, state.u)
+        _put(TAU, k, state.tau)
         CLIPPED[k] = state.memory[2 * n] > 0.5
         COND[k] = cond
         if not cond <= ctrl.max_condition:
@@ -167,7 +175,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         for j in range(n_sub):
             x, xd, a = rk4(plant, x, xd, tau, t + j * h_s, h_s, dist)
             if j == 0:
-                XDD[k] = a
+                _put(XDD, k, a)
         bad = not (_finite(x) and _finite(xd))
         if not bad:
             for i in range(n):
