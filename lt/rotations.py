@@ -27,6 +27,7 @@ __all__ = [
     "mm",
     "mtm",
     "mv",
+    "put_row",
     "rot_derivatives_one",
     "rot_one",
     "rot_rows_one",
@@ -38,6 +39,14 @@ __all__ = [
     "condition_number",
     "sub3",
 ]
+
+
+@njit(cache=True)
+def put_row(A, k, v):
+    """A[k] = v, element by element: a row assignment compiles numba's shape check with
+    its string-formatting error path, seconds of compile time in every kernel that has one."""
+    for i in range(v.shape[0]):
+        A[k, i] = v[i]
 
 
 @njit(cache=True)

@@ -34,7 +34,7 @@ from numba import njit
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from lt.rotations import mv, rot_derivatives_one, solve_small
+from lt.rotations import mv, put_row, rot_derivatives_one, solve_small
 
 __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
@@ -182,8 +182,7 @@ def newton_batch(model, Q, X0, tol, max_iter):
     status = np.empty(n, dtype=np.int64)
     for k in range(n):
         x, iters[k], resid[k], status[k] = measure(model, Q[k], X0[k], tol, max_iter)
-        for i in range(x.shape[0]):  # element-wise: a row assignment compiles a string-formatting error path
-            X[k, i] = x[i]
+        put_row(X, k, x)
     return X, iters, resid, status
 
 

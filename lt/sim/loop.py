@@ -33,7 +33,7 @@ from numba import njit
 from lt.control.step import controller_step
 from lt.integrate import INJECT_ACTUATORS, INJECT_POSE, BaseMotionRecord, DisturbanceRecord, rk4
 from lt.robots import kernels
-from lt.rotations import mv, solve_small
+from lt.rotations import mv, put_row, solve_small
 from lt.sim import sensing
 
 __all__ = ["closed_loop", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
@@ -56,14 +56,6 @@ class LoopSettings(NamedTuple):
     error_bound: np.ndarray
     rate_bound: np.ndarray
     same_model: bool = True
-
-
-@njit(cache=True)
-def _put(A, k, v):
-    """A[k] = v element by element: a row assignment compiles numba's shape check and
-    its string-formatting error path, seconds of compile time in the loop."""
-    for i in range(v.shape[0]):
-        A[k, i] = v[i]
 
 
 @njit(cache=True)
@@ -131,13 +123,13 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     stop = N
     for k in range(N + 1):
         t = k * t_c
-        _put(X, k, x)
-        _put(XD, k, xd)
+        put_row(X, k, x)
+        put_row(XD, k, xd)
         q, J = kernels.system(plant, x, np.zeros(m))
         if not (_finite(q) and _finite(J)):
             status, stop = DIVERGED, k
             break
-        _put(Q, k, q)
+        put_row(Q, k, q)
         if settings.measure_fk:
             sensing.read_encoders(q, sensor.noise[k], sensor.resolution, z)
             xm, it, _, st = kernels.measure(model, z, xm, settings.fk_tolerance, settings.fk_max_iterations)
@@ -158,14 +150,14 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
             xm = x.copy()
             xdm = xd.copy()
             Jm = J if settings.same_model else kernels.system(model, x, q)[1]
-        _put(XM, k, xm)
-        _put(XDM, k, xdm)
+        put_row(XM, k, xm)
+        put_row(XDM, k, xdm)
         if k == N:
             break
         controller_step(ctrl, model, state, t, xm, xdm, ref_x[k], ref_xd[k], ref_xdd[k], Jm, u_ff[k])
         cond = state.condition[0]
-        _put(U, k, state.u)
-        _put(TAU, k, state.tau)
+        put_row(U, k, state.u)
+        put_row(TAU, k, state.tau)
         CLIPPED[k] = state.memory[2 * n] > 0.5
         COND[k] = cond
         if not cond <= ctrl.max_condition:
@@ -175,7 +167,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         for j in range(n_sub):
             x, xd, a = rk4(plant, x, xd, tau, t + j * h_s, h_s, dist)
             if j == 0:
-                _put(XDD, k, a)
+                put_row(XDD, k, a)
         bad = not (_finite(x) and _finite(xd))
         if not bad:
             for i in range(n):
