@@ -150,16 +150,21 @@ def corrupt_files(results_dir, table: str = RUNS) -> list[Path]:
 def _read_dir(folder: Path) -> pd.DataFrame:
     """Every readable file of a folder as one frame. The files are joined as Arrow tables
     and converted once (columns absent from a file are null in its rows): converting
-    each one-row file to pandas cost more than reading it."""
+    each one-row file to pandas cost more than reading it. Files whose column types
+    Arrow cannot unify (written by different versions) are joined by pandas instead."""
     tables = []
     for path in sorted(folder.glob("*.parquet")):
         try:
-            tables.append(pq.ParquetFile(path).read(use_pandas_metadata=True))
+            with pq.ParquetFile(path) as handle:
+                tables.append(handle.read(use_pandas_metadata=True))
         except (OSError, pa.ArrowException):
             continue  # an unreadable file is a run that did not finish: see corrupt_files
     if not tables:
         return pd.DataFrame()
-    return pa.concat_tables(tables, promote_options="permissive").to_pandas()
+    try:
+        return pa.concat_tables(tables, promote_options="permissive").to_pandas()
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return pd.concat([t.to_pandas() for t in tables], ignore_index=True)
 
 
 def load_runs(results_dir) -> pd.DataFrame:

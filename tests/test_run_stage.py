@@ -276,3 +276,22 @@ def test_lt_report_names_a_truncated_file_as_corrupt(tmp_path):
                           capture_output=True, text=True, env=env, timeout=900)
     assert f"corrupt: {broken}" in proc.stderr, proc.stderr
     pq.read_table(sorted((tmp_path / "r" / "runs").glob("*.parquet"))[-1])
+
+
+def test_runs_of_different_columns_and_types_read_as_pandas_joins_them(tmp_path):
+    """The runs folder is joined as Arrow tables; the frame must be what pandas' own join
+    of the files gives, also for a column missing from a file and for types Arrow cannot
+    unify (a column written as text by one version and as a number by another)."""
+    import pandas as pd
+
+    for name, frames in (("same", [{"run_id": "a", "x": 1.0, "s": "p"}, {"run_id": "b", "x": 2.5}]),
+                         ("mixed", [{"run_id": "a", "x": 1.0}, {"run_id": "b", "x": "n/a"}])):
+        folder = tmp_path / name / "runs"
+        folder.mkdir(parents=True)
+        for row in frames:
+            pd.DataFrame([row]).to_parquet(folder / f"{row['run_id']}.parquet", index=False)
+        (folder / "cut.parquet").write_bytes(b"PAR1 truncated")
+        expected = pd.concat([pd.DataFrame([row]) for row in frames], ignore_index=True)
+        got = store.load_runs(tmp_path / name)
+        assert list(got.columns) == list(expected.columns)
+        assert got.astype(str).equals(expected.astype(str)), (got, expected)

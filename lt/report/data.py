@@ -147,15 +147,14 @@ def load_report_data(results_dir) -> ReportData:
     runs = runs.copy()
     for key in COMBO:
         runs[key] = runs[key].astype(str)
+    runs["task_kind"] = [task_kind(configs[r].get("task", {})) for r in runs["run_id"]]
     gravity_runs = None
     if "gravity" in runs.columns and runs["gravity"].nunique() > 1:
         runs["gravity"] = runs["gravity"].astype(str)
         main = "model" if (runs["gravity"] == "model").any() else runs["gravity"].mode().iloc[0]
         gravity_runs = runs.reset_index(drop=True)
-        gravity_runs["task_kind"] = [task_kind(configs[r].get("task", {})) for r in gravity_runs["run_id"]]
         runs = runs[runs["gravity"] == main].reset_index(drop=True)
         configs = {rid: configs[rid] for rid in runs["run_id"]}
-    runs["task_kind"] = [task_kind(configs[r].get("task", {})) for r in runs["run_id"]]
     runs["pose_names"] = [_pose_names(row) for _, row in runs.iterrows()]
     data = ReportData(path, path.resolve().name, runs, configs)
     order = {k: {v: i for i, v in enumerate(data.values(k))} for k in COMBO}

@@ -50,13 +50,11 @@ def _sag_sentence(runs: pd.DataFrame, treatments: list[str]) -> str | None:
     first = fpd.iloc[0]
     same = runs[(runs["ctrl_scheme"] == "fpd") & (runs["robot"] == first["robot"]) & (runs["task"] == first["task"])
                 & (runs["disturbance"] == first["disturbance"])]
-    parts = []
+    by_treatment = {}  # treatment -> (z offset in mm, status)
     for treatment in treatments:
         rows = same[same["gravity"] == treatment]
         if not rows.empty:
-            row = rows.iloc[0]
-            parts.append((treatment, 1e3 * float(row["mean_error_after_z"]), str(row["status"]), row))
-    by_treatment = {t: (offset, status) for t, offset, status, _ in parts}
+            by_treatment[treatment] = (1e3 * float(rows["mean_error_after_z"].iloc[0]), str(rows["status"].iloc[0]))
     offset, status = by_treatment["model"]
     weight = _weight_n(json.loads(first["config_json"]))
     if not math.isfinite(offset):
