@@ -116,7 +116,7 @@ def sweep_seconds(n_jobs: int) -> float:
 
 
 def print_sensing(repeats: int) -> None:
-    print(f"| robot | controller | RTF realistic sensing | RTF ideal sensing | realistic / ideal |")
+    print("| robot | controller | RTF realistic sensing | RTF ideal sensing | realistic / ideal |")
     print("|---|---|---|---|---|")
     for row in sensing_rows(repeats):
         print("| " + " | ".join(row) + " |")
