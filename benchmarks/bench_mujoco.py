@@ -201,7 +201,7 @@ def _controller_part(n, t0, ctrl, model, state, x, xd, xr, J):
     acc = 0.0
     for k in range(n):
         # Every call is a new sample instant (t runs on across calls), so the law runs each time.
-        controller_step(ctrl, model, state, t0 + k * ctrl.sample_time, x + 1e-7 * (k % 5), xd, xr, z, z, J)
+        controller_step(ctrl, model, state, t0 + k * ctrl.sample_time, x + 1e-7 * (k % 5), xd, xr, z, z, J, z)
         acc += state.tau[0]
     return acc
 

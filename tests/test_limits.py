@@ -56,6 +56,26 @@ def test_the_robot_reaching_a_cone_stops_at_its_first_failing_sample(name):
     assert hit.check in robot.physical_checks
 
 
+@pytest.mark.parametrize("name, ctrl", [("3sps", "smc"), ("6pus", "fsmc")])
+def test_the_loop_stops_where_the_stored_poses_first_fail(name, ctrl):
+    """The loop checks each sample as it runs; a run with the limits ignored, checked
+    afterwards, fails first at the same sample, and every sample up to it is the same."""
+    overrides = [f"robot={name}", f"ctrl={ctrl}", "task=tracking_scaled", "disturbance=floor_5hz",
+                 "task.duration=2.0", "results_dir=unused"]
+    stopped = run_experiment(compose(overrides), feasibility=False).result
+    free = run_experiment(compose(overrides + ["sim.limits=ignore"]), feasibility=False).result
+    robot = lt.robots.make(name)
+    hit = first_limit(robot, free.t, free.x_d, free.x)
+    assert hit is not None and stopped.status == "limit"
+    assert stopped.stop_time == free.t[hit.index]
+    assert (stopped.extras["limit_check"], stopped.extras["limit_source"]) == (hit.check, hit.source)
+    k = hit.index
+    for field in ("x", "xdot", "x_measured", "u", "tau", "q", "condition"):
+        np.testing.assert_array_equal(getattr(stopped, field)[: k + 1], getattr(free, field)[: k + 1], err_msg=field)
+        assert np.all(np.isnan(getattr(stopped, field)[k + 1:])), field
+    assert not stopped.clipped[k + 1:].any() and not stopped.fk_iterations[k + 1:].any()
+
+
 def test_nan_rows_after_a_stop_are_not_checked(wrist):
     t = np.arange(3) * 1e-3
     x = np.array([wrist.home_pose, [np.nan] * 3, [np.nan] * 3])

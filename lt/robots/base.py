@@ -121,6 +121,28 @@ class ParallelRobot:
         """The NamedTuple the compiled kernels read (``lt.robots.kernels``)."""
         raise NotImplementedError
 
+    @cached_property
+    def limits(self):
+        """The record the compiled physical checks read (``lt.robots.kernels.physical``):
+        ``NO_LIMITS`` for a mechanism that declares no ``physical_checks``."""
+        if self.physical_checks:
+            raise NotImplementedError(f"{type(self).__name__} declares physical checks {self.physical_checks} "
+                                      "but no limits record (ParallelRobot.limits)")
+        return kernels.NO_LIMITS
+
+    def physical_pass(self, x) -> np.ndarray:
+        """Pass flags of the physical checks for poses x (..., n_dof): (..., n_checks),
+        in the order of ``physical_checks``; False for a pose that is not finite."""
+        x = np.asarray(x, dtype=float)
+        if x.shape[-1:] != (self.n_dof,):
+            raise ValueError(f"x must have shape (..., {self.n_dof}), got {x.shape}")
+        flat = np.ascontiguousarray(x.reshape(-1, self.n_dof))
+        out = kernels.physical_batch(self.limits, flat, len(self.physical_checks))
+        return out.reshape(x.shape[:-1] + (len(self.physical_checks),))
+
+    def _physical_pass(self, x, name: str) -> np.ndarray:
+        return self.physical_pass(x)[..., self.physical_checks.index(name)]
+
     def _ik_raw(self, X: np.ndarray) -> np.ndarray:
         """IK of a contiguous (n, n_dof) batch, unchecked (NaN where unreachable)."""
         return kernels.ik_batch(self.model, np.ascontiguousarray(X, dtype=float))

@@ -22,12 +22,19 @@ Operations (``model`` first; one pose x (n_dof,) unless the name ends in ``_batc
                         (3,) m/s^2 at time t (s)
 ``measure(model, q, x0, tol, max_iter)`` forward kinematics from x0 for the loop's
                         sensor: (x, iterations, |residual|, status)
+``physical(limits, x)`` pass flags (n_checks,) of the robot's physical checks
+                        (``ParallelRobot.physical_checks``, in that order) at pose x;
+                        registered on the robot's *limits record*
+                        (``ParallelRobot.limits``), not on its model record
 =====================  ===========================================================
 
-``measure`` defaults to Newton-Raphson on ``system`` (``newton_one``).
+``measure`` defaults to Newton-Raphson on ``system`` (``newton_one``). A mechanism
+without physical limits uses ``NO_LIMITS``, whose ``physical`` passes every pose.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -40,10 +47,11 @@ __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
     "ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "newton_one", "ik_batch",
     "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch", "inverse_dynamics_batch",
-    "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force",
+    "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force", "physical",
+    "physical_batch", "first_limit", "NoLimits", "NO_LIMITS",
 ]
 
-OPERATIONS = ("ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure")
+OPERATIONS = ("ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "physical")
 CONVERGED, MAX_ITER, SINGULAR, NOT_FINITE = 0, 1, 2, 3
 STATUS_NAMES = ("converged", "max_iterations", "singular", "not_finite")
 
@@ -100,7 +108,50 @@ def _operation(op: str):
     return stub
 
 
-ik, system, jacobian, dynamics, potential, base_force, measure = (_operation(op) for op in OPERATIONS)
+ik, system, jacobian, dynamics, potential, base_force, measure, physical = (_operation(op) for op in OPERATIONS)
+
+
+class NoLimits(NamedTuple):
+    """The limits record of a mechanism with no physical limits: every pose passes."""
+
+    n_checks: int = 0
+
+
+@njit(cache=True)
+def _no_physical(limits, x):
+    return np.ones(0, dtype=np.bool_)
+
+
+register(NoLimits, physical=_no_physical)
+NO_LIMITS = NoLimits()
+
+
+@njit(cache=True)
+def _finite_vector(v):
+    for i in range(v.shape[0]):
+        if not np.isfinite(v[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def first_limit(limits, x_ref, x):
+    """The first physical check that the reference x_ref, then the pose x, fails.
+
+    Returns (check, source): the index into ``physical_checks`` and 0 for the reference
+    or 1 for the pose; (-1, -1) when both pass. A pose that is not finite is not checked.
+    """
+    if _finite_vector(x_ref):
+        ok = physical(limits, x_ref)
+        for c in range(ok.shape[0]):
+            if not ok[c]:
+                return c, 0
+    if _finite_vector(x):
+        ok = physical(limits, x)
+        for c in range(ok.shape[0]):
+            if not ok[c]:
+                return c, 1
+    return -1, -1
 
 
 @njit(cache=True)
@@ -184,6 +235,20 @@ def newton_batch(model, Q, X0, tol, max_iter):
         x, iters[k], resid[k], status[k] = measure(model, Q[k], X0[k], tol, max_iter)
         put_row(X, k, x)
     return X, iters, resid, status
+
+
+@njit(cache=True)
+def physical_batch(limits, X, n_checks):
+    """Pass flags (n, n_checks) of the physical checks for each row of X; False for a
+    row that is not finite."""
+    out = np.zeros((X.shape[0], n_checks), dtype=np.bool_)
+    for k in range(X.shape[0]):
+        if not _finite_vector(X[k]):
+            continue
+        ok = physical(limits, X[k])
+        for c in range(n_checks):
+            out[k, c] = ok[c]
+    return out
 
 
 @njit(cache=True)

@@ -70,8 +70,8 @@ import numpy as np
 from lt.robots import kernels
 from lt.robots.base import ParallelRobot, as_finite_array
 from lt.robots.params import _vec, check_inertia
-from lt.robots.pus6_kernels import PUS6Model, _screw_jacobians
-from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
+from lt.robots.pus6_kernels import PUS6Limits, PUS6Model, _screw_jacobians
+from lt.robots.workspace import WorkspaceResult, cos_deg, grid, scan
 from lt.rotations import (
     rotation_matrix,
 )
@@ -327,6 +327,13 @@ class PUS6(ParallelRobot):
             com_offset=np.array(p.com_offset), gravity=np.array(p.gravity), slider_mass=float(p.slider_mass),
         )
 
+    @cached_property
+    def limits(self) -> PUS6Limits:
+        p = self.params
+        nu, ns = self._home_rods
+        return PUS6Limits(self.model, float(p.d_min), float(p.d_max), float(p.rod_diameter), np.ascontiguousarray(nu),
+                          np.ascontiguousarray(ns), cos_deg(p.u_cone_deg), cos_deg(p.s_cone_deg))
+
     @property
     def force_limit(self) -> np.ndarray:
         """Largest |tau| each slider can give, N."""
@@ -471,28 +478,13 @@ class PUS6(ParallelRobot):
         lo, hi = self._position_box(-reach, reach)
         return (np.concatenate([lo, self.params.euler_lower]), np.concatenate([hi, self.params.euler_upper]))
 
-    def _reachable_rows(self, x):
-        q = self._ik_raw(x)
-        return q, np.all(np.isfinite(q), axis=1)
-
     def check_stroke(self, x) -> np.ndarray:
         """Check 1: every rod reaches its platform joint and every slider stays in [d_min, d_max]."""
-        q, ok = self._reachable_rows(x)
-        with np.errstate(invalid="ignore"):
-            return ok & np.all((q >= self.params.d_min) & (q <= self.params.d_max), axis=1)
+        return self._physical_pass(x, "stroke")
 
     def check_rod_clearance(self, x) -> np.ndarray:
         """Check 2: every pair of rods keeps its axes more than a rod diameter apart."""
-        _, ok = self._reachable_rows(x)
-        out = np.zeros(x.shape[0], dtype=bool)
-        if ok.any():
-            Uj, S = self.rod_points(x[ok])
-            good = np.ones(int(ok.sum()), dtype=bool)
-            for i in range(6):
-                for j in range(i + 1, 6):
-                    good &= segment_distance(Uj[:, i], S[:, i], Uj[:, j], S[:, j]) > self.params.rod_diameter
-            out[ok] = good
-        return out
+        return self._physical_pass(x, "rod_clearance")
 
     @cached_property
     def _home_rods(self) -> tuple[np.ndarray, np.ndarray]:
@@ -505,18 +497,7 @@ class PUS6(ParallelRobot):
         """Check 3: each rod stays within u_cone_deg of its home direction at the U joint
         (the slider does not rotate, so the U joint's neutral axis is fixed in the base
         frame) and within s_cone_deg of it at the S joint (fixed in the platform frame)."""
-        _, ok = self._reachable_rows(x)
-        out = np.zeros(x.shape[0], dtype=bool)
-        if ok.any():
-            Uj, S = self.rod_points(x[ok])
-            n = (S - Uj) / self.rod_length
-            nu, ns = self._home_rods
-            ns_base = np.einsum("nij,kj->nki", rotation_matrix(x[ok, 3:]), ns)
-            p = self.params
-            good = np.all(np.einsum("nki,ki->nk", n, nu) >= np.cos(np.radians(p.u_cone_deg)), axis=1)
-            good &= np.all(np.einsum("nki,nki->nk", n, ns_base) >= np.cos(np.radians(p.s_cone_deg)), axis=1)
-            out[ok] = good
-        return out
+        return self._physical_pass(x, "joint_cones")
 
     def check_euler_limits(self, x) -> np.ndarray:
         """Check 4: every Euler angle inside [euler_lower, euler_upper]."""

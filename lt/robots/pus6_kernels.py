@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from lt.robots import kernels
+from lt.robots.workspace import segment_distance3
 
 from lt.rotations import (
     add3,
@@ -61,6 +62,25 @@ class PUS6RodClosure(NamedTuple):
     kinematics only: it registers ``system`` and nothing else."""
 
     model: PUS6Model
+
+
+class PUS6Limits(NamedTuple):
+    """The platform's physical limits (``PUS6.physical_checks``) for the compiled checks.
+
+    d_min, d_max : slider stroke, m; rod_diameter : m; home_rods_base (6, 3) and
+    home_rods_platform (6, 3) : each rod's unit direction at home, in the base frame (the
+    U joints' neutral axes) and in the platform frame (the S joints'); cos_u_cone,
+    cos_s_cone : cosines of the U and S joints' cone half-angles.
+    """
+
+    model: PUS6Model
+    d_min: float
+    d_max: float
+    rod_diameter: float
+    home_rods_base: np.ndarray
+    home_rods_platform: np.ndarray
+    cos_u_cone: float
+    cos_s_cone: float
 
 
 @njit(cache=True)
@@ -344,6 +364,47 @@ def _measure(model, q, x0, tol, max_iter):
     return x2, it + it1 + it2, res2, status2
 
 
+@njit(cache=True)
+def _physical(limits, x):
+    """Pass flags of (joint_cones, rod_clearance, stroke) at pose x (``PUS6``'s checks 3, 2, 1).
+
+    All three fail where a rod cannot reach its platform joint. Joint cones: each rod
+    within its cones about its home direction at the U joint (base frame) and at the S
+    joint (platform frame). Rod clearance: every pair of rod axes U_i S_i more than a rod
+    diameter apart. Stroke: every slider in [d_min, d_max].
+    """
+    model = limits.model
+    A, U = model.slider_origins, model.slider_axes
+    R = rot_rows_one(_angles(x))
+    out = np.zeros(3, dtype=np.bool_)
+    joints = np.empty((6, 3))
+    tips = np.empty((6, 3))
+    stroke = True
+    cones = True
+    nu, ns = limits.home_rods_base, limits.home_rods_platform
+    for i in range(6):
+        q, rho, b = _limb(model, i, x, R)
+        if np.isnan(q):
+            return out
+        stroke = stroke and limits.d_min <= q <= limits.d_max
+        for k in range(3):
+            joints[i, k] = A[i, k] + q * U[i, k]
+            tips[i, k] = x[k] + b[k]
+        n = scale3(1.0 / model.rod_length, rho)
+        ns_base = rows_mv3(R, (ns[i, 0], ns[i, 1], ns[i, 2]))
+        cones = (cones and dot3(n, (nu[i, 0], nu[i, 1], nu[i, 2])) >= limits.cos_u_cone
+                 and dot3(n, ns_base) >= limits.cos_s_cone)
+    clear = True
+    for i in range(6):
+        for j in range(i + 1, 6):
+            gap = segment_distance3((joints[i, 0], joints[i, 1], joints[i, 2]), (tips[i, 0], tips[i, 1], tips[i, 2]),
+                                    (joints[j, 0], joints[j, 1], joints[j, 2]), (tips[j, 0], tips[j, 1], tips[j, 2]))
+            clear = clear and gap > limits.rod_diameter
+    out[0], out[1], out[2] = cones, clear, stroke
+    return out
+
+
+kernels.register(PUS6Limits, physical=_physical)
 kernels.register(PUS6Model, ik=_ik, system=_system, jacobian=_jacobian, dynamics=_dynamics, potential=_potential,
                  base_force=_base_force, measure=_measure)
 kernels.register(PUS6RodClosure, system=_rod_system)

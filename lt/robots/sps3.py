@@ -36,9 +36,9 @@ import numpy as np
 
 from lt.robots import kernels
 from lt.robots.base import ParallelRobot, as_finite_array
-from lt.robots.sps3_kernels import SPS3Model
+from lt.robots.sps3_kernels import SPS3Limits, SPS3Model
 from lt.robots.params import _positive, _vec, check_inertia
-from lt.robots.workspace import WorkspaceResult, grid, scan, segment_distance
+from lt.robots.workspace import WorkspaceResult, cos_deg, grid, scan
 from lt.rotations import rotation_matrix
 
 __all__ = ["SPS3Params", "SPS3", "SingularityResult"]
@@ -193,6 +193,13 @@ class SPS3(ParallelRobot):
             paper_dynamics=p.dynamics == "paper",
         )
 
+    @cached_property
+    def limits(self) -> SPS3Limits:
+        p = self.params
+        return SPS3Limits(self.model, float(p.d_min), float(p.d_max), float(p.leg_diameter),
+                          0.5 * float(p.leg_diameter + p.central_leg_diameter), cos_deg(p.base_cone_deg),
+                          cos_deg(p.platform_cone_deg), cos_deg(p.center_cone_deg))
+
     @property
     def force_limit(self) -> np.ndarray:
         """Largest |tau| each actuator can give, N."""
@@ -233,21 +240,11 @@ class SPS3(ParallelRobot):
 
     def check_leg_lengths(self, x) -> np.ndarray:
         """Check 1: every leg length within [d_min, d_max]."""
-        q = self._ik_raw(x)
-        return np.all((q >= self.params.d_min) & (q <= self.params.d_max), axis=1)
+        return self._physical_pass(x, "leg_lengths")
 
     def check_collisions(self, x) -> np.ndarray:
         """Check 2: legs keep a leg diameter apart, and clear the central leg O-P."""
-        B, _ = self.leg_vectors(x)
-        A = self.base_joints
-        p = self.params
-        ok = np.ones(x.shape[0], dtype=bool)
-        for i, j in ((0, 1), (1, 2), (0, 2)):
-            ok &= segment_distance(A[i], B[:, i], A[j], B[:, j]) > p.leg_diameter
-        clearance = 0.5 * (p.leg_diameter + p.central_leg_diameter)
-        for i in range(3):
-            ok &= segment_distance(A[i], B[:, i], np.zeros(3), self.center) > clearance
-        return ok
+        return self._physical_pass(x, "collisions")
 
     def check_euler_limits(self, x) -> np.ndarray:
         """Check 3: every Euler angle inside [euler_lower, euler_upper]."""
@@ -261,15 +258,7 @@ class SPS3(ParallelRobot):
         Platform joints: its angle from the platform normal R e_z, platform_cone_deg.
         Central joint: the platform normal's angle from e_z, center_cone_deg.
         """
-        R = rotation_matrix(x)
-        _, legs = self.leg_vectors(x)
-        u = legs / np.linalg.norm(legs, axis=-1, keepdims=True)
-        n = R[..., :, 2]
-        p = self.params
-        ok = np.all(u[..., 2] >= np.cos(np.radians(p.base_cone_deg)), axis=1)
-        ok &= np.all(np.einsum("nij,nj->ni", u, n) >= np.cos(np.radians(p.platform_cone_deg)), axis=1)
-        ok &= n[:, 2] >= np.cos(np.radians(p.center_cone_deg))
-        return ok
+        return self._physical_pass(x, "joint_cones")
 
     def check_singularity_distance(self, x) -> np.ndarray:
         """Check 5: cond(J_w) at most max_condition (far enough from a singularity).

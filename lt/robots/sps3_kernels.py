@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from lt.robots import kernels
+from lt.robots.workspace import segment_distance3
 
 from lt.rotations import (
     add3,
@@ -51,6 +52,24 @@ class SPS3Model(NamedTuple):
     mass_moment: np.ndarray
     gravity: np.ndarray
     paper_dynamics: bool
+
+
+class SPS3Limits(NamedTuple):
+    """The wrist's physical limits (``SPS3.physical_checks``) for the compiled checks.
+
+    d_min, d_max : leg stroke, m; leg_diameter : m; central_clearance : half the sum of
+    the leg and central-leg diameters, m; cos_base_cone, cos_platform_cone,
+    cos_center_cone : cosines of the spherical joints' cone half-angles.
+    """
+
+    model: SPS3Model
+    d_min: float
+    d_max: float
+    leg_diameter: float
+    central_clearance: float
+    cos_base_cone: float
+    cos_platform_cone: float
+    cos_center_cone: float
 
 
 @njit(cache=True)
@@ -241,5 +260,46 @@ def _base_force(model, t, x, J, a):
     return Q
 
 
+@njit(cache=True)
+def _physical(limits, x):
+    """Pass flags of (joint_cones, collisions, leg_lengths) at pose x (``SPS3``'s checks 4, 2, 1).
+
+    Joint cones: each leg's angle from the base normal, its angle from the platform
+    normal R e_z and that normal's angle from e_z within their cones. Collisions: the
+    legs A_i B_i keep a leg diameter apart and clear the central leg O-P. Leg lengths:
+    every d_i in [d_min, d_max].
+    """
+    model = limits.model
+    A, Bp, P = model.base_joints, model.platform_joints, model.center
+    R = rot_rows_one(x)
+    normal = (R[0][2], R[1][2], R[2][2])
+    cones = normal[2] >= limits.cos_center_cone
+    lengths = True
+    tips = np.empty((3, 3))
+    for i in range(3):
+        b = rows_mv3(R, (Bp[i, 0], Bp[i, 1], Bp[i, 2]))
+        v = (P[0] + b[0] - A[i, 0], P[1] + b[1] - A[i, 1], P[2] + b[2] - A[i, 2])
+        d = np.sqrt(dot3(v, v))
+        lengths = lengths and limits.d_min <= d <= limits.d_max
+        u = scale3(1.0 / d, v)
+        cones = cones and u[2] >= limits.cos_base_cone and dot3(u, normal) >= limits.cos_platform_cone
+        for r in range(3):
+            tips[i, r] = P[r] + b[r]
+    collisions = True
+    origin = (0.0, 0.0, 0.0)
+    post = (P[0], P[1], P[2])
+    for i in range(3):
+        a_i = (A[i, 0], A[i, 1], A[i, 2])
+        b_i = (tips[i, 0], tips[i, 1], tips[i, 2])
+        j = (i + 1) % 3
+        pair = segment_distance3(a_i, b_i, (A[j, 0], A[j, 1], A[j, 2]), (tips[j, 0], tips[j, 1], tips[j, 2]))
+        post_gap = segment_distance3(a_i, b_i, origin, post)
+        collisions = collisions and pair > limits.leg_diameter and post_gap > limits.central_clearance
+    out = np.empty(3, dtype=np.bool_)
+    out[0], out[1], out[2] = cones, collisions, lengths
+    return out
+
+
+kernels.register(SPS3Limits, physical=_physical)
 kernels.register(SPS3Model, ik=_ik, system=_system, jacobian=_jacobian, dynamics=_dynamics, potential=_potential,
                  base_force=_base_force)

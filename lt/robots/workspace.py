@@ -11,8 +11,11 @@ from dataclasses import dataclass
 from typing import Callable, Mapping
 
 import numpy as np
+from numba import njit
 
-__all__ = ["WorkspaceResult", "scan", "segment_distance", "grid"]
+from lt.rotations import add3, dot3, scale3, sub3
+
+__all__ = ["WorkspaceResult", "scan", "segment_distance", "segment_distance3", "grid", "cos_deg"]
 
 
 @dataclass(frozen=True)
@@ -103,32 +106,62 @@ def scan(
     return WorkspaceResult(poses, failed, names, cell_volume, volume_unit)
 
 
-def segment_distance(p0, p1, q0, q1) -> np.ndarray:
-    """Minimum distance between segments [p0, p1] and [q0, q1], vectorised.
+def cos_deg(angle_deg: float) -> float:
+    """cos of an angle in degrees: a cone's half-angle as the bound on a dot product."""
+    return float(np.cos(np.radians(angle_deg)))
 
-    All arguments have shape (..., 3) and broadcast; the result has the broadcast
-    leading shape, in the units of the input (m). Closed form of the closest points
-    with both parameters clamped to [0, 1] (parallel segments handled).
+
+@njit(cache=True)
+def segment_distance3(p0, p1, q0, q1):
+    """Minimum distance between segments [p0, p1] and [q0, q1], points as 3-tuples (m).
+
+    Closed form of the closest points with both parameters clamped to [0, 1]
+    (Ericson, Real-Time Collision Detection, 5.1.9), with the degenerate cases (a point
+    instead of a segment) and parallel segments handled.
     """
-    d1 = np.asarray(p1) - p0
-    d2 = np.asarray(q1) - q0
-    r = np.asarray(p0) - q0
-    a = np.einsum("...i,...i", d1, d1)
-    e = np.einsum("...i,...i", d2, d2)
-    f = np.einsum("...i,...i", d2, r)
-    c = np.einsum("...i,...i", d1, r)
-    b = np.einsum("...i,...i", d1, d2)
+    d1 = sub3(p1, p0)
+    d2 = sub3(q1, q0)
+    r = sub3(p0, q0)
+    a = dot3(d1, d1)
+    e = dot3(d2, d2)
+    f = dot3(d2, r)
+    c = dot3(d1, r)
+    b = dot3(d1, d2)
     eps = 1e-300
     denom = a * e - b * b
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # Ericson, Real-Time Collision Detection, 5.1.9, with the degenerate cases
-        # (a point instead of a segment) folded in by safe divisions.
-        s = np.where(denom > 1e-14 * np.maximum(a * e, eps), np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
-        t = np.where(e > eps, (b * s + f) / np.maximum(e, eps), 0.0)
-        t_c = np.clip(t, 0.0, 1.0)
-        s = np.where((t != t_c) | (e <= eps), np.clip((b * t_c - c) / np.maximum(a, eps), 0.0, 1.0), s)
-        s = np.where(a <= eps, 0.0, s)
-        t_c = np.where(a <= eps, np.clip(f / np.maximum(e, eps), 0.0, 1.0), t_c)
-        t_c = np.where((a <= eps) & (e <= eps), 0.0, t_c)
-    diff = (np.asarray(p0) + s[..., None] * d1) - (np.asarray(q0) + t_c[..., None] * d2)
-    return np.sqrt(np.einsum("...i,...i", diff, diff))
+    s = _clamp01((b * f - c * e) / denom) if denom > 1e-14 * max(a * e, eps) else 0.0
+    t = (b * s + f) / max(e, eps) if e > eps else 0.0
+    t_c = _clamp01(t)
+    if t != t_c or e <= eps:
+        s = _clamp01((b * t_c - c) / max(a, eps))
+    if a <= eps:
+        s = 0.0
+        t_c = 0.0 if e <= eps else _clamp01(f / max(e, eps))
+    diff = sub3(add3(p0, scale3(s, d1)), add3(q0, scale3(t_c, d2)))
+    return np.sqrt(dot3(diff, diff))
+
+
+@njit(cache=True)
+def _clamp01(v):
+    return min(max(v, 0.0), 1.0)
+
+
+@njit(cache=True)
+def _segment_distance_batch(P0, P1, Q0, Q1):
+    out = np.empty(P0.shape[0])
+    for k in range(P0.shape[0]):
+        out[k] = segment_distance3((P0[k, 0], P0[k, 1], P0[k, 2]), (P1[k, 0], P1[k, 1], P1[k, 2]),
+                                   (Q0[k, 0], Q0[k, 1], Q0[k, 2]), (Q1[k, 0], Q1[k, 1], Q1[k, 2]))
+    return out
+
+
+def segment_distance(p0, p1, q0, q1) -> np.ndarray:
+    """Minimum distance between segments [p0, p1] and [q0, q1] (``segment_distance3``), vectorised.
+
+    All arguments have shape (..., 3) and broadcast; the result has the broadcast
+    leading shape, in the units of the input (m).
+    """
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (p0, p1, q0, q1)))
+    lead = arrays[0].shape[:-1]
+    flat = [np.ascontiguousarray(v.reshape(-1, 3)) for v in arrays]
+    return _segment_distance_batch(*flat).reshape(lead)

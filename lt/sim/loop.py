@@ -16,11 +16,16 @@ Each controller sample k (t_k = k T_c):
    RK4 steps (``lt.integrate.rk4``), tau held (zero-order hold) and the disturbance p(t)
    evaluated at every stage.
 
+Before step 1, the reference and then the true pose of sample k go through the plant's
+physical checks (``lt.robots.kernels.first_limit``: a passive joint out of its cone, a
+collision, an end stop). A sample that fails one is recorded (steps 1 and 2) and is the
+run's last: status ``limit``, whatever else stops the run at that sample.
+
 The plant and the controller's model are robot model records (``lt.robots.kernels``);
 their types select the compiled code, so one specialisation of this loop holds one
 robot's and one law's code. The run stops early, with a status, when the state stops
-being finite or leaves the bounds, when forward kinematics fails, or at a singular pose;
-the arrays keep their shapes and hold NaN after the stop.
+being finite or leaves the bounds, when forward kinematics fails, at a singular pose or
+at a physical limit; the arrays keep their shapes and hold NaN after the stop.
 """
 
 from __future__ import annotations
@@ -37,10 +42,10 @@ from lt.rotations import mv, put_row, solve_small
 from lt.sim import sensing
 
 __all__ = ["closed_loop", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
-           "SINGULAR", "INJECT_POSE", "INJECT_ACTUATORS", "BaseMotionRecord"]
+           "SINGULAR", "LIMIT", "INJECT_POSE", "INJECT_ACTUATORS", "BaseMotionRecord"]
 
-OK, DIVERGED, FK_FAILED, SINGULAR = 0, 1, 2, 3
-STATUS = ("ok", "diverged", "fk_failed", "singular")
+OK, DIVERGED, FK_FAILED, SINGULAR, LIMIT = 0, 1, 2, 3, 4
+STATUS = ("ok", "diverged", "fk_failed", "singular", "limit")
 
 
 class LoopSettings(NamedTuple):
@@ -64,7 +69,7 @@ def _finite(v):
 
 
 @njit(cache=True)
-def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x0, xd0, settings, sensor):
+def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x0, xd0, settings, sensor, limits):
     """Simulate the loop over the reference samples; see the module docstring.
 
     Parameters
@@ -87,6 +92,8 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     settings : LoopSettings
     sensor : lt.sim.sensing.SensorRecord
         The encoders' resolution and noise, and how the rates are estimated.
+    limits : the plant's limits record (``ParallelRobot.limits``)
+        ``lt.robots.kernels.NO_LIMITS`` checks nothing.
 
     Returns
     -------
@@ -94,7 +101,9 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     under tau_k) and measured poses and rates; U : (N + 1, n_dof) generalised forces,
     TAU, Q : (N + 1, n_act) forces and actuator coordinates; CLIPPED : (N + 1,) bool,
     COND : (N + 1,) cond(J), FK_ITER : (N + 1,); status : int (``STATUS``), stop : int,
-    the last sample with a valid state.
+    the last sample with a valid state; limit_check, limit_source : for status ``limit``,
+    the failing check (an index into the plant's ``physical_checks``) and 0 when the
+    reference failed it, 1 when the true pose did; -1 otherwise.
     """
     N = ref_x.shape[0] - 1
     n = x0.shape[0]
@@ -121,10 +130,14 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     h_s = t_c / n_sub
     status = OK
     stop = N
+    limit_check, limit_source = -1, -1
     for k in range(N + 1):
         t = k * t_c
         put_row(X, k, x)
         put_row(XD, k, xd)
+        limit_check, limit_source = kernels.first_limit(limits, ref_x[k], x)
+        if limit_check >= 0:
+            stop = k
         q, J = kernels.system(plant, x, np.zeros(m))
         if not (_finite(q) and _finite(J)):
             status, stop = DIVERGED, k
@@ -163,6 +176,8 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         if not cond <= ctrl.max_condition:
             status, stop = SINGULAR, k
             break
+        if limit_check >= 0:
+            break
         tau = state.tau.copy()
         for j in range(n_sub):
             x, xd, a = rk4(plant, x, xd, tau, t + j * h_s, h_s, dist)
@@ -176,4 +191,6 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         if bad:
             status, stop = DIVERGED, k
             break
-    return X, XD, XDD, XM, XDM, U, TAU, Q, CLIPPED, COND, FK_ITER, status, stop
+    if limit_check >= 0:
+        status = LIMIT
+    return X, XD, XDD, XM, XDM, U, TAU, Q, CLIPPED, COND, FK_ITER, status, stop, limit_check, limit_source

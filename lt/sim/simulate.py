@@ -18,7 +18,7 @@ from lt.control import gravity as gravity_treatment
 from lt.jit_cache import compile_timer
 from lt.robots import kernels
 from lt.sim import loop
-from lt.sim.limits import stop_at_limit
+from lt.sim.limits import LimitHit
 from lt.sim.sensing import SensorModel, SensorRecord
 
 __all__ = ["SimSettings", "SimResult", "simulate", "home_offset", "disturbance_record", "loop_settings", "run_loop"]
@@ -202,12 +202,13 @@ def loop_settings(robot, settings: SimSettings, same_model: bool = True) -> loop
 
 
 def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.LoopSettings, *, model=None,
-             u_ff=None, sensor: SensorRecord | None = None):
+             u_ff=None, sensor: SensorRecord | None = None, limits=kernels.NO_LIMITS):
     """Reset the controller and run the compiled loop.
 
     ``model`` is the robot whose record the loop uses as the controller's model (default:
-    ``controller.robot``), ``u_ff`` the feedforward (N + 1, n_dof) (default zeros) and
-    ``sensor`` the sensor record (default: ideal). Returns the loop's outputs, the wall
+    ``controller.robot``), ``u_ff`` the feedforward (N + 1, n_dof) (default zeros),
+    ``sensor`` the sensor record (default: ideal) and ``limits`` the plant's limits
+    record (default: none checked). Returns the loop's outputs, the wall
     time of the simulation (s) and the time numba spent compiling or loading the loop
     (s), which is set-up, not simulation.
     """
@@ -229,7 +230,7 @@ def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.
     with compile_timer() as compiled:
         out = loop.closed_loop(robot.model, model.model, controller.record, controller.state, x_d, xd_d, xdd_d,
                                np.ascontiguousarray(u_ff, dtype=float), dist, np.ascontiguousarray(x0, dtype=float),
-                               np.ascontiguousarray(xd0, dtype=float), settings, sensor)
+                               np.ascontiguousarray(xd0, dtype=float), settings, sensor, limits)
     return out, time.perf_counter() - started - compiled.seconds, compiled.seconds
 
 
@@ -277,21 +278,28 @@ def simulate(robot, controller, reference, disturbance=None, settings: SimSettin
     law_model = gravity_treatment.law_model(model, gravity)
     u_ff = gravity_treatment.feedforward(model, x_d, gravity)
     record = sensor.record(n_samples + 1, robot.n_act, t_c, rng)
-    (X, XD, _, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop), wall, compile_s = run_loop(
-        robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, loop_settings(robot, settings, law_model is robot),
-        model=law_model, u_ff=u_ff, sensor=record)
+    limits = robot.limits if settings.limits == "stop" else kernels.NO_LIMITS
+    (X, XD, _, XM, _, U, TAU, Q, CLIPPED, COND, FK_IT, status, stop, limit_check, limit_source), wall, compile_s = \
+        run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, loop_settings(robot, settings, law_model is robot),
+                 model=law_model, u_ff=u_ff, sensor=record, limits=limits)
     status_name = loop.STATUS[status]
     stop_time = float(t[stop])
-    message = {
-        "ok": f"completed {t[-1]:g} s",
-        "diverged": f"left the bounds or stopped being finite after t = {stop_time:.3f} s",
-        "fk_failed": f"forward kinematics failed at t = {stop_time:.3f} s",
-        "singular": f"cond(J) = {COND[stop]:.3g} exceeded {controller.max_condition:g} at t = {stop_time:.3f} s",
-    }[status_name]
-    result = SimResult(
+    extras = {}
+    if status_name == "limit":
+        hit = LimitHit(int(stop), stop_time, robot.physical_checks[limit_check],
+                       "reference" if limit_source == 0 else "robot")
+        message = hit.message
+        extras = {"limit_check": hit.check, "limit_source": hit.source}
+    else:
+        message = {
+            "ok": f"completed {t[-1]:g} s",
+            "diverged": f"left the bounds or stopped being finite after t = {stop_time:.3f} s",
+            "fk_failed": f"forward kinematics failed at t = {stop_time:.3f} s",
+            "singular": f"cond(J) = {COND[stop]:.3g} exceeded {controller.max_condition:g} at t = {stop_time:.3f} s",
+        }[status_name]
+    return SimResult(
         t=t, pose_names=tuple(robot.pose_names), actuator_names=tuple(robot.actuator_names), x_d=x_d,
         xdot_d=xd_d, xddot_d=xdd_d, x=X, xdot=XD, x_measured=XM, u=U, tau=TAU, q=Q, clipped=CLIPPED,
         condition=COND, fk_iterations=FK_IT, status=status_name, message=message, stop_time=stop_time,
-        wall_time_s=wall, compile_s=compile_s,
+        wall_time_s=wall, compile_s=compile_s, extras=extras,
     )
-    return stop_at_limit(result, robot) if settings.limits == "stop" else result

@@ -215,7 +215,7 @@ def simulate_arm(
     x0 = q_d[0] + cfg.initial_joint_error if q0 is None else np.asarray(q0, dtype=float)
     xd0 = qd_d[0] if qd0 is None else np.asarray(qd0, dtype=float)
     settings = loop.LoopSettings(1, False, 1e-10, 1, np.full(2, np.inf), np.full(2, float(max_joint_rate)))
-    (X, XD, XDD, _, _, _, TAU, _, _, _, _, status, stop), _, _ = run_loop(
+    (X, XD, XDD, _, _, _, TAU, _, _, _, _, status, stop, _, _), _, _ = run_loop(
         plant, controller, q_d, qd_d, qdd_d, disturbance_record(plant, disturbance), x0, xd0, settings)
     t = t_loop[:n]
     q, qd, qdd, tau = X[:n], XD[:n], XDD[:n], TAU[:n]
