@@ -217,18 +217,51 @@ def _frames(robot, scene: Scene, title: str, beam_axis) -> list[Image.Image]:
     tmax = float(scene.t_all[-1]) if len(scene.t_all) else 1.0
     mfin = scene.miss_all[np.isfinite(scene.miss_all)]
     mmax = float(mfin.max()) if mfin.size else 1.0
+    bg = Image.new("RGB", (W, H), "white")
+    d = ImageDraw.Draw(bg)
+    # --- what every frame shares: panel titles, axes, legends and the whole miss trace
+    d.text((scene_box[0], scene_box[1] - 16 * _SS), "scene (arm base frame, m)", fill=(60, 60, 60), font=f_small)
+    axes_o = np.array([0.0, 0.0, 0.0])
+    for vec, lab in ((np.array([0.5, 0, 0]), "x"), (np.array([0, 0.5, 0]), "y"), (np.array([0, 0, 0.5]), "z")):
+        a, b = proj([axes_o, axes_o + vec])
+        d.line([a, b], fill=(150, 150, 150), width=2 * _SS)
+        d.text((b[0] + 3 * _SS, b[1] - 8 * _SS), f"{lab} (0.5 m)", fill=(120, 120, 120), font=f_small)
+    d.text((scene_box[0], scene_box[3] - 30 * _SS), "red: beam sent;  grey dashed: reference beam;  "
+           f"+: target at {scene.beam_range:g} m", fill=(80, 80, 80), font=f_small)
+    d.text((robot_box[0], robot_box[1] - 16 * _SS), "robot close-up", fill=(60, 60, 60), font=f_small)
+    x0, y0, x1, y1 = miss_box
+    d.rectangle(miss_box, outline=(120, 120, 120), width=_SS)
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    half = (x1 - x0) / 2
+    d.line([(cx - half, cy), (cx + half, cy)], fill=(225, 225, 225), width=_SS)
+    d.line([(cx, cy - half), (cx, cy + half)], fill=(225, 225, 225), width=_SS)
+    d.line([(cx - 8 * _SS, cy), (cx + 8 * _SS, cy)], fill=(20, 20, 20), width=2 * _SS)
+    d.line([(cx, cy - 8 * _SS), (cx, cy + 8 * _SS)], fill=(20, 20, 20), width=2 * _SS)
+    d.text((x0, y0 - 17 * _SS), "seen along the reference beam", fill=(80, 80, 80), font=f_small)
+    d.text((x0 - 6 * _SS, y1 + 3 * _SS), f"-{lim:g}", fill=(80, 80, 80), font=f_small)
+    d.text((x1 - 18 * _SS, y1 + 3 * _SS), f"+{lim:g}", fill=(80, 80, 80), font=f_small)
+    d.text((cx - 45 * _SS, y1 + 3 * _SS), "horizontal (mm)", fill=(80, 80, 80), font=f_small)
+    d.text((x0 - 55 * _SS, cy - 8 * _SS), "vertical\n(mm)", fill=(80, 80, 80), font=f_small)
+    a0, b0, a1, b1 = trace_box
+    d.rectangle(trace_box, outline=(160, 160, 160), width=_SS)
+    fin = np.isfinite(scene.miss_all)
+    if fin.any():
+        tt = scene.t_all[fin][:: max(1, fin.sum() // 600)]
+        mm = scene.miss_all[fin][:: max(1, fin.sum() // 600)]
+        d.line([(a0 + (a1 - a0) * ti / tmax, b1 - (b1 - b0) * mi / mmax) for ti, mi in zip(tt, mm)],
+               fill=(214, 39, 40), width=_SS)
+    d.text((a0, b0 - 16 * _SS), f"miss (mm, 0 to {mmax:.3g}) against t (s, 0 to {tmax:g})", fill=(80, 80, 80),
+           font=f_small)
+
+    def to_px(h):
+        return cx + h[0] / lim * half, cy - h[1] / lim * half
+
     out = []
     for k in range(len(scene.t)):
-        im = Image.new("RGB", (W, H), "white")
+        im = bg.copy()
         d = ImageDraw.Draw(im)
         d.text((10 * _SS, 8 * _SS), f"{title}    t = {scene.t[k]:5.2f} s", fill=(20, 20, 20), font=f_title)
         # --- scene
-        d.text((scene_box[0], scene_box[1] - 16 * _SS), "scene (arm base frame, m)", fill=(60, 60, 60), font=f_small)
-        axes_o = np.array([0.0, 0.0, 0.0])
-        for vec, lab in ((np.array([0.5, 0, 0]), "x"), (np.array([0, 0.5, 0]), "y"), (np.array([0, 0, 0.5]), "z")):
-            a, b = proj([axes_o, axes_o + vec])
-            d.line([a, b], fill=(150, 150, 150), width=2 * _SS)
-            d.text((b[0] + 3 * _SS, b[1] - 8 * _SS), f"{lab} (0.5 m)", fill=(120, 120, 120), font=f_small)
         if np.isfinite(scene.smr[k]).all():
             base = np.array([0.0, 0.0, 0.0])
             d.line(proj([base, scene.shoulder[k]]), fill=(90, 90, 90), width=7 * _SS)
@@ -248,25 +281,10 @@ def _frames(robot, scene: Scene, title: str, beam_axis) -> list[Image.Image]:
         (ox, oy), = proj(o)
         d.rectangle([ox - 9 * _SS, oy - 9 * _SS, ox + 9 * _SS, oy + 9 * _SS], outline=(31, 119, 180), width=3 * _SS)
         d.text((ox - 40 * _SS, oy + 12 * _SS), "tracker (robot)", fill=(31, 119, 180), font=f_small)
-        d.text((scene_box[0], scene_box[3] - 30 * _SS), "red: beam sent;  grey dashed: reference beam;  "
-               f"+: target at {scene.beam_range:g} m", fill=(80, 80, 80), font=f_small)
         # --- robot close-up
-        d.text((robot_box[0], robot_box[1] - 16 * _SS), "robot close-up", fill=(60, 60, 60), font=f_small)
         for p, color in robot_lines(robot, scene.pose[k], beam_axis):
             d.line(rproj(p), fill=_RGB.get(color, (0, 0, 0)), width=3 * _SS)
         # --- miss panel
-        x0, y0, x1, y1 = miss_box
-        d.rectangle(miss_box, outline=(120, 120, 120), width=_SS)
-        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-        half = (x1 - x0) / 2
-
-        def to_px(h):
-            return cx + h[0] / lim * half, cy - h[1] / lim * half
-
-        d.line([(cx - half, cy), (cx + half, cy)], fill=(225, 225, 225), width=_SS)
-        d.line([(cx, cy - half), (cx, cy + half)], fill=(225, 225, 225), width=_SS)
-        d.line([(cx - 8 * _SS, cy), (cx + 8 * _SS, cy)], fill=(20, 20, 20), width=2 * _SS)
-        d.line([(cx, cy - 8 * _SS), (cx, cy + 8 * _SS)], fill=(20, 20, 20), width=2 * _SS)
         trail = [to_px(h) for h in scene.hit[max(0, k - _TRAIL): k + 1] if np.isfinite(h).all()]
         if len(trail) > 1:
             d.line(trail, fill=(240, 160, 160), width=2 * _SS)
@@ -275,24 +293,9 @@ def _frames(robot, scene: Scene, title: str, beam_axis) -> list[Image.Image]:
             r = 5 * _SS
             d.ellipse([hx - r, hy - r, hx + r, hy + r], fill=(214, 39, 40))
         d.text((x0, y0 - 34 * _SS), f"miss at the target: {scene.miss_mm[k]:.3g} mm", fill=(214, 39, 40), font=f_big)
-        d.text((x0, y0 - 17 * _SS), "seen along the reference beam", fill=(80, 80, 80), font=f_small)
-        d.text((x0 - 6 * _SS, y1 + 3 * _SS), f"-{lim:g}", fill=(80, 80, 80), font=f_small)
-        d.text((x1 - 18 * _SS, y1 + 3 * _SS), f"+{lim:g}", fill=(80, 80, 80), font=f_small)
-        d.text((cx - 45 * _SS, y1 + 3 * _SS), "horizontal (mm)", fill=(80, 80, 80), font=f_small)
-        d.text((x0 - 55 * _SS, cy - 8 * _SS), "vertical\n(mm)", fill=(80, 80, 80), font=f_small)
-        # --- miss against time
-        a0, b0, a1, b1 = trace_box
-        d.rectangle(trace_box, outline=(160, 160, 160), width=_SS)
-        fin = np.isfinite(scene.miss_all)
-        if fin.any():
-            tt = scene.t_all[fin][:: max(1, fin.sum() // 600)]
-            mm = scene.miss_all[fin][:: max(1, fin.sum() // 600)]
-            d.line([(a0 + (a1 - a0) * ti / tmax, b1 - (b1 - b0) * mi / mmax) for ti, mi in zip(tt, mm)],
-                   fill=(214, 39, 40), width=_SS)
+        # --- the cursor on the miss against time
         cur = a0 + (a1 - a0) * scene.t[k] / tmax
         d.line([(cur, b0), (cur, b1)], fill=(20, 20, 20), width=_SS)
-        d.text((a0, b0 - 16 * _SS), f"miss (mm, 0 to {mmax:.3g}) against t (s, 0 to {tmax:g})", fill=(80, 80, 80),
-               font=f_small)
         out.append(im.reduce(_SS))  # the supersampled frame averaged down to FRAME_SIZE
     return out
 

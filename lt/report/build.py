@@ -273,24 +273,26 @@ def _figure_jobs(data: ReportData, miss_res_mm: float) -> list:
     return jobs
 
 
-def animation_block(data: ReportData, robot: str, out_dir: str):
-    """The animation of a robot's best finished run, tracking tasks first (an ``Animation``)."""
-    scored = tables.with_scores(data.runs)
+def animation_run(data: ReportData, scored, robot: str) -> str | None:
+    """The run the animation of a robot shows: its best-ranked finished in-workspace run
+    with a timeseries, tracking tasks first, disturbed runs first; None if there is none."""
     sub = scored[scored["robot"] == robot]
     order = [t for t in data.values("task") if t.startswith("tracking")] + list(data.values("task"))
-    chosen = None
     for task in dict.fromkeys(order):
         cand = sub[(sub["task"] == task) & sub["finished"] & answer.in_workspace(sub)]
         cand = cand[[not data.timeseries(r).empty for r in cand["run_id"]]]
         if len(cand):
             disturbed = cand[cand["disturbance"] != "none"]
-            chosen = (disturbed if len(disturbed) else cand).sort_values(["rank", "score"]).iloc[0]
-            break
-    if chosen is None:
-        return None
-    cfg = data.configs[chosen["run_id"]]
+            return str((disturbed if len(disturbed) else cand).sort_values(["rank", "score"]).iloc[0]["run_id"])
+    return None
+
+
+def animation_block(data: ReportData, robot: str, out_dir: str, run_id: str):
+    """The animation of run ``run_id`` of a robot (``animation_run``), an ``Animation``."""
+    chosen = data.runs[data.runs["run_id"] == run_id].iloc[0]
+    cfg = data.configs[run_id]
     label = f"{robot}, {chosen['ctrl']}, {chosen['task']}, disturbance {chosen['disturbance']}"
-    gif, still, files = animate(robot_of(data, robot), cfg, data.timeseries(chosen["run_id"]), chosen["pose_names"],
+    gif, still, files = animate(robot_of(data, robot), cfg, data.timeseries(run_id), chosen["pose_names"],
                                 label, out_stem=Path(out_dir) / f"animation-{robot}")
     if gif is None:
         return None
@@ -409,8 +411,9 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     robots = data.values("robot")
     if out_dir is not None:
         # The animations take longest: started first, they do not finish last on their own.
-        jobs = [FigureJob("animation_block", (robot, str(out_dir)), "", f"anim-{robot}", module="lt.report.build")
-                for robot in robots] + jobs
+        chosen = {robot: animation_run(data, scored, robot) for robot in robots}
+        jobs = [FigureJob("animation_block", (robot, str(out_dir), chosen[robot]), "", f"anim-{robot}",
+                          module="lt.report.build") for robot in robots if chosen[robot] is not None] + jobs
     rendered = dict(zip([j.name for j in jobs], render_jobs(jobs, data.results_dir, data, n_jobs, progress)))
     fig_blocks = []
     for heading, job in specs:

@@ -48,11 +48,20 @@ def _relative(a, b) -> float:
 
 
 def check_kernels(robot, seed: int) -> str:
-    """Every kernel operation is registered for the robot's model record."""
-    missing = [op for op in kernels.OPERATIONS if op not in kernels.registered(robot.model)]
+    """Every kernel operation is registered for the robot's model record, and its limits
+    record's ``physical`` gives one flag per physical check."""
+    missing = [op for op in kernels.MODEL_OPERATIONS if op not in kernels.registered(robot.model)]
     if missing:
         raise RobotCheckError("kernels", f"{type(robot.model).__name__} registers no {missing}")
-    return f"{type(robot.model).__name__}: {', '.join(kernels.OPERATIONS)}"
+    limits = robot.limits
+    if "physical" not in kernels.registered(limits):
+        raise RobotCheckError("kernels", f"the limits record {type(limits).__name__} registers no 'physical'")
+    flags = kernels.physical_one(limits, np.ascontiguousarray(robot.home_pose, dtype=float))
+    if flags.shape != (len(robot.physical_checks),):
+        raise RobotCheckError("kernels", f"physical gives {flags.shape[0]} flags for the "
+                              f"{len(robot.physical_checks)} physical checks {robot.physical_checks}")
+    return (f"{type(robot.model).__name__}: {', '.join(kernels.MODEL_OPERATIONS)}; "
+            f"{type(limits).__name__}: physical ({len(flags)} checks)")
 
 
 def check_ik_fk_round_trip(robot, seed: int) -> str:

@@ -48,10 +48,12 @@ __all__ = [
     "ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "newton_one", "ik_batch",
     "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch", "inverse_dynamics_batch",
     "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force", "physical",
-    "physical_batch", "first_limit", "NoLimits", "NO_LIMITS",
+    "physical_batch", "physical_one", "first_limit", "NoLimits", "NO_LIMITS", "MODEL_OPERATIONS",
 ]
 
 OPERATIONS = ("ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "physical")
+#: The operations of a robot's model record; ``physical`` belongs to its limits record.
+MODEL_OPERATIONS = OPERATIONS[:-1]
 CONVERGED, MAX_ITER, SINGULAR, NOT_FINITE = 0, 1, 2, 3
 STATUS_NAMES = ("converged", "max_iterations", "singular", "not_finite")
 
@@ -235,6 +237,11 @@ def newton_batch(model, Q, X0, tol, max_iter):
         x, iters[k], resid[k], status[k] = measure(model, Q[k], X0[k], tol, max_iter)
         put_row(X, k, x)
     return X, iters, resid, status
+
+
+@njit(cache=True)
+def physical_one(limits, x):
+    return physical(limits, x)
 
 
 @njit(cache=True)
