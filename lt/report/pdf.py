@@ -197,11 +197,15 @@ class _Pages:
              indent: float = 0.0):
         lines = wrap_measured(text, _W - 2 * _MARGIN - indent, size, weight, family)
         step = size * 1.35 / 72
-        for line in lines:
+        while lines:
+            # The lines that fit on this page, as one text artist; the rest start the next.
             self.need(step)
-            self.fig.text((_MARGIN + indent) / _W, self.y / _H, line, fontsize=size, va="top", ha="left",
-                          weight=weight, family=family, color=color)
-            self.y -= step
+            y, n = self.y, 0
+            while n < len(lines) and y - _BOTTOM >= step:
+                y -= step
+                n += 1
+            self._lines(_MARGIN + indent, lines[:n], size, step, weight=weight, family=family, color=color)
+            self.y, lines = y, lines[n:]
         self.y -= step * 0.45
 
     def _lines(self, x: float, lines: list, size: float, step: float, **kw):
