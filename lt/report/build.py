@@ -35,7 +35,7 @@ from lt.report.document import (
     text_cell,
 )
 from lt.report.model_figures import ga_source, robot_of
-from lt.report.render import FigureJob, Progress, render_jobs
+from lt.report.render import FigureJob, Progress, start_rendering
 
 __all__ = ["TITLE", "ReportOutputs", "build_document", "write_report"]
 
@@ -414,7 +414,16 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
         chosen = {robot: animation_run(data, scored, robot) for robot in robots}
         jobs = [FigureJob("animation_block", (robot, str(out_dir), chosen[robot]), "", f"anim-{robot}",
                           module="lt.report.build") for robot in robots if chosen[robot] is not None] + jobs
-    rendered = dict(zip([j.name for j in jobs], render_jobs(jobs, data.results_dir, data, n_jobs, progress)))
+    results = start_rendering(jobs, data.results_dir, data, n_jobs, progress)
+    # The sections that need no figure are built while the workers draw.
+    answer_blocks = tuple(_answer(data, scored, miss_res_mm))
+    comparison_blocks = tuple([Paragraph(tables.SCORE_DOC), _best_table(scored)] + tables.comparison_tables(data, scored)
+                              + [tables.ranking_table(scored)])
+    failure_blocks = (tables.failure_table(scored),)
+    gravity_blocks = tuple(gravity.gravity_blocks(data))
+    baseline_blocks = tuple(_baseline(data, base)) if base is not None else ()
+    setup_blocks = tuple(_setup(data))
+    rendered = dict(zip([j.name for j in jobs], results))
     fig_blocks = []
     for heading, job in specs:
         if job is None:
@@ -440,21 +449,18 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
         else:
             anim_blocks.append(block)
     sections = [
-        Section("Answer: which robot and controller, and how good", "answer", tuple(_answer(data, scored, miss_res_mm))),
+        Section("Answer: which robot and controller, and how good", "answer", answer_blocks),
         Section("Paper versus measured", "claims", tuple(claim_blocks)),
         Section("Figures that compare", "figures", tuple(fig_blocks)),
         Section("Animation", "animation", tuple(anim_blocks)),
-        Section("Comparison tables", "comparison",
-                tuple([Paragraph(tables.SCORE_DOC), _best_table(scored)] + tables.comparison_tables(data, scored)
-                      + [tables.ranking_table(scored)])),
-        Section("Infeasibility and failures", "failures", (tables.failure_table(scored),)),
-        Section("Gravity: each law as written against a shared feedforward", "gravity",
-                tuple(gravity.gravity_blocks(data))),
+        Section("Comparison tables", "comparison", comparison_blocks),
+        Section("Infeasibility and failures", "failures", failure_blocks),
+        Section("Gravity: each law as written against a shared feedforward", "gravity", gravity_blocks),
     ]
     if base is not None:
-        sections.append(Section("Change against the baseline", "baseline", tuple(_baseline(data, base))))
+        sections.append(Section("Change against the baseline", "baseline", baseline_blocks))
     sections += [
-        Section("Setup", "setup", tuple(_setup(data))),
+        Section("Setup", "setup", setup_blocks),
         Section("Coverage: what the data holds and lacks", "coverage", tuple(_coverage(data, not_drawn))),
         Section("Appendix: metric definitions", "definitions", tuple(definitions_blocks())),
     ]

@@ -2,7 +2,7 @@
 
 A figure of the report is described by a ``FigureJob``: the name of a builder function
 in ``lt.report.figures`` (or another ``lt.report`` module), its arguments, a caption
-and a name. ``render_jobs`` runs the builders, each in a worker that reads the results
+and a name. ``start_rendering`` runs the builders, each in a worker that reads the results
 directory once (joblib's loky processes are reused between jobs), saves each figure as
 PNG and records its axes' labels. The PNG is what both the HTML page and the PDF show,
 so every figure is drawn exactly once.
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 from lt.report.document import AxesLabels, Plot
 
-__all__ = ["FigureJob", "Progress", "axes_labels", "plot_of", "render_jobs"]
+__all__ = ["FigureJob", "Progress", "axes_labels", "plot_of", "start_rendering"]
 
 DPI = 110.0
 _WORKER_DATA: dict = {}
@@ -108,26 +108,22 @@ def _run(job: FigureJob, results_dir: str, data=None):
     return plot_of(out, job.caption, job.name)
 
 
-def render_jobs(jobs, results_dir, data=None, n_jobs: int = 1, progress: Progress | None = None) -> list:
-    """Build and render every job; a ``Plot`` (or the builder's block) or None per job, in order.
+def start_rendering(jobs, results_dir, data=None, n_jobs: int = 1, progress: Progress | None = None):
+    """An iterator over the jobs' results in order (a ``Plot``, the builder's block, or None).
 
-    With ``n_jobs`` > 1 the jobs run in joblib worker processes, each of which reads
-    ``results_dir`` itself; otherwise they run here on ``data``.
+    With ``n_jobs`` > 1 the jobs start at once in joblib worker processes, each of which
+    reads ``results_dir`` itself, so the caller can do other work before it takes the
+    results; otherwise each job runs here on ``data`` when its result is taken.
     """
     jobs = list(jobs)
     if n_jobs <= 1 or len(jobs) < 4:
-        out = []
-        for job in jobs:
-            out.append(_run(job, str(results_dir), data))
-            if progress:
-                progress.step(f"figure {job.name}")
-        return out
-    from joblib import Parallel, delayed
+        results = (_run(job, str(results_dir), data) for job in jobs)
+    else:
+        from joblib import Parallel, delayed
 
-    out = []
-    parallel = Parallel(n_jobs=n_jobs, return_as="generator", batch_size=1)
-    for job, plot in zip(jobs, parallel(delayed(_run)(job, str(results_dir)) for job in jobs)):
-        out.append(plot)
+        parallel = Parallel(n_jobs=n_jobs, return_as="generator", batch_size=1)
+        results = parallel(delayed(_run)(job, str(results_dir)) for job in jobs)
+    for job, out in zip(jobs, results):
         if progress:
             progress.step(f"figure {job.name}")
-    return out
+        yield out
