@@ -5,12 +5,7 @@ import pytest
 
 import lt.robots
 from lt.tracker.accuracy import measure_mpe
-from lt.tracker.instrument import (
-    CommercialInstrument,
-    RobotInstrument,
-    pus6_slider_positions,
-    sps3_leg_lengths,
-)
+from lt.tracker.instrument import CommercialInstrument, RobotInstrument
 from lt.tracker.settings import (
     AccuracySettings,
     DetectorSpec,
@@ -41,14 +36,10 @@ def poses(robot, n=50, seed=0):
     return np.concatenate([np.broadcast_to(robot.home_pose[:3], (n, 3)), ang], 1) if robot.n_dof == 6 else ang
 
 
-def test_own_ik_of_nominal_geometry_is_the_robots(robot):
+def test_built_actuators_of_the_nominal_geometry_are_the_robots_ik(robot):
     x = poses(robot)
-    if robot.kind == "3sps":
-        q = sps3_leg_lengths(x, robot.base_joints, robot.platform_joints, robot.center)
-    else:
-        q = pus6_slider_positions(x, robot.base_joints, robot.platform_joints, robot.slider_axes,
-                                  np.full(6, robot.rod_length), robot.params.slider_branch)
-    np.testing.assert_allclose(q, robot.inverse_kinematics(x), atol=1e-13)
+    nominal = robot.draw_built_joints(np.random.default_rng(0), len(x), 0.0, 0.0)
+    np.testing.assert_allclose(robot.built_actuators(x, nominal), robot.inverse_kinematics(x), atol=1e-13)
 
 
 def test_ideal_instrument_measures_exactly(robot):

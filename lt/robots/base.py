@@ -108,6 +108,11 @@ class ParallelRobot:
     #: its cone, a collision, an actuator end stop), in the order reported; a run that
     #: fails one ends with status ``limit`` (``lt.sim.limits``). Empty: it has no such limits.
     physical_checks: ClassVar[tuple[str, ...]] = ()
+    #: The link-length parameters that a robustness draw's geometry error moves (m), and
+    #: the parameter its leg-inertia scale multiplies (``lt.robust.world``); empty and
+    #: None for a mechanism without a perturbation model.
+    link_length_fields: ClassVar[tuple[str, ...]] = ()
+    leg_inertia_field: ClassVar[str | None] = None
 
     def __init__(self, params):
         self.params = params
@@ -120,6 +125,16 @@ class ParallelRobot:
     def model(self):
         """The NamedTuple the compiled kernels read (``lt.robots.kernels``)."""
         raise NotImplementedError
+
+    def draw_built_joints(self, rng: np.random.Generator, n: int, joint_sigma_m: float,
+                          rod_length_sigma_m: float) -> tuple[np.ndarray, ...]:
+        """n built copies of the mechanism: its joints with Gaussian errors (the robot as a
+        laser tracker, ``lt.tracker.instrument``)."""
+        raise NotImplementedError(f"{type(self).__name__} has no model of a built mechanism (draw_built_joints)")
+
+    def built_actuators(self, x, joints) -> np.ndarray:
+        """Actuator coordinates (n, n_act) of built mechanisms (``draw_built_joints``) at poses x."""
+        raise NotImplementedError(f"{type(self).__name__} has no model of a built mechanism (built_actuators)")
 
     @cached_property
     def limits(self):

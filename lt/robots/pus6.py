@@ -76,7 +76,7 @@ from lt.rotations import (
     rotation_matrix,
 )
 
-__all__ = ["PUS6Params", "PUS6", "PUS6SingularityResult", "slider_axis_vectors"]
+__all__ = ["PUS6Params", "PUS6", "PUS6SingularityResult", "slider_axis_vectors", "pus6_slider_positions"]
 
 _AXIS_NAMES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
@@ -272,12 +272,45 @@ class PUS6SingularityResult:
         return self.poses[self.jx_singular]
 
 
+def pus6_slider_positions(x, a, b, u, rod, branch) -> np.ndarray:
+    """6-PUS slider positions (paper Eq. 10), m.
+
+    Limb i: slider point s = a_i + d u_i, rod |p + R b_i - s| = r_i, so
+    d = u.v + branch_i sqrt((u.v)^2 - |v|^2 + r_i^2) with v = p + R b_i - a_i.
+
+    Parameters
+    ----------
+    x : array-like of shape (n, 6)
+        (x, y, z, omega, phi, psi), m and rad.
+    a, b, u : array-like of shape (n, 6, 3) or (6, 3)
+        Slider zero points, platform joints (platform frame), unit slider axes.
+    rod : array-like of shape (n, 6) or (6,)
+        Rod lengths, m.
+    branch : array-like of shape (6,)
+        -1 or +1 per limb (``slider_branch``).
+
+    Returns
+    -------
+    ndarray of shape (n, 6); NaN where a rod cannot reach.
+    """
+    x = np.asarray(x, dtype=float)
+    R = rotation_matrix(x[:, 3:])
+    Bw = x[:, None, :3] + np.einsum("njk,nik->nij", R, np.broadcast_to(np.asarray(b, dtype=float), (len(x), 6, 3)))
+    v = Bw - np.asarray(a, dtype=float)
+    uv = np.sum(np.broadcast_to(u, v.shape) * v, -1)
+    disc = uv**2 - np.sum(v * v, -1) + np.asarray(rod, dtype=float) ** 2
+    with np.errstate(invalid="ignore"):
+        return uv + np.asarray(branch, dtype=float) * np.sqrt(disc)
+
+
 class PUS6(ParallelRobot):
     """The 6-PUS platform; build it with ``lt.robots.make("6pus")`` (or ``"6pus_circular"``)."""
 
     kind = "6pus"
     pose_names = ("x", "y", "z", "omega", "phi", "psi")
     physical_checks = ("joint_cones", "rod_clearance", "stroke")
+    link_length_fields = ("base_radius", "platform_radius", "rod_length")
+    leg_inertia_field = "slider_mass"
     workspace_labels = ("x (m)", "y (m)", "z (m)")
     actuator_names = ("d1", "d2", "d3", "d4", "d5", "d6")
     kinematic_fields = ("base_radius", "base_pair_angle_deg", "platform_radius", "platform_pair_angle_deg",
@@ -326,6 +359,22 @@ class PUS6(ParallelRobot):
             platform_inertia=np.array(p.platform_inertia), platform_mass=float(p.platform_mass),
             com_offset=np.array(p.com_offset), gravity=np.array(p.gravity), slider_mass=float(p.slider_mass),
         )
+
+    def draw_built_joints(self, rng: np.random.Generator, n: int, joint_sigma_m: float,
+                          rod_length_sigma_m: float) -> tuple[np.ndarray, ...]:
+        """n built platforms: slider zero points a_i and platform joints b_i (n, 6, 3), each
+        coordinate off by N(0, joint_sigma_m^2), the slider axes (n, 6, 3) as drawn, and
+        rod lengths (n, 6) off by N(0, rod_length_sigma_m^2), m."""
+        s = joint_sigma_m
+        rod = self.rod_length + rod_length_sigma_m * rng.standard_normal((n, 6))
+        return (self.base_joints + s * rng.standard_normal((n, 6, 3)),
+                self.platform_joints + s * rng.standard_normal((n, 6, 3)), np.broadcast_to(self.slider_axes, (n, 6, 3)),
+                rod)
+
+    def built_actuators(self, x, joints) -> np.ndarray:
+        """Slider positions (n, 6) of built platforms (``draw_built_joints``) at poses x (n, 6), m."""
+        a, b, u, rod = joints
+        return pus6_slider_positions(x, a, b, u, rod, self.params.slider_branch)
 
     @cached_property
     def limits(self) -> PUS6Limits:

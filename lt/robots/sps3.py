@@ -41,7 +41,7 @@ from lt.robots.params import _positive, _vec, check_inertia
 from lt.robots.workspace import WorkspaceResult, cos_deg, grid, scan
 from lt.rotations import rotation_matrix
 
-__all__ = ["SPS3Params", "SPS3", "SingularityResult"]
+__all__ = ["SPS3Params", "SPS3", "SingularityResult", "sps3_leg_lengths"]
 
 
 @dataclass(frozen=True)
@@ -147,12 +147,37 @@ def _platform_offset_of(cfg) -> float:
     return float(((diff + 180.0) % 360.0 - 180.0).mean())
 
 
+def sps3_leg_lengths(x, A, B, P) -> np.ndarray:
+    """3-SPS-1S leg lengths d_i = |P + R(x) b_i - a_i| (paper Eq. 1), m.
+
+    Parameters
+    ----------
+    x : array-like of shape (n, 3)
+        (omega, phi, psi), rad.
+    A, B : array-like of shape (n, 3, 3) or (3, 3)
+        Base joints (base frame) and platform joints (platform frame), m, one row a leg.
+    P : array-like of shape (n, 3) or (3,)
+        Central spherical joint, base frame, m.
+
+    Returns
+    -------
+    ndarray of shape (n, 3)
+    """
+    R = rotation_matrix(np.asarray(x, dtype=float))
+    n = len(R)
+    P = np.broadcast_to(np.asarray(P, dtype=float), (n, 3))
+    Bw = P[:, None, :] + np.einsum("njk,nik->nij", R, np.broadcast_to(np.asarray(B, dtype=float), (n, 3, 3)))
+    return np.linalg.norm(Bw - np.asarray(A, dtype=float), axis=-1)
+
+
 class SPS3(ParallelRobot):
     """The 3-SPS-1S laser-tracker wrist; build it with ``lt.robots.make("3sps")``."""
 
     kind = "3sps"
     pose_names = ("omega", "phi", "psi")
     physical_checks = ("joint_cones", "collisions", "leg_lengths")
+    link_length_fields = ("r_b", "r_p", "h")
+    leg_inertia_field = "leg_inertia"
     workspace_labels = ("omega (rad)", "phi (rad)", "psi (rad)")
     #: Derived design variables of ``lt-optimize``: name -> (apply(cfg, value) -> field
     #: changes, value_of(cfg) -> the preset's value). ``platform_offset_deg`` turns the
@@ -192,6 +217,18 @@ class SPS3(ParallelRobot):
             mass_moment=p.platform_mass * np.array(p.com_offset), gravity=np.array(p.gravity),
             paper_dynamics=p.dynamics == "paper",
         )
+
+    def draw_built_joints(self, rng: np.random.Generator, n: int, joint_sigma_m: float,
+                          rod_length_sigma_m: float = 0.0) -> tuple[np.ndarray, ...]:
+        """n built wrists: A_i (n, 3, 3), B_i (n, 3, 3) and P (n, 3), each coordinate off
+        by N(0, joint_sigma_m^2), m (the wrist has no rods: ``rod_length_sigma_m`` is unused)."""
+        s = joint_sigma_m
+        return (self.base_joints + s * rng.standard_normal((n, 3, 3)),
+                self.platform_joints + s * rng.standard_normal((n, 3, 3)), self.center + s * rng.standard_normal((n, 3)))
+
+    def built_actuators(self, x, joints) -> np.ndarray:
+        """Leg lengths (n, 3) of built wrists (``draw_built_joints``) at poses x (n, 3), m."""
+        return sps3_leg_lengths(x, *joints)
 
     @cached_property
     def limits(self) -> SPS3Limits:

@@ -23,40 +23,37 @@ import numpy as np
 import lt.robots
 from lt.robust.draws import Draw
 
-__all__ = ["GEOMETRY_FIELDS", "plant_overrides", "perturbed_plant", "perturbed_disturbance", "initial_pose"]
+__all__ = ["plant_overrides", "perturbed_plant", "perturbed_disturbance", "initial_pose"]
 
-#: The link lengths that ``geometry_mm`` perturbs, per robot kind (m in the parameters).
-GEOMETRY_FIELDS = {"3sps": ("r_b", "r_p", "h"), "6pus": ("base_radius", "platform_radius", "rod_length")}
-#: The parameter that ``leg_inertia_scale`` multiplies, per robot kind.
-LEG_FIELD = {"3sps": "leg_inertia", "6pus": "slider_mass"}
 ANGLE_NAMES = ("omega", "phi", "psi")
 
 
-def _kind(robot) -> str:
-    if robot.kind not in GEOMETRY_FIELDS:
-        raise ValueError(f"robustness: no perturbation model for robot kind {robot.kind!r}; "
-                         f"known: {', '.join(GEOMETRY_FIELDS)}")
-    return robot.kind
+def _perturbed_fields(robot) -> tuple[tuple[str, ...], str]:
+    """The robot's link-length fields and leg-inertia field (``ParallelRobot``)."""
+    if not robot.link_length_fields or robot.leg_inertia_field is None:
+        raise ValueError(f"robustness: no perturbation model for robot kind {robot.kind!r} "
+                         "(it declares no link_length_fields or leg_inertia_field)")
+    return robot.link_length_fields, robot.leg_inertia_field
 
 
 def plant_overrides(robot, d: Draw) -> dict:
     """Parameter overrides that turn the nominal ``robot`` into the draw's plant.
 
     Mass and inertia tensor are scaled; the centre of mass moves by ``com_offset_mm`` along
-    ``com_direction`` (platform frame); each of the kind's link lengths (``GEOMETRY_FIELDS``)
-    moves by ``geometry_mm`` times its sign in [-1, 1]; the legs' inertia (3-SPS-1S) or the
-    slider mass (6-PUS) is scaled.
+    ``com_direction`` (platform frame); each of the robot's link lengths
+    (``robot.link_length_fields``) moves by ``geometry_mm`` times its sign in [-1, 1]; the
+    legs' inertia (``robot.leg_inertia_field``: the 3-SPS-1S's leg inertia, the 6-PUS's
+    slider mass) is scaled.
     """
-    kind = _kind(robot)
+    links, leg = _perturbed_fields(robot)
     p = robot.params
     out = {
         "platform_mass": p.platform_mass * d.mass_scale,
         "platform_inertia": (np.asarray(p.platform_inertia) * d.inertia_scale).tolist(),
         "com_offset": (np.asarray(p.com_offset) + 1e-3 * d.com_offset_mm * np.asarray(d.com_direction)).tolist(),
     }
-    for name, sign in zip(GEOMETRY_FIELDS[kind], d.geometry_signs):
+    for name, sign in zip(links, d.geometry_signs):
         out[name] = getattr(p, name) + 1e-3 * d.geometry_mm * sign
-    leg = LEG_FIELD[kind]
     out[leg] = (np.asarray(getattr(p, leg)) * d.leg_inertia_scale).tolist()
     return out
 

@@ -39,8 +39,6 @@ __all__ = [
     "Instrument",
     "RobotInstrument",
     "CommercialInstrument",
-    "sps3_leg_lengths",
-    "pus6_slider_positions",
     "newton_forward_kinematics",
     "transverse_basis",
 ]
@@ -54,60 +52,6 @@ class Instrument(Protocol):
     def draw_geometry(self, rng: np.random.Generator, n: int): ...
 
     def measure(self, poses, smr, rng: np.random.Generator, geometry=None) -> np.ndarray: ...
-
-
-def sps3_leg_lengths(x, A, B, P) -> np.ndarray:
-    """3-SPS-1S leg lengths d_i = |P + R(x) b_i - a_i| (paper Eq. 1), m.
-
-    Parameters
-    ----------
-    x : array-like of shape (n, 3)
-        (omega, phi, psi), rad.
-    A, B : array-like of shape (n, 3, 3) or (3, 3)
-        Base joints (base frame) and platform joints (platform frame), m, one row a leg.
-    P : array-like of shape (n, 3) or (3,)
-        Central spherical joint, base frame, m.
-
-    Returns
-    -------
-    ndarray of shape (n, 3)
-    """
-    R = rotation_matrix(np.asarray(x, dtype=float))
-    n = len(R)
-    P = np.broadcast_to(np.asarray(P, dtype=float), (n, 3))
-    Bw = P[:, None, :] + np.einsum("njk,nik->nij", R, np.broadcast_to(np.asarray(B, dtype=float), (n, 3, 3)))
-    return np.linalg.norm(Bw - np.asarray(A, dtype=float), axis=-1)
-
-
-def pus6_slider_positions(x, a, b, u, rod, branch) -> np.ndarray:
-    """6-PUS slider positions (paper Eq. 10), m.
-
-    Limb i: slider point s = a_i + d u_i, rod |p + R b_i - s| = r_i, so
-    d = u.v + branch_i sqrt((u.v)^2 - |v|^2 + r_i^2) with v = p + R b_i - a_i.
-
-    Parameters
-    ----------
-    x : array-like of shape (n, 6)
-        (x, y, z, omega, phi, psi), m and rad.
-    a, b, u : array-like of shape (n, 6, 3) or (6, 3)
-        Slider zero points, platform joints (platform frame), unit slider axes.
-    rod : array-like of shape (n, 6) or (6,)
-        Rod lengths, m.
-    branch : array-like of shape (6,)
-        -1 or +1 per limb (``slider_branch``).
-
-    Returns
-    -------
-    ndarray of shape (n, 6); NaN where a rod cannot reach.
-    """
-    x = np.asarray(x, dtype=float)
-    R = rotation_matrix(x[:, 3:])
-    Bw = x[:, None, :3] + np.einsum("njk,nik->nij", R, np.broadcast_to(np.asarray(b, dtype=float), (len(x), 6, 3)))
-    v = Bw - np.asarray(a, dtype=float)
-    uv = np.sum(np.broadcast_to(u, v.shape) * v, -1)
-    disc = uv**2 - np.sum(v * v, -1) + np.asarray(rod, dtype=float) ** 2
-    with np.errstate(invalid="ignore"):
-        return uv + np.asarray(branch, dtype=float) * np.sqrt(disc)
 
 
 def newton_forward_kinematics(robot, q, x0, iterations: int = 4) -> np.ndarray:
@@ -206,29 +150,15 @@ class RobotInstrument:
         return angles
 
     def draw_geometry(self, rng: np.random.Generator, n: int) -> RobotGeometry:
-        """n built mechanisms: the nominal joints plus Gaussian errors (``GeometrySpec``)."""
+        """n built mechanisms: the nominal joints plus Gaussian errors (``GeometrySpec``,
+        ``robot.draw_built_joints``)."""
         g, r = self.geometry, self.robot
-        s = g.joint_sigma_m
-        if r.kind == "3sps":
-            A, B, P = r.base_joints, r.platform_joints, r.center
-            joints = (A + s * rng.standard_normal((n, 3, 3)), B + s * rng.standard_normal((n, 3, 3)),
-                      P + s * rng.standard_normal((n, 3)))
-        elif r.kind == "6pus":
-            a, b, u = r.base_joints, r.platform_joints, r.slider_axes
-            rod = r.rod_length + g.rod_length_sigma_m * rng.standard_normal((n, 6))
-            joints = (a + s * rng.standard_normal((n, 6, 3)), b + s * rng.standard_normal((n, 6, 3)),
-                      np.broadcast_to(u, (n, 6, 3)), rod)
-        else:
-            raise ValueError(f"no instrument model for robot kind {r.kind!r} (known: 3sps, 6pus)")
+        joints = r.draw_built_joints(rng, n, g.joint_sigma_m, g.rod_length_sigma_m)
         return RobotGeometry(joints, g.leg_offset_sigma_m * rng.standard_normal((n, r.n_act)))
 
     def true_actuators(self, poses, geometry: RobotGeometry) -> np.ndarray:
         """Actuator coordinates of the built mechanisms at ``poses`` (n, n_dof), m."""
-        r = self.robot
-        if r.kind == "3sps":
-            return sps3_leg_lengths(poses, *geometry.joints)
-        a, b, u, rod = geometry.joints
-        return pus6_slider_positions(poses, a, b, u, rod, r.params.slider_branch)
+        return self.robot.built_actuators(poses, geometry.joints)
 
     def measure(self, poses, smr, rng: np.random.Generator, geometry: RobotGeometry | None = None) -> np.ndarray:
         """Measured SMR positions, (n, 3) m.
