@@ -21,6 +21,13 @@ from lt.tasks import serial_arm as arm
 from lt.tasks.disturbance import Disturbance, disturbance_from_config
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
+#: The welding arm of conf/arm/welding.yaml.
+WELDING = arm.arm_from_config(None)
+
+
+def welding(**changes) -> arm.ArmConfig:
+    """The welding arm with ``changes`` (validated like any ArmConfig)."""
+    return dataclasses.replace(WELDING, **changes)
 
 
 @pytest.fixture(autouse=True)
@@ -46,25 +53,25 @@ def _zero_ctrl(cfg):
 # ------------------------------------------------------------------------------- arm
 
 
-@pytest.mark.parametrize("g", [0.0, arm.GRAVITY], ids=["no_gravity", "gravity"])
+@pytest.mark.parametrize("g", [0.0, WELDING.gravity], ids=["no_gravity", "gravity"])
 def test_inverse_and_forward_dynamics_agree(g):
     q, qd, tau = _random_states(1)
-    qdd = arm.forward_dynamics(q, qd, tau, arm.P_BENCHMARK, g)
-    back = arm.inverse_dynamics(q, qd, qdd, arm.P_BENCHMARK, g)
+    qdd = arm.forward_dynamics(q, qd, tau, WELDING.p, g)
+    back = arm.inverse_dynamics(q, qd, qdd, WELDING.p, g)
     np.testing.assert_allclose(back, tau, atol=1e-10)
 
 
 def test_mass_matrix_positive_definite():
     q, _, _ = _random_states(2, 500)
-    eig = np.linalg.eigvalsh(arm.mass_matrix(q))
+    eig = np.linalg.eigvalsh(arm.mass_matrix(q, WELDING.p))
     assert eig.min() > 0.1
 
 
 def test_mdot_minus_2c_is_skew():
     q, qd, _ = _random_states(3)
     h = 1e-6
-    mdot = (arm.mass_matrix(q + h * qd) - arm.mass_matrix(q - h * qd)) / (2 * h)
-    n = mdot - 2 * arm.coriolis(q, qd)
+    mdot = (arm.mass_matrix(q + h * qd, WELDING.p) - arm.mass_matrix(q - h * qd, WELDING.p)) / (2 * h)
+    n = mdot - 2 * arm.coriolis(q, qd, WELDING.p)
     np.testing.assert_allclose(n + np.swapaxes(n, -1, -2), 0.0, atol=1e-7)
     assert np.abs(n).max() > 1.0  # the check is not vacuous
 
@@ -74,17 +81,17 @@ def test_gravity_is_gradient_of_potential():
     h = 1e-6
     grad = np.stack(
         [
-            (arm.potential_energy(q + h * e) - arm.potential_energy(q - h * e)) / (2 * h)
+            (arm.potential_energy(q + h * e, WELDING.p, WELDING.gravity) - arm.potential_energy(q - h * e, WELDING.p, WELDING.gravity)) / (2 * h)
             for e in np.eye(2)
         ],
         -1,
     )
-    np.testing.assert_allclose(grad, arm.gravity_torque(q), atol=1e-6)
+    np.testing.assert_allclose(grad, arm.gravity_torque(q, WELDING.p, WELDING.gravity), atol=1e-6)
 
 
-@pytest.mark.parametrize("g", [0.0, arm.GRAVITY], ids=["no_gravity", "gravity"])
+@pytest.mark.parametrize("g", [0.0, WELDING.gravity], ids=["no_gravity", "gravity"])
 def test_energy_conserved_without_torque(g):
-    cfg = arm.ArmConfig(gravity=g)
+    cfg = welding(gravity=g)
     tr = arm_sim.simulate_arm(cfg, 2.0, controller=_zero_ctrl(cfg), q0=[0.3, -0.5], qd0=[1.5, -1.0])
     assert tr.status == "ok"
     e = arm.energy(tr.q, tr.qd, cfg.p, g)
@@ -94,7 +101,7 @@ def test_energy_conserved_without_torque(g):
 
 @pytest.mark.parametrize("reading", ["height", "shoulder"])
 def test_joint_reference_derivatives(reading):
-    cfg = arm.ArmConfig(reading=reading)
+    cfg = welding(reading=reading)
     t = np.linspace(0.1, 3.9, 200)
     h = 1e-5
     q, qd, qdd = arm.joint_reference(t, cfg)
@@ -105,7 +112,7 @@ def test_joint_reference_derivatives(reading):
 
 
 def test_height_reading_moves_the_wrist_by_r():
-    cfg = arm.ArmConfig()
+    cfg = welding()
     t = np.linspace(0, 4, 101)
     q, _, _ = arm.joint_reference(t, cfg)
     rz = arm.planar_position(q, cfg.link_lengths)
@@ -135,7 +142,7 @@ def test_end_effector_motion_matches_finite_differences():
 
 
 def test_demo_controller_makes_the_smr_follow_r():
-    cfg = arm.ArmConfig(yaw_amplitude=0.0)
+    cfg = welding(yaw_amplitude=0.0)
     tr = arm_sim.simulate_arm(
         cfg, 4.0, controller=arm_sim.demo_computed_torque_controller(cfg), disturbance=Disturbance(kind="sinusoid")
     )
@@ -174,7 +181,7 @@ def test_fsmc_arm_tracks_r(disturbance):
 
 
 def test_fsmc_arm_uses_lt_control_and_clips():
-    cfg = arm.ArmConfig(force_limit=20.0)
+    cfg = welding(force_limit=20.0)
     ctrl = arm_sim.arm_controller(cfg)
     assert ctrl.scheme == "fsmc" and ctrl.robot.kind == "arm"
     tr = arm_sim.simulate_arm(cfg, 0.5, controller=ctrl)
@@ -184,7 +191,7 @@ def test_fsmc_arm_uses_lt_control_and_clips():
 
 
 def test_arm_plant_matches_the_arm_model():
-    cfg = arm.ArmConfig()
+    cfg = welding()
     plant = arm_sim.ArmPlant(cfg)
     q, qd, qdd = _random_states(7, 20)
     tau = np.einsum("nij,nj->ni", plant.mass_matrix(q), qdd) + plant.bias_force(q, qd)
@@ -194,14 +201,16 @@ def test_arm_plant_matches_the_arm_model():
     np.testing.assert_array_equal(plant.force_limit, [cfg.force_limit] * 2)
 
 
-def test_welding_yaml_controller_is_the_default():
-    cfg = arm.arm_from_config(OmegaConf.load(CONF / "arm" / "welding.yaml"))
-    assert cfg.controller == arm.ArmConfig().controller
-    assert cfg == arm.ArmConfig()
+def test_the_default_arm_is_welding_yaml_and_unset_keys_come_from_it():
+    yaml = OmegaConf.to_container(OmegaConf.load(CONF / "arm" / "welding.yaml"))
+    assert arm.arm_from_config(yaml) == arm.arm_from_config(None)
+    partial = arm.arm_from_config({"reach": 1.1})
+    assert partial == dataclasses.replace(arm.arm_from_config(yaml), reach=1.1)
+    assert partial.p == tuple(yaml["p"]) and partial.controller == yaml["controller"]
 
 
 def test_arm_base_acceleration_is_an_extra_gravity():
-    cfg = arm.ArmConfig()
+    cfg = welding()
     plant = arm_sim.ArmPlant(cfg)
     q, _, _ = _random_states(8, 50)
     # The base accelerating upwards by g weighs like gravity: Q = -g(q).
@@ -216,9 +225,9 @@ def test_arm_base_acceleration_is_an_extra_gravity():
 
 
 def test_smr_cache_key_holds_the_controller(tmp_path):
-    cfg = arm.ArmConfig()
+    cfg = welding()
     other = cfg.controller | {"gains": {**cfg.controller["gains"], "arm": {**cfg.controller["gains"]["arm"], "lam": 5.0}}}
-    stiff = arm.ArmConfig(controller=other)
+    stiff = welding(controller=other)
     k1 = arm_sim.trajectory_key(cfg, 0.5, None, arm_sim.controller_identity(cfg.controller))
     k2 = arm_sim.trajectory_key(stiff, 0.5, None, arm_sim.controller_identity(stiff.controller))
     assert k1 != k2
@@ -229,15 +238,15 @@ def test_smr_cache_key_holds_the_controller(tmp_path):
 
 
 def test_floor_disturbance_changes_the_arm_motion():
-    cfg = arm.ArmConfig()
+    cfg = welding()
     clean = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl(cfg))
     shaken = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl(cfg), disturbance=Disturbance(kind="sinusoid"))
     assert np.abs(clean.q - shaken.q).max() > 1e-5
 
 
 def test_drift_moves_the_true_smr_only():
-    nominal = arm.ArmConfig()
-    drifted = arm.ArmConfig(drift=arm.ArmDrift((0.0, 0.01, 0.0), (0.005, 0.0)))
+    nominal = welding()
+    drifted = welding(drift=arm.ArmDrift((0.0, 0.01, 0.0), (0.005, 0.0)))
     a = arm_sim.simulate_arm(nominal, 1.0)
     b = arm_sim.simulate_arm(drifted, 1.0)
     np.testing.assert_allclose(a.q, b.q, atol=1e-12)  # the controller sees no difference
@@ -249,7 +258,7 @@ def test_drift_moves_the_true_smr_only():
 
 def test_divergence_is_data():
     # Unpowered, the arm falls from rest under gravity and passes 1 rad/s within 0.5 s.
-    cfg = arm.ArmConfig()
+    cfg = welding()
     tr = arm_sim.simulate_arm(cfg, 0.5, controller=_zero_ctrl(cfg), q0=[0.3, -0.5], qd0=[0.0, 0.0],
                               max_joint_rate=1.0)
     assert tr.status == "diverged" and tr.message
@@ -259,7 +268,7 @@ def test_divergence_is_data():
 
 
 def test_smr_cache_round_trip_and_truncation(tmp_path):
-    cfg = arm.ArmConfig()
+    cfg = welding()
     first = arm_sim.smr_trajectory(cfg, 0.5, root=tmp_path)
     files = list((tmp_path / "arm").glob("smr_*.parquet"))
     assert len(files) == 1
@@ -272,7 +281,7 @@ def test_smr_cache_round_trip_and_truncation(tmp_path):
     healed = arm_sim.smr_trajectory(cfg, 0.5, root=tmp_path)
     np.testing.assert_array_equal(healed.position, first.position)
     assert files[0].read_bytes() == data
-    other = arm_sim.trajectory_key(arm.ArmConfig(amplitude=0.4), 0.5, None, "x")
+    other = arm_sim.trajectory_key(welding(amplitude=0.4), 0.5, None, "x")
     assert other != arm_sim.trajectory_key(cfg, 0.5, None, "x")
 
 
@@ -469,7 +478,7 @@ def _assert_derivatives(r, acc_atol=None):
 def test_reference_derivatives_match_finite_differences(name):
     if name == "tracking":
         # A perfectly tracking arm: a smooth SMR path, so the pointing chain is tested exactly.
-        tr = arm_sim.ideal_trajectory(arm.ArmConfig(), 4.0)
+        tr = arm_sim.ideal_trajectory(welding(), 4.0)
         _assert_derivatives(ref.make_reference(_load_task(name), arm_trajectory=tr))
         tr_pt = ref.make_reference(_load_task(name, psi_source="pointing"), arm_trajectory=tr)
         _assert_derivatives(tr_pt)
@@ -540,7 +549,7 @@ def test_tracking_phi_is_about_half_a_sine():
 
 def test_tracking_psi_pointing_puts_the_beam_on_the_smr():
     task = _load_task("tracking", psi_source="pointing")
-    tr = arm_sim.smr_trajectory(arm.ArmConfig(), 4.0)
+    tr = arm_sim.smr_trajectory(welding(), 4.0)
     r = ref.make_reference(task, arm_trajectory=tr)
     miss = pt.miss_distance(r.x_d, np.array(task.tracker_origin), tr.position)
     assert miss.max() < 1e-9
@@ -688,20 +697,20 @@ BAD = [
         lambda: meas.TrackerNoise(transverse_sigma_per_m=-1.0),
         "measurement.transverse_sigma_per_m",
     ),
-    ("arm_p", lambda: arm.ArmConfig(p=(0.1, 0.76, 0.87, 3.04, 0.87)), "arm.p"),
+    ("arm_p", lambda: welding(p=(0.1, 0.76, 0.87, 3.04, 0.87)), "arm.p"),
     ("arm_dt", lambda: arm.arm_from_config({"dt": -0.001}), "arm.dt"),
-    ("arm_reach", lambda: arm.ArmConfig(reach=2.0), "arm.reach"),
+    ("arm_reach", lambda: welding(reach=2.0), "arm.reach"),
     ("arm_unknown", lambda: arm.arm_from_config({"lenghts": 1}), "arm.lenghts"),
     ("drift", lambda: arm.ArmDrift(joint_offsets=(0.0, 0.1)), "drift.joint_offsets"),
     ("disturbance_freq", lambda: Disturbance(kind="sinusoid", frequency=-5.0), "disturbance.frequency"),
     ("injection", lambda: disturbance_from_config({"injection": "reference"}), "disturbance.injection"),
-    ("sim_duration", lambda: arm_sim.simulate_arm(arm.ArmConfig(), -1.0), "duration"),
-    ("arm_force_limit", lambda: arm.ArmConfig(force_limit=0.0), "arm.force_limit"),
-    ("arm_controller_gains", lambda: arm.ArmConfig(controller={"scheme": "fsmc", "gains": {}}), "arm.controller.gains"),
+    ("sim_duration", lambda: arm_sim.simulate_arm(welding(), -1.0), "duration"),
+    ("arm_force_limit", lambda: welding(force_limit=0.0), "arm.force_limit"),
+    ("arm_controller_gains", lambda: welding(controller={"scheme": "fsmc", "gains": {}}), "arm.controller.gains"),
     ("arm_controller_scheme", lambda: arm.arm_from_config({"controller": {"gains": {"arm": {}}}}), "arm.controller.scheme"),
     (
         "arm_controller_lam",
-        lambda: arm_sim.arm_controller(arm.ArmConfig(controller={**arm.ArmConfig().controller, "gains": {"arm": {"lam": -1.0}}})),
+        lambda: arm_sim.arm_controller(welding(controller={**welding().controller, "gains": {"arm": {"lam": -1.0}}})),
         "lam",
     ),
     ("base_motion_direction", lambda: Disturbance(kind="base_motion", direction=(0.0, 0.0, 0.0)), "disturbance.direction"),

@@ -190,7 +190,7 @@ def make_reference(
         The robot's pose coordinates, e.g. ``EULER_NAMES`` (3-SPS-1S) or ``POSE6_NAMES``
         (6-PUS). Coordinates a task does not move are held at home (0, zero rates).
     arm : mapping, OmegaConf node or ArmConfig, optional
-        ``tracking`` only: the welding arm (``conf/arm/*.yaml``); default ``ArmConfig()``.
+        ``tracking`` only: the welding arm (``conf/arm/*.yaml``); default ``conf/arm/welding.yaml``.
     arm_trajectory : ArmTrajectory, optional
         ``tracking`` only: use this SMR trajectory instead of simulating (or loading) one.
     arm_disturbance : Disturbance, optional

@@ -44,8 +44,6 @@ import numpy as np
 from lt.tasks.disturbance import to_plain_dict
 
 __all__ = [
-    "P_BENCHMARK",
-    "GRAVITY",
     "JOINT_NAMES",
     "ArmDrift",
     "ArmConfig",
@@ -65,19 +63,8 @@ __all__ = [
     "joint_reference",
 ]
 
-#: Standard two-link benchmark parametrisation (kg m^2, kg m^2, kg m^2, kg m, kg m).
-P_BENCHMARK = (2.9, 0.76, 0.87, 3.04, 0.87)
-#: Gravity of the benchmark, m/s^2.
-GRAVITY = 9.8
 #: Names of the two dynamic joints (for per-axis disturbance weights).
 JOINT_NAMES = ("q1", "q2")
-
-
-def _default_controller() -> dict:
-    """The arm's controller of ``conf/arm/welding.yaml`` (where the gains are explained)."""
-    from lt.config import load_group_yaml
-
-    return load_group_yaml("arm", "welding")["controller"]
 
 
 def _controller_config(value) -> dict:
@@ -158,7 +145,7 @@ class ArmConfig:
     yaw_amplitude, yaw_frequency, yaw_offset : float
         Base yaw theta(t) = offset + amplitude sin(2 pi f t), in rad, Hz, rad.
     reading : {"height", "shoulder"}
-        How r(t) is read. ``"height"`` (default): the end effector's height above the
+        How r(t) is read. ``"height"`` (the welding arm's): the end effector's height above the
         shoulder is ``height + r(t)`` (m) at a fixed horizontal reach ``reach``, which is
         the paper's "up-down sinusoid motion for its end effector"; the joint reference
         follows by inverse kinematics. ``"shoulder"``: q1_d = joint_mean[0] + r(t) (rad),
@@ -181,31 +168,31 @@ class ArmConfig:
         Largest |tau| each joint drive gives, N m (> 0); the controller clips to it.
     controller : mapping
         The arm's controller for ``lt.control.from_config`` (``scheme``, ``rate_hz``,
-        ``gains: {default, arm}``, ``rules: {arm}``); default: the controller of ``conf/arm/welding.yaml``.
+        ``gains: {default, arm}``, ``rules: {arm}``).
     drift : ArmDrift
         Decalibration of the true kinematics.
     """
 
-    p: tuple[float, ...] = P_BENCHMARK
-    gravity: float = GRAVITY
-    link_lengths: tuple[float, float] = (1.0, 0.8)
-    shoulder_height: float = 0.8
-    yaw_amplitude: float = 0.1
-    yaw_frequency: float = 0.1
-    yaw_offset: float = 0.0
-    reading: Literal["height", "shoulder"] = "height"
-    amplitude: float = 0.5
-    frequency: float = 0.5
-    reach: float = 1.2
-    height: float = 0.0
-    elbow: Literal["up", "down"] = "up"
-    joint_mean: tuple[float, float] = (0.3, -0.6)
-    dt: float = 1e-3
-    initial_joint_error: tuple[float, float] = (0.0, 0.0)
-    kp: float = 100.0
-    kd: float = 20.0
-    force_limit: float = 100.0
-    controller: dict = field(default_factory=_default_controller)
+    p: tuple[float, ...]
+    gravity: float
+    link_lengths: tuple[float, float]
+    shoulder_height: float
+    yaw_amplitude: float
+    yaw_frequency: float
+    yaw_offset: float
+    reading: Literal["height", "shoulder"]
+    amplitude: float
+    frequency: float
+    reach: float
+    height: float
+    elbow: Literal["up", "down"]
+    joint_mean: tuple[float, float]
+    dt: float
+    initial_joint_error: tuple[float, float]
+    kp: float
+    kd: float
+    force_limit: float
+    controller: dict
     drift: ArmDrift = field(default_factory=ArmDrift)
 
     def __post_init__(self):
@@ -277,15 +264,18 @@ class ArmConfig:
 
 
 def arm_from_config(cfg=None) -> ArmConfig:
-    """An ``ArmConfig`` from a dict or OmegaConf node (``conf/arm/*.yaml``); None: defaults.
+    """An ``ArmConfig`` from a dict or OmegaConf node (``conf/arm/*.yaml``); keys it does
+    not set (all of them for None) are those of the welding arm, ``conf/arm/welding.yaml``.
 
     Unknown keys raise ValueError naming the key.
     """
+    from lt.config import load_group_yaml
+
     if cfg is None:
-        return ArmConfig()
+        cfg = {}
     if isinstance(cfg, ArmConfig):
         return cfg
-    d = to_plain_dict(cfg, "arm")
+    d = {**load_group_yaml("arm", "welding"), **to_plain_dict(cfg, "arm")}
     d.pop("name", None)
     d.pop("source", None)
     known = set(ArmConfig.__dataclass_fields__)
@@ -301,8 +291,6 @@ def arm_from_config(cfg=None) -> ArmConfig:
         d["drift"] = ArmDrift(**drift)
     elif drift is None:
         d.pop("drift", None)
-    if "controller" in d and d["controller"] is None:
-        d.pop("controller")
     return ArmConfig(**d)
 
 
@@ -316,7 +304,7 @@ def _q(q) -> np.ndarray:
     return q
 
 
-def mass_matrix(q, p: Sequence[float] = P_BENCHMARK) -> np.ndarray:
+def mass_matrix(q, p: Sequence[float]) -> np.ndarray:
     """M(q) of shape (..., 2, 2) in kg m^2 for joint angles q of shape (..., 2) in rad."""
     q = _q(q)
     c2 = np.cos(q[..., 1])
@@ -326,7 +314,7 @@ def mass_matrix(q, p: Sequence[float] = P_BENCHMARK) -> np.ndarray:
     return np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
 
 
-def coriolis(q, qd, p: Sequence[float] = P_BENCHMARK) -> np.ndarray:
+def coriolis(q, qd, p: Sequence[float]) -> np.ndarray:
     """C(q, qd) of shape (..., 2, 2) in kg m^2/s, with Mdot - 2C skew-symmetric."""
     q, qd = _q(q), _q(qd)
     h = p[2] * np.sin(q[..., 1])
@@ -337,14 +325,14 @@ def coriolis(q, qd, p: Sequence[float] = P_BENCHMARK) -> np.ndarray:
     return np.stack([np.stack([c11, c12], -1), np.stack([c21, z], -1)], -2)
 
 
-def gravity_torque(q, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY) -> np.ndarray:
+def gravity_torque(q, p: Sequence[float], g: float) -> np.ndarray:
     """g(q) of shape (..., 2) in N m (the gradient of ``potential_energy``)."""
     q = _q(q)
     c12 = np.cos(q[..., 0] + q[..., 1])
     return np.stack([p[3] * g * np.cos(q[..., 0]) + p[4] * g * c12, p[4] * g * c12], -1)
 
 
-def inverse_dynamics(q, qd, qdd, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY):
+def inverse_dynamics(q, qd, qdd, p: Sequence[float], g: float):
     """tau = M qdd + C qd + g, shape (..., 2) in N m, for q, qd, qdd of shape (..., 2)."""
     M, C = mass_matrix(q, p), coriolis(q, qd, p)
     return (
@@ -354,25 +342,25 @@ def inverse_dynamics(q, qd, qdd, p: Sequence[float] = P_BENCHMARK, g: float = GR
     )
 
 
-def forward_dynamics(q, qd, tau, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY):
+def forward_dynamics(q, qd, tau, p: Sequence[float], g: float):
     """qdd = M^-1 (tau - C qd - g), shape (..., 2) in rad/s^2; tau in N m."""
     M, C = mass_matrix(q, p), coriolis(q, qd, p)
     b = _q(tau) - np.einsum("...ij,...j->...i", C, _q(qd)) - gravity_torque(q, p, g)
     return np.linalg.solve(M, b[..., None])[..., 0]
 
 
-def kinetic_energy(q, qd, p: Sequence[float] = P_BENCHMARK) -> np.ndarray:
+def kinetic_energy(q, qd, p: Sequence[float]) -> np.ndarray:
     """T = qd^T M qd / 2, shape (...,), in J."""
     return 0.5 * np.einsum("...i,...ij,...j->...", _q(qd), mass_matrix(q, p), _q(qd))
 
 
-def potential_energy(q, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY) -> np.ndarray:
+def potential_energy(q, p: Sequence[float], g: float) -> np.ndarray:
     """V = g (p4 sin q1 + p5 sin(q1 + q2)), shape (...,), in J (zero with both links level)."""
     q = _q(q)
     return g * (p[3] * np.sin(q[..., 0]) + p[4] * np.sin(q[..., 0] + q[..., 1]))
 
 
-def energy(q, qd, p: Sequence[float] = P_BENCHMARK, g: float = GRAVITY) -> np.ndarray:
+def energy(q, qd, p: Sequence[float], g: float) -> np.ndarray:
     """Total energy T + V, shape (...,), in J."""
     return kinetic_energy(q, qd, p) + potential_energy(q, p, g)
 
