@@ -12,8 +12,9 @@ Three tables:
 2. One controller step of the compiled loop, by part, in microseconds per step, each
    part timed in a compiled loop of many calls: forward kinematics (IK, Newton-Raphson,
    the measured rate), the controller (``controller_step``: the model for the model-based
-   laws, the law, the actuator stage), the plant's four RK4 stages (no disturbance), the disturbance at the four stages, and
-   storing the sample. "loop" is the whole compiled loop's wall time per step.
+   laws, the law, the actuator stage), the plant's four RK4 stages (no disturbance), the
+   disturbance at the four stages, the physical-limit checks of the reference and the
+   pose, and storing the sample. "loop" is the whole compiled loop's wall time per step.
 3. Throughput of the robustness study: draws of the 10 s task per second on one core,
    mixed over both robots and the five controllers, and what that makes 10,000 draws.
 
@@ -226,6 +227,15 @@ def _disturbance_part(n, amplitude, frequency, phase, weights):
 
 
 @njit(cache=True)
+def _limits_part(n, limits, x):
+    acc = 0
+    for k in range(n):
+        xk = x + 1e-7 * (k % 5)
+        acc += kernels.first_limit(limits, xk, xk)[0]
+    return acc
+
+
+@njit(cache=True)
 def _storage_part(n, d, m):
     X = np.full((n, d), np.nan)
     XD = np.full((n, d), np.nan)
@@ -265,7 +275,8 @@ def _per_call_us(fn, n: int, repeats: int) -> float:
 
 def breakdown_table(repeats: int, duration: float) -> None:
     print(f"\n2. One controller step by part, us per step (median of {repeats}; parts timed in compiled loops)")
-    print(f"{'robot':6} {'ctrl':5} {'FK':>6} {'ctrl':>6} {'dyn x4':>7} {'dist':>6} {'store':>6} {'sum':>7} {'loop':>7}")
+    print(f"{'robot':6} {'ctrl':5} {'FK':>6} {'ctrl':>6} {'dyn x4':>7} {'dist':>6} {'limits':>6} {'store':>6} "
+          f"{'sum':>7} {'loop':>7}")
     n = 20000
     from lt.sim.simulate import simulate
 
@@ -293,13 +304,16 @@ def breakdown_table(repeats: int, duration: float) -> None:
             plant = _per_call_us(lambda k: _plant_part(k, r.model, x, xd, tau, quiet), n, repeats)
             disturb = _per_call_us(lambda k: _disturbance_part(k, dist.amplitude, dist.frequency_hz, dist.phase,
                                                                np.asarray(dist.weights, float)), n, repeats)
+            limits = _per_call_us(lambda k: _limits_part(k, r.limits, x), n, repeats)
             store = _per_call_us(lambda k: _storage_part(k, r.n_dof, len(r.actuator_names)), n, repeats)
             simulate(r, ctrl, e.reference, e.disturbance, e.settings)
-            walls = [simulate(r, ctrl, e.reference, e.disturbance, e.settings).wall_time_s for _ in range(repeats)]
-            whole = 1e6 * statistics.median(walls) / (duration * 1000)
-            total = fk + law + plant + disturb + store
-            print(f"{robot_name:6} {c:5} {fk:6.2f} {law:6.2f} {plant:7.2f} {disturb:6.2f} {store:6.2f} {total:7.2f} "
-                  f"{whole:7.2f}")
+            runs = [simulate(r, ctrl, e.reference, e.disturbance, e.settings) for _ in range(repeats)]
+            # A run that stops at a limit simulates fewer steps: the cost is per simulated step.
+            whole = 1e6 * statistics.median(run.wall_time_s / max(round(run.stop_time / ctrl.sample_time), 1)
+                                            for run in runs)
+            total = fk + law + plant + disturb + limits + store
+            print(f"{robot_name:6} {c:5} {fk:6.2f} {law:6.2f} {plant:7.2f} {disturb:6.2f} {limits:6.2f} {store:6.2f} "
+                  f"{total:7.2f} {whole:7.2f}")
 
 
 def throughput_table(draws_per_cell: int) -> None:

@@ -26,7 +26,7 @@ import numpy as np
 
 import lt.robots
 from lt.config import load_group_yaml
-from lt.tasks.serial_arm import ArmConfig
+from lt.tasks.serial_arm import arm_from_config
 from lt.tracker.accuracy import measure_mpe
 from lt.tracker.arm_job import calibrate_arm, detection_limits
 from lt.tracker.instrument import CommercialInstrument, RobotInstrument
@@ -39,7 +39,7 @@ REPO = Path(__file__).resolve().parent.parent
 def parts_table(repeats: int) -> str:
     settings = tracker_from_config(load_group_yaml("tracker", "default"))
     base = tuple(load_group_yaml("task", "tracker_lock")["tracker_origin"])
-    arm = ArmConfig()
+    arm = arm_from_config(None)
     n = settings.accuracy.n_points * settings.accuracy.n_geometries
     lines = ["| robot | part | median s | IK calls of n points (ratio) |", "|---|---|---|---|"]
     for name in ("3sps", "6pus"):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import lt.robots
-from lt.tasks.serial_arm import ArmConfig, ArmDrift, end_effector_position
+from lt.tasks.serial_arm import ArmDrift, arm_from_config, end_effector_position
 from lt.tracker.arm_job import calibrate_arm, detection_limits, measure_arm, noise_model
 from lt.tracker.calibration import (
     ARM_PARAMETERS,
@@ -19,7 +19,7 @@ from lt.tracker.instrument import CommercialInstrument, RobotInstrument
 from lt.tracker.settings import CalibrationSettings, DetectorSpec, DistanceMeterSpec, GeometrySpec, SensorSpec
 
 BASE = (-1.7402, -0.5960, 0.7940)
-CFG = ArmConfig()
+CFG = arm_from_config(None)
 THETA = np.array([9e-4, -7e-4, 1.2e-3, 3e-4, -2e-4])
 
 
