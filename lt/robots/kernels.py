@@ -53,7 +53,7 @@ __all__ = [
 
 OPERATIONS = ("ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "physical")
 #: The operations of a robot's model record; ``physical`` belongs to its limits record.
-MODEL_OPERATIONS = OPERATIONS[:-1]
+MODEL_OPERATIONS = tuple(op for op in OPERATIONS if op != "physical")
 CONVERGED, MAX_ITER, SINGULAR, NOT_FINITE = 0, 1, 2, 3
 STATUS_NAMES = ("converged", "max_iterations", "singular", "not_finite")
 
@@ -143,17 +143,22 @@ def first_limit(limits, x_ref, x):
     Returns (check, source): the index into ``physical_checks`` and 0 for the reference
     or 1 for the pose; (-1, -1) when both pass. A pose that is not finite is not checked.
     """
-    if _finite_vector(x_ref):
-        ok = physical(limits, x_ref)
-        for c in range(ok.shape[0]):
-            if not ok[c]:
-                return c, 0
+    check = _first_failed(limits, x_ref)
+    if check >= 0:
+        return check, 0
+    check = _first_failed(limits, x)
+    return (check, 1) if check >= 0 else (-1, -1)
+
+
+@njit(cache=True)
+def _first_failed(limits, x):
+    """The first physical check x fails, or -1 (also for an x that is not finite)."""
     if _finite_vector(x):
         ok = physical(limits, x)
         for c in range(ok.shape[0]):
             if not ok[c]:
-                return c, 1
-    return -1, -1
+                return c
+    return -1
 
 
 @njit(cache=True)
