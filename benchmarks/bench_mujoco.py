@@ -189,8 +189,7 @@ def _fk_part(n, plant, m, x, xd, tol, max_iter):
     for k in range(n):
         xk = x + 1e-7 * (k % 5)
         q, J = kernels.system(plant, xk, np.zeros(m))
-        xm, it, _, st = kernels.measure(plant, q, xm, tol, max_iter)
-        Jm = kernels.system(plant, xm, q)[1]
+        xm, it, _, st, Jm = kernels.measure(plant, q, xm, tol, max_iter)
         xdm = solve_small(Jm, mv(J, xd))[0]
         acc += xdm[0]
     return acc

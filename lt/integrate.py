@@ -15,7 +15,7 @@ from numba.core.errors import TypingError
 from numba.extending import overload
 
 from lt.robots import kernels
-from lt.rotations import mv, solve_small
+from lt.rotations import all_finite, mtv_sub, solve_small
 
 __all__ = ["DisturbanceRecord", "BaseMotionRecord", "INJECT_POSE", "INJECT_ACTUATORS", "NO_DISTURBANCE", "rk4",
            "simulate_free"]
@@ -55,42 +55,47 @@ class BaseMotionRecord(NamedTuple):
 NO_DISTURBANCE = DisturbanceRecord(0.0, 0.0, 0.0, INJECT_POSE, np.zeros(0))
 
 
-@njit(cache=True)
-def _finite(v):
-    return np.all(np.isfinite(v))
+def add_disturbance_force(force, plant, x, J, t, dist):
+    """force += the disturbance's generalised force at (x, t) (compiled callers only)."""
+    raise NotImplementedError("lt.integrate.add_disturbance_force is called from compiled code")
 
 
-def disturbance_force(plant, x, J, t, dist):
-    """The disturbance's generalised force at (x, t) (compiled callers only)."""
-    raise NotImplementedError("lt.integrate.disturbance_force is called from compiled code")
-
-
-@overload(disturbance_force)
-def _disturbance_force(plant, x, J, t, dist):
+@overload(add_disturbance_force)
+def _add_disturbance_force(force, plant, x, J, t, dist):
     if getattr(dist, "instance_class", None) is BaseMotionRecord:
-        def base_motion(plant, x, J, t, dist):
+        def base_motion(force, plant, x, J, t, dist):
             s = dist.amplitude * np.sin(2.0 * np.pi * dist.frequency_hz * t + dist.phase)
-            return kernels.base_force(plant, t, x, J, s * dist.direction)
+            Q = kernels.base_force(plant, t, x, J, s * dist.direction)
+            for i in range(force.shape[0]):
+                force[i] += Q[i]
         return base_motion
     if getattr(dist, "instance_class", None) is DisturbanceRecord:
-        def sinusoid(plant, x, J, t, dist):
+        def sinusoid(force, plant, x, J, t, dist):
             s = dist.amplitude * np.sin(2.0 * np.pi * dist.frequency_hz * t + dist.phase)
+            w = dist.weights
             if dist.injection == INJECT_ACTUATORS:
-                return mv(J.T, s * dist.weights)
-            return s * dist.weights
+                # J^T (s w), one column of J at a time.
+                for i in range(force.shape[0]):
+                    acc = 0.0
+                    for l in range(w.shape[0]):
+                        acc += J[l, i] * (s * w[l])
+                    force[i] += acc
+            else:
+                for i in range(force.shape[0]):
+                    force[i] += s * w[i]
         return sinusoid
-    raise TypingError(f"lt.integrate.disturbance_force: {dist} is not a disturbance record")
+    raise TypingError(f"lt.integrate.add_disturbance_force: {dist} is not a disturbance record")
 
 
 @njit(cache=True)
 def _acceleration(plant, x, xd, tau, t, dist):
     M, h, J = kernels.dynamics(plant, x, xd)
-    if not (_finite(M) and _finite(h) and _finite(J)):
+    if not (all_finite(M) and all_finite(h) and all_finite(J)):
         # An RK4 stage left the reachable set: the caller sees a non-finite state and stops.
         return np.full(x.shape[0], np.nan)
-    force = mv(J.T, tau) - h
+    force = mtv_sub(J, tau, h)
     if dist.amplitude != 0.0:
-        force += disturbance_force(plant, x, J, t, dist)
+        add_disturbance_force(force, plant, x, J, t, dist)
     return solve_small(M, force)[0]
 
 

@@ -16,6 +16,7 @@ from numba import njit
 
 __all__ = [
     "add3",
+    "all_finite",
     "cross3",
     "dot",
     "dot3",
@@ -26,6 +27,7 @@ __all__ = [
     "euler_rate_one",
     "mm",
     "mtm",
+    "mtv_sub",
     "mv",
     "put_row",
     "rot_derivatives_one",
@@ -38,6 +40,7 @@ __all__ = [
     "solve_small",
     "condition_number",
     "sub3",
+    "symmetric_eigenvalues",
 ]
 
 
@@ -47,6 +50,27 @@ def put_row(A, k, v):
     its string-formatting error path, seconds of compile time in every kernel that has one."""
     for i in range(v.shape[0]):
         A[k, i] = v[i]
+
+
+@njit(cache=True)
+def all_finite(a):
+    """Whether every entry of the array a is finite, without the temporary of np.isfinite."""
+    for v in a.flat:
+        if not np.isfinite(v):
+            return False
+    return True
+
+
+@njit(cache=True)
+def mtv_sub(A, v, h):
+    """A.T @ v - h for a small matrix A and vectors v, h, in one array."""
+    out = np.empty(A.shape[1])
+    for i in range(A.shape[1]):
+        acc = 0.0
+        for l in range(A.shape[0]):
+            acc += A[l, i] * v[l]
+        out[i] = acc - h[i]
+    return out
 
 
 @njit(cache=True)
@@ -370,13 +394,125 @@ def solve_small(A, b):
 
 
 @njit(cache=True)
+def symmetric_eigenvalues(A):
+    """Eigenvalues of a small symmetric matrix, ascending: Householder reduction to
+    tridiagonal form, then the implicit QL iteration (Golub and Van Loan, Sec. 8.3).
+
+    The eigenvalues of LAPACK's ``syev`` family to rounding, without its call and
+    workspace overhead, which dominate at 3x3 and 6x6. Only the lower triangle is read.
+    Returns NaN everywhere if the iteration does not converge.
+    """
+    n = A.shape[0]
+    a = A.copy()
+    d = np.empty(n)
+    e = np.zeros(n)
+    for i in range(n - 1, 0, -1):
+        l = i - 1
+        h = 0.0
+        if l > 0:
+            scale = 0.0
+            for k in range(l + 1):
+                scale += abs(a[i, k])
+            if scale == 0.0:
+                e[i] = a[i, l]
+            else:
+                for k in range(l + 1):
+                    a[i, k] /= scale
+                    h += a[i, k] * a[i, k]
+                f = a[i, l]
+                g = -np.sqrt(h) if f >= 0.0 else np.sqrt(h)
+                e[i] = scale * g
+                h -= f * g
+                a[i, l] = f - g
+                f = 0.0
+                for j in range(l + 1):
+                    g = 0.0
+                    for k in range(j + 1):
+                        g += a[j, k] * a[i, k]
+                    for k in range(j + 1, l + 1):
+                        g += a[k, j] * a[i, k]
+                    e[j] = g / h
+                    f += e[j] * a[i, j]
+                hh = f / (h + h)
+                for j in range(l + 1):
+                    f = a[i, j]
+                    g = e[j] - hh * f
+                    e[j] = g
+                    for k in range(j + 1):
+                        a[j, k] -= f * e[k] + g * a[i, k]
+        else:
+            e[i] = a[i, l]
+        d[i] = h
+    for i in range(n):
+        d[i] = a[i, i]
+    # Implicit QL on the tridiagonal (diagonal d, subdiagonal e[1:]).
+    for i in range(1, n):
+        e[i - 1] = e[i]
+    e[n - 1] = 0.0
+    eps = np.finfo(np.float64).eps
+    for l in range(n):
+        iterations = 0
+        while True:
+            m = l
+            while m < n - 1:
+                if abs(e[m]) <= eps * (abs(d[m]) + abs(d[m + 1])):
+                    break
+                m += 1
+            if m == l:
+                break
+            iterations += 1
+            if iterations > 60:
+                d[:] = np.nan
+                return d
+            g = (d[l + 1] - d[l]) / (2.0 * e[l])
+            r = np.hypot(g, 1.0)
+            g = d[m] - d[l] + e[l] / (g + (r if g >= 0.0 else -r))
+            s = 1.0
+            c = 1.0
+            p = 0.0
+            i = m - 1
+            underflow = False
+            while i >= l:
+                f = s * e[i]
+                b = c * e[i]
+                r = np.hypot(f, g)
+                e[i + 1] = r
+                if r == 0.0:
+                    d[i + 1] -= p
+                    e[m] = 0.0
+                    underflow = True
+                    break
+                s = f / r
+                c = g / r
+                g = d[i + 1] - p
+                r = (d[i] - g) * s + 2.0 * c * b
+                p = s * r
+                d[i + 1] = g + p
+                g = c * r - b
+                i -= 1
+            if underflow:
+                continue
+            d[l] -= p
+            e[l] = g
+            e[m] = 0.0
+    for i in range(1, n):
+        key = d[i]
+        j = i - 1
+        while j >= 0 and d[j] > key:
+            d[j + 1] = d[j]
+            j -= 1
+        d[j + 1] = key
+    return d
+
+
+@njit(cache=True)
 def condition_number(J):
     """cond_2(J) = sqrt(lambda_max / lambda_min) of J^T J; inf when singular.
 
     Accurate to about 1e7; beyond that J^T J loses the small eigenvalue in rounding,
     which is far past any condition a controller should act at.
     """
-    lam = np.linalg.eigvalsh(mtm(J, J))
+    lam = symmetric_eigenvalues(mtm(J, J))
     if not lam[0] > 0.0:
         return np.inf
     return np.sqrt(lam[-1] / lam[0])

@@ -219,6 +219,26 @@ def test_system_is_the_ik_residual_and_its_jacobian(robot, seed):
     assert _relative(J, _actuator_jacobian(robot, x)) < 1e-10
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 6])
+def test_symmetric_eigenvalues_match_lapack(n):
+    from lt.rotations import symmetric_eigenvalues
+
+    rng = np.random.default_rng(10 + n)
+    for trial in range(300):
+        A = rng.normal(size=(n, n))
+        if trial % 3 == 1:
+            # Ill-conditioned: singular values spread over up to 3.5 decades.
+            U, _, Vt = np.linalg.svd(A)
+            A = U @ np.diag(np.logspace(0, -rng.uniform(0, 3.5), n)) @ Vt
+        if trial % 3 == 2:
+            A = np.diag(rng.normal(size=n)) * rng.uniform(1e-3, 1e3)  # already diagonal
+        S = A.T @ A if trial % 2 else A + A.T  # positive definite, or indefinite
+        expected = np.linalg.eigvalsh(S)
+        got = symmetric_eigenvalues(S)
+        assert np.all(np.diff(got) >= 0)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-13 * np.abs(expected).max())
+
+
 @pytest.mark.parametrize("n", [3, 6])
 def test_small_solver_matches_lapack_and_flags_singular_matrices(n):
     from lt.rotations import condition_number, solve_small

@@ -27,7 +27,7 @@ from numba.core.errors import TypingError
 from numba.extending import overload
 
 from lt.control.fuzzy_inference import CompiledRuleBase, evaluate_one
-from lt.rotations import condition_number, mv, solve_small
+from lt.rotations import all_finite, condition_number, mv, solve_small
 
 __all__ = ["PIDGains", "SMCGains", "FPDGains", "FSMCGains", "CTCGains", "control_law", "needs_model",
            "actuator_stage", "memory_size"]
@@ -247,7 +247,7 @@ def actuator_stage(J, u, force_limit, max_condition):
     """
     m = J.shape[0]
     # A pose where J is not finite (a 6-PUS rod that cannot reach) is as singular as it gets.
-    cond = condition_number(J) if np.all(np.isfinite(J)) else np.inf
+    cond = condition_number(J) if all_finite(J) else np.inf
     if not cond <= max_condition:
         return np.zeros(m), False, cond
     tau = solve_small(np.ascontiguousarray(J.T), u)[0]

@@ -21,7 +21,8 @@ Operations (``model`` first; one pose x (n_dof,) unless the name ends in ``_batc
 ``base_force(model, t, x, J, a)`` generalised force of the base accelerating by a
                         (3,) m/s^2 at time t (s)
 ``measure(model, q, x0, tol, max_iter)`` forward kinematics from x0 for the loop's
-                        sensor: (x, iterations, |residual|, status)
+                        sensor: (x, iterations, |residual|, status, J), J the
+                        actuator Jacobian at x
 ``physical(limits, x)`` pass flags (n_checks,) of the robot's physical checks
                         (``ParallelRobot.physical_checks``, in that order) at pose x;
                         registered on the robot's *limits record*
@@ -41,7 +42,7 @@ from numba import njit
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from lt.rotations import mv, put_row, rot_derivatives_one, solve_small
+from lt.rotations import all_finite, mv, put_row, rot_derivatives_one, solve_small
 
 __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
@@ -129,14 +130,6 @@ NO_LIMITS = NoLimits()
 
 
 @njit(cache=True)
-def _finite_vector(v):
-    for i in range(v.shape[0]):
-        if not np.isfinite(v[i]):
-            return False
-    return True
-
-
-@njit(cache=True)
 def first_limit(limits, x_ref, x):
     """The first physical check that the reference x_ref, then the pose x, fails.
 
@@ -153,7 +146,7 @@ def first_limit(limits, x_ref, x):
 @njit(cache=True)
 def _first_failed(limits, x):
     """The first physical check x fails, or -1 (also for an x that is not finite)."""
-    if _finite_vector(x):
+    if all_finite(x):
         ok = physical(limits, x)
         for c in range(ok.shape[0]):
             if not ok[c]:
@@ -163,24 +156,26 @@ def _first_failed(limits, x):
 
 @njit(cache=True)
 def newton_one(model, q, x0, tol, max_iter):
-    """Newton-Raphson on ``system(model)`` from x0: (x, iterations, |residual| in m, status)."""
+    """Newton-Raphson on ``system(model)`` from x0: (x, iterations, |residual| in m, status,
+    J), J the system's Jacobian at the returned x (the sensor's Jacobian, for free)."""
     x = x0.copy()
+    r, jac = system(model, x, q)
     res = np.inf
     for it in range(max_iter + 1):
-        r, jac = system(model, x, q)
         res = np.sqrt(np.sum(r * r))
         if not np.isfinite(res):
-            return x, it, res, NOT_FINITE
+            return x, it, res, NOT_FINITE, jac
         if res < tol:
-            return x, it, res, CONVERGED
+            return x, it, res, CONVERGED, jac
         if it == max_iter:
             break
         # A step through a (nearly) singular Jacobian is not a Newton step: stop honestly.
         step, pivots = solve_small(jac, r)
         if not pivots > 1e-12:
-            return x, it, res, SINGULAR
+            return x, it, res, SINGULAR, jac
         x = x - step
-    return x, max_iter, res, MAX_ITER
+        r, jac = system(model, x, q)
+    return x, max_iter, res, MAX_ITER, jac
 
 
 @njit(cache=True)
@@ -239,7 +234,7 @@ def newton_batch(model, Q, X0, tol, max_iter):
     resid = np.empty(n)
     status = np.empty(n, dtype=np.int64)
     for k in range(n):
-        x, iters[k], resid[k], status[k] = measure(model, Q[k], X0[k], tol, max_iter)
+        x, iters[k], resid[k], status[k], _ = measure(model, Q[k], X0[k], tol, max_iter)
         put_row(X, k, x)
     return X, iters, resid, status
 
@@ -255,7 +250,7 @@ def physical_batch(limits, X, n_checks):
     row that is not finite."""
     out = np.zeros((X.shape[0], n_checks), dtype=np.bool_)
     for k in range(X.shape[0]):
-        if not _finite_vector(X[k]):
+        if not all_finite(X[k]):
             continue
         ok = physical(limits, X[k])
         for c in range(n_checks):

@@ -354,14 +354,14 @@ def _measure(model, q, x0, tol, max_iter):
     """Newton-Raphson on IK(x) - q; if that fails, on the rod-length closure from the same
     start and then polished on IK(x) - q: the forward kinematics of ``PUS6`` and of the
     loop's sensor."""
-    x, it, res, status = kernels.newton_one(model, q, x0, tol, max_iter)
+    x, it, res, status, jac = kernels.newton_one(model, q, x0, tol, max_iter)
     if status == kernels.CONVERGED:
-        return x, it, res, status
-    x1, it1, _, _ = kernels.newton_one(PUS6RodClosure(model), q, x0, tol, max_iter)
-    x2, it2, res2, status2 = kernels.newton_one(model, q, x1, tol, max_iter)
+        return x, it, res, status, jac
+    x1, it1, _, _, _ = kernels.newton_one(PUS6RodClosure(model), q, x0, tol, max_iter)
+    x2, it2, res2, status2, jac2 = kernels.newton_one(model, q, x1, tol, max_iter)
     if status2 != kernels.CONVERGED:
-        return x, it, res, status
-    return x2, it + it1 + it2, res2, status2
+        return x, it, res, status, jac
+    return x2, it + it1 + it2, res2, status2, jac2
 
 
 @njit(cache=True)

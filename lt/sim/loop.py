@@ -38,7 +38,7 @@ from numba import njit
 from lt.control.step import controller_step
 from lt.integrate import INJECT_ACTUATORS, INJECT_POSE, BaseMotionRecord, DisturbanceRecord, rk4
 from lt.robots import kernels
-from lt.rotations import mv, put_row, solve_small
+from lt.rotations import all_finite, mv, put_row, solve_small
 from lt.sim import sensing
 
 __all__ = ["closed_loop", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
@@ -61,11 +61,6 @@ class LoopSettings(NamedTuple):
     error_bound: np.ndarray
     rate_bound: np.ndarray
     same_model: bool = True
-
-
-@njit(cache=True)
-def _finite(v):
-    return np.all(np.isfinite(v))
 
 
 @njit(cache=True)
@@ -139,18 +134,17 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         if limit_check >= 0:
             stop = k
         q, J = kernels.system(plant, x, np.zeros(m))
-        if not (_finite(q) and _finite(J)):
+        if not (all_finite(q) and all_finite(J)):
             status, stop = DIVERGED, k
             break
         put_row(Q, k, q)
         if settings.measure_fk:
             sensing.read_encoders(q, sensor.noise[k], sensor.resolution, z)
-            xm, it, _, st = kernels.measure(model, z, xm, settings.fk_tolerance, settings.fk_max_iterations)
+            xm, it, _, st, Jm = kernels.measure(model, z, xm, settings.fk_tolerance, settings.fk_max_iterations)
             FK_ITER[k] = it
             if st != kernels.CONVERGED:
                 status, stop = FK_FAILED, k
                 break
-            Jm = kernels.system(model, xm, z)[1]
             if sensor.rate_mode == sensing.RATE_OBSERVER:
                 if k == 0:
                     sensing.observer_reset(q_hat, v_hat, z)
@@ -183,7 +177,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
             x, xd, a = rk4(plant, x, xd, tau, t + j * h_s, h_s, dist)
             if j == 0:
                 put_row(XDD, k, a)
-        bad = not (_finite(x) and _finite(xd))
+        bad = not (all_finite(x) and all_finite(xd))
         if not bad:
             for i in range(n):
                 if abs(x[i] - ref_x[k + 1, i]) > settings.error_bound[i] or abs(xd[i]) > settings.rate_bound[i]:
