@@ -117,6 +117,22 @@ def _strengths_one(rb, x, strengths):
 
 
 @njit(cache=True)
+def _trapezoids(grid, y, start, end, x1, y1, area, moment):
+    """Add the trapezoids of the grid points start..end-1 of (grid, y) after (x1, y1) to
+    the area and first moment of a piecewise linear function; a tight loop with no
+    knot to test."""
+    for i in range(start, end):
+        xg = grid[i]
+        y2 = y[i]
+        h = xg - x1
+        area += 0.5 * h * (y1 + y2)
+        moment += h * (x1 * (2.0 * y1 + y2) + xg * (y1 + 2.0 * y2)) / 6.0
+        x1 = xg
+        y1 = y2
+    return x1, y1, area, moment
+
+
+@njit(cache=True)
 def _centroid(rb, cuts):
     """Centroid of max_t min(cut_t, mu_t) on scikit-fuzzy's knots; 0 when it is empty."""
     u = rb.universe
@@ -156,39 +172,49 @@ def _centroid(rb, cuts):
             j -= 1
         knots[j + 1] = key
 
-    x1 = u[lo]
-    y1 = 0.0
+    # The aggregated set on the grid, one output set at a time: min and max are exact, so
+    # the order changes no bit, and the loop over a row view (indices from 0, no
+    # negative-index wraparound) compiles to branch-free code.
+    y = np.zeros(hi + 1 - lo)
     for q in range(n_active):
         t = active[q]
-        y1 = max(y1, min(samples[t, lo], cuts[t]))
+        cut = cuts[t]
+        row = samples[t, lo:hi + 1]
+        for i in range(row.shape[0]):
+            v = row[i]
+            v = v if v < cut else cut
+            y[i] = y[i] if y[i] > v else v
+    grid = u[lo:hi + 1]
+    m = grid.shape[0]
+    x1 = grid[0]
+    y1 = y[0]
     area = 0.0
     moment = 0.0
-    k = 0
-    for j in range(lo + 1, hi + 1):
-        xg = u[j]
-        while k < n_knots and knots[k] < xg:
-            x2 = knots[k]
-            s = (x2 - u[j - 1]) / (xg - u[j - 1])
-            y2 = 0.0
-            for q in range(n_active):
-                t = active[q]
-                v = samples[t, j - 1] + s * (samples[t, j] - samples[t, j - 1])
-                y2 = max(y2, min(v, cuts[t]))
-            h = x2 - x1
-            area += 0.5 * h * (y1 + y2)
-            moment += h * (x1 * (2.0 * y1 + y2) + x2 * (y1 + 2.0 * y2)) / 6.0
-            x1 = x2
-            y1 = y2
-            k += 1
+    i = 1
+    for k in range(n_knots):
+        x2 = knots[k]
+        if not x2 < grid[m - 1]:
+            break
+        # The grid points up to the knot, then the knot inside its cell (i - 1, i): the
+        # same trapezoids in the same order as one walk testing for a knot at every point.
+        end = i
+        while grid[end] <= x2:
+            end += 1
+        x1, y1, area, moment = _trapezoids(grid, y, i, end, x1, y1, area, moment)
+        i = end
+        j = lo + i
+        s = (x2 - u[j - 1]) / (u[j] - u[j - 1])
         y2 = 0.0
         for q in range(n_active):
             t = active[q]
-            y2 = max(y2, min(samples[t, j], cuts[t]))
-        h = xg - x1
+            v = samples[t, j - 1] + s * (samples[t, j] - samples[t, j - 1])
+            y2 = max(y2, min(v, cuts[t]))
+        h = x2 - x1
         area += 0.5 * h * (y1 + y2)
-        moment += h * (x1 * (2.0 * y1 + y2) + xg * (y1 + 2.0 * y2)) / 6.0
-        x1 = xg
+        moment += h * (x1 * (2.0 * y1 + y2) + x2 * (y1 + 2.0 * y2)) / 6.0
+        x1 = x2
         y1 = y2
+    x1, y1, area, moment = _trapezoids(grid, y, i, m, x1, y1, area, moment)
     if area <= 0.0:
         return 0.0
     return moment / area
