@@ -172,13 +172,23 @@ def load_runs(results_dir) -> pd.DataFrame:
     return _read_dir(Path(results_dir) / RUNS)
 
 
-def load_timeseries(results_dir, rid: str | None = None) -> pd.DataFrame:
-    """The timeseries of one run (or of all runs)."""
-    folder = Path(results_dir) / TIMESERIES
+def timeseries_path(results_dir, rid: str) -> Path:
+    """Where the timeseries of one run is stored (it may not exist)."""
+    return Path(results_dir) / TIMESERIES / f"{rid}.parquet"
+
+
+def load_timeseries(results_dir, rid: str | None = None, columns=None) -> pd.DataFrame:
+    """The timeseries of one run (or of all runs); with ``columns``, only those of them
+    that the run stores."""
     if rid is not None:
-        path = folder / f"{rid}.parquet"
-        return pd.read_parquet(path) if path.is_file() else pd.DataFrame()
-    return _read_dir(folder)
+        path = timeseries_path(results_dir, rid)
+        if not path.is_file():
+            return pd.DataFrame()
+        if columns is not None:
+            stored = set(pq.read_schema(path).names)
+            columns = [c for c in columns if c in stored]
+        return pq.read_table(path, columns=columns).to_pandas()
+    return _read_dir(Path(results_dir) / TIMESERIES)
 
 
 def load_runs_row(results_dir, rid: str) -> dict:

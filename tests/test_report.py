@@ -450,3 +450,25 @@ def test_lt_report_with_baseline(sweep, tmp_path, capsys):
     changes = __import__("pandas").read_csv(out / "baseline_changes.csv")
     assert len(changes) > 10 and set(changes["robot"]) == {"3sps"}
     assert (changes["change"].fillna(0.0) == 0.0).all()
+
+
+def test_commanded_axes_shared_by_config_match_each_runs_own_reference(sweep):
+    """The axes a reference moves are read once per (robot, task, sim) config; every run's
+    own full timeseries gives the same answer."""
+    from lt.report.data import load_report_data
+
+    data = load_report_data(sweep)
+    checked = 0
+    for row in data.runs.to_dict("records"):
+        names = list(row["pose_names"])
+        ts = store.load_timeseries(sweep, row["run_id"])
+        if ts.empty:
+            assert data.commanded_axes(row["run_id"], names) is None
+            continue
+        own = [n for n in names
+               if np.nanmax(np.abs(ts[f"ref_{n}"].to_numpy(float) - ts[f"x_{n}"].to_numpy(float)[0])) > 1e-9]
+        assert data.commanded_axes(row["run_id"], names) == own, row["run_id"]
+        assert data.has_timeseries(row["run_id"])
+        checked += 1
+    assert checked >= 2
+    assert len(data._commanded) < checked, "runs that share a config should share one read"

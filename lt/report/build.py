@@ -280,7 +280,7 @@ def animation_run(data: ReportData, scored, robot: str) -> str | None:
     order = [t for t in data.values("task") if t.startswith("tracking")] + list(data.values("task"))
     for task in dict.fromkeys(order):
         cand = sub[(sub["task"] == task) & sub["finished"] & answer.in_workspace(sub)]
-        cand = cand[[not data.timeseries(r).empty for r in cand["run_id"]]]
+        cand = cand[[data.has_timeseries(r) for r in cand["run_id"]]]
         if len(cand):
             disturbed = cand[cand["disturbance"] != "none"]
             return str((disturbed if len(disturbed) else cand).sort_values(["rank", "score"]).iloc[0]["run_id"])

@@ -223,10 +223,9 @@ def _label(row) -> str:
     return f"{row['robot']}/{row['ctrl']}/{row['task']}/{row['disturbance']}"
 
 
-def _short(row, runs: pd.DataFrame) -> str:
-    """The run's label without the parts every selected run shares."""
-    parts = [str(row[k]) for k in _SELECT if runs[k].nunique() > 1]
-    return "/".join(parts) or _label(row)
+def _short(row, varying: list) -> str:
+    """The run's label from the ``varying`` parts (those the selected runs do not share)."""
+    return "/".join(str(row[k]) for k in varying) or _label(row)
 
 
 def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
@@ -235,10 +234,11 @@ def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
         return NOT_COMPARABLE, "-", "no run in the data matches the claim"
     verdicts, measured, failing = [], [], []
     metric = args.get("metric")
+    varying = [k for k in _SELECT if runs[k].nunique() > 1]
     for row in runs.to_dict("records"):
         v = _value(row, metric) if metric else math.nan
         ok = row["status"] == "ok"
-        name = _short(row, runs)
+        name = _short(row, varying)
         if not ok:
             shown = f"{name} {row['status']} at {fmt(row.get('stop_time'))} s"
         elif metric and kind == "settles_within" and not math.isfinite(v):

@@ -90,6 +90,7 @@ class ReportData:
     robustness: pd.DataFrame | None = None
     gravity_runs: pd.DataFrame | None = None
     _timeseries: dict = field(default_factory=dict, repr=False)
+    _commanded: dict = field(default_factory=dict, repr=False)
 
     def values(self, column: str) -> list[str]:
         """The distinct values of a grid column, in a stable order."""
@@ -103,6 +104,40 @@ class ReportData:
         if run_id not in self._timeseries:
             self._timeseries[run_id] = store.load_timeseries(self.results_dir, run_id)
         return self._timeseries[run_id]
+
+    def has_timeseries(self, run_id: str) -> bool:
+        """Whether the run stored its signals."""
+        return store.timeseries_path(self.results_dir, run_id).is_file()
+
+    def commanded_axes(self, run_id: str, names) -> list[str] | None:
+        """The pose axes among ``names`` that the run's reference moves more than 1e-9
+        from the start (the initial pose where stored); None without a timeseries.
+
+        The reference and the initial pose follow from the run's robot, task and sim
+        configs, so runs that share them share the answer: it is read from the first
+        one's reference and pose columns only.
+        """
+        names = list(names)
+        cfg = self.configs.get(run_id)
+        key = (run_id if cfg is None else
+               json.dumps([cfg.get("robot"), cfg.get("task"), cfg.get("sim")], sort_keys=True, default=str),
+               tuple(names))
+        if key not in self._commanded and (run_id, key) not in self._commanded:
+            ts = self._timeseries.get(run_id)
+            if ts is None:
+                ts = store.load_timeseries(self.results_dir, run_id,
+                                           columns=[f"ref_{n}" for n in names] + [f"x_{n}" for n in names])
+            moved = None
+            if not ts.empty and all(f"ref_{n}" in ts for n in names):
+                moved = []
+                for n in names:
+                    ref = ts[f"ref_{n}"].to_numpy(float)
+                    start = ts[f"x_{n}"].to_numpy(float)[0] if f"x_{n}" in ts else ref[0]
+                    if np.nanmax(np.abs(ref - start)) > 1e-9:
+                        moved.append(n)
+            # A run without a timeseries answers for itself only.
+            self._commanded[key if moved is not None else (run_id, key)] = moved
+        return self._commanded.get(key, self._commanded.get((run_id, key)))
 
     def select(self, **criteria) -> pd.DataFrame:
         """Rows whose columns equal the given values (a list means any of them)."""

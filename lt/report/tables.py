@@ -129,15 +129,9 @@ def commanded_axes(data: ReportData, row) -> list[str]:
     Without a timeseries: the axes with a finite settling time or overshoot.
     """
     names = list(row["pose_names"])
-    ts = data.timeseries(row["run_id"])
-    if not ts.empty and all(f"ref_{n}" in ts for n in names):
-        moved = []
-        for n in names:
-            ref = ts[f"ref_{n}"].to_numpy(float)
-            start = ts[f"x_{n}"].to_numpy(float)[0] if f"x_{n}" in ts else ref[0]
-            if np.nanmax(np.abs(ref - start)) > 1e-9:
-                moved.append(n)
-        return moved
+    moved = data.commanded_axes(row["run_id"], names)
+    if moved is not None:
+        return list(moved)
     return [n for n in names if np.isfinite(row.get(f"settling_time_{n}", np.nan))
             or np.isfinite(row.get(f"overshoot_{n}", np.nan))]
 
