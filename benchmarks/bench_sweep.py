@@ -1,6 +1,6 @@
 """Closed-loop speed and sweep throughput. Prints one Markdown table.
 
-    python benchmarks/bench_sweep.py [--repeats 3] [--skip-sweep]
+    python benchmarks/bench_sweep.py [--repeats 3] [--skip-sweep | --sweep-only [--sweep-repeats 1]]
 
 1. The real-time factor of every robot x controller closed loop, 20 s at 1 kHz (RK4
    plant, FK measurement), compiled (``lt.sim.simulate``), against the same loop written
@@ -10,7 +10,8 @@
    (encoder counts and noise, rates from the observer) and ``sensing: ideal``, alternated
    run by run, and their ratio (``--sensing-only`` prints this table alone).
 3. ``lt-run experiment=paper`` into a fresh results directory on 2 joblib workers and
-   on 1, and the speed-up.
+   on 1, alternated, and the speed-up. Each sweep takes minutes: ``--sweep-repeats``
+   (default ``--repeats``) sets how many of each, ``--sweep-only`` prints this table alone.
 """
 
 from __future__ import annotations
@@ -127,10 +128,15 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--skip-sweep", action="store_true")
     parser.add_argument("--sensing-only", action="store_true", help="only the realistic-against-ideal sensing table")
+    parser.add_argument("--sweep-only", action="store_true", help="only the paper-grid sweep table")
+    parser.add_argument("--sweep-repeats", type=int, default=None, help="sweeps of each size (default --repeats)")
     args = parser.parse_args()
     print(f"Machine: {machine()}. Medians of {args.repeats} runs after a warm-up.\n")
     if args.sensing_only:
         print_sensing(args.repeats)
+        return
+    if args.sweep_only:
+        print_sweep(args.sweep_repeats or args.repeats)
         return
     print("| robot | controller | task | status | RTF compiled (20 s at 1 kHz) | wall | RTF Python loop | ratio |")
     print("|---|---|---|---|---|---|---|---|")
@@ -139,11 +145,21 @@ def main() -> None:
     print()
     print_sensing(args.repeats)
     if not args.skip_sweep:
-        two = statistics.median(sweep_seconds(2) for _ in range(args.repeats))
-        one = statistics.median(sweep_seconds(1) for _ in range(args.repeats))
-        print("\n| sweep | 2 workers | 1 worker | speed-up |")
-        print("|---|---|---|---|")
-        print(f"| lt-run experiment=paper (fresh results dir) | {two:.1f} s | {one:.1f} s | {one / two:.2f}x |")
+        print()
+        print_sweep(args.sweep_repeats or args.repeats)
+
+
+def print_sweep(repeats: int) -> None:
+    """Table 3: the paper grid on 2 workers and on 1, alternated so that a drift in the
+    machine's speed falls on both."""
+    two, one = [], []
+    for _ in range(repeats):
+        two.append(sweep_seconds(2))
+        one.append(sweep_seconds(1))
+    two_s, one_s = statistics.median(two), statistics.median(one)
+    print(f"| sweep (median of {repeats}) | 2 workers | 1 worker | speed-up |")
+    print("|---|---|---|---|")
+    print(f"| lt-run experiment=paper (fresh results dir) | {two_s:.1f} s | {one_s:.1f} s | {one_s / two_s:.2f}x |")
 
 
 if __name__ == "__main__":
