@@ -187,7 +187,7 @@ def load_timeseries(results_dir, rid: str | None = None, columns=None) -> pd.Dat
         if columns is not None:
             stored = set(pq.read_schema(path).names)
             columns = [c for c in columns if c in stored]
-        return pq.read_table(path, columns=columns).to_pandas()
+        return pd.read_parquet(path, columns=columns)
     return _read_dir(Path(results_dir) / TIMESERIES)
 
 

@@ -91,6 +91,7 @@ class ReportData:
     gravity_runs: pd.DataFrame | None = None
     _timeseries: dict = field(default_factory=dict, repr=False)
     _commanded: dict = field(default_factory=dict, repr=False)
+    _reference_keys: dict = field(default_factory=dict, repr=False)
 
     def values(self, column: str) -> list[str]:
         """The distinct values of a grid column, in a stable order."""
@@ -111,33 +112,44 @@ class ReportData:
 
     def commanded_axes(self, run_id: str, names) -> list[str] | None:
         """The pose axes among ``names`` that the run's reference moves more than 1e-9
-        from the start (the initial pose where stored); None without a timeseries.
+        from the start (the initial pose where stored); None when neither this run nor
+        any run of its config stored a timeseries with the reference.
 
         The reference and the initial pose follow from the run's robot, task and sim
-        configs, so runs that share them share the answer: it is read from the first
-        one's reference and pose columns only.
+        configs, so the runs that share them share the answer. It is read once, from
+        the reference and pose columns of the first of them (this run first) that
+        stored them.
         """
-        names = list(names)
-        cfg = self.configs.get(run_id)
-        key = (run_id if cfg is None else
-               json.dumps([cfg.get("robot"), cfg.get("task"), cfg.get("sim")], sort_keys=True, default=str),
-               tuple(names))
-        if key not in self._commanded and (run_id, key) not in self._commanded:
-            ts = self._timeseries.get(run_id)
-            if ts is None:
-                ts = store.load_timeseries(self.results_dir, run_id,
-                                           columns=[f"ref_{n}" for n in names] + [f"x_{n}" for n in names])
-            moved = None
-            if not ts.empty and all(f"ref_{n}" in ts for n in names):
+        names = tuple(names)
+        key = (self._reference_key(run_id), names)
+        if key not in self._commanded:
+            self._commanded[key] = None
+            sharing = [run_id] + [r for r in self.configs if r != run_id and self._reference_key(r) == key[0]]
+            for rid in sharing:
+                ts = self._timeseries.get(rid)
+                if ts is None:
+                    ts = store.load_timeseries(self.results_dir, rid,
+                                               columns=[f"ref_{n}" for n in names] + [f"x_{n}" for n in names])
+                if ts.empty or not all(f"ref_{n}" in ts for n in names):
+                    continue
                 moved = []
                 for n in names:
                     ref = ts[f"ref_{n}"].to_numpy(float)
                     start = ts[f"x_{n}"].to_numpy(float)[0] if f"x_{n}" in ts else ref[0]
                     if np.nanmax(np.abs(ref - start)) > 1e-9:
                         moved.append(n)
-            # A run without a timeseries answers for itself only.
-            self._commanded[key if moved is not None else (run_id, key)] = moved
-        return self._commanded.get(key, self._commanded.get((run_id, key)))
+                self._commanded[key] = moved
+                break
+        moved = self._commanded[key]
+        return None if moved is None else list(moved)
+
+    def _reference_key(self, run_id: str) -> str:
+        """What fixes a run's reference and initial pose: its robot, task and sim configs."""
+        if run_id not in self._reference_keys:
+            cfg = self.configs.get(run_id)
+            self._reference_keys[run_id] = ("run " + run_id if cfg is None else json.dumps(
+                [cfg.get("robot"), cfg.get("task"), cfg.get("sim")], sort_keys=True, default=str))
+        return self._reference_keys[run_id]
 
     def select(self, **criteria) -> pd.DataFrame:
         """Rows whose columns equal the given values (a list means any of them)."""
