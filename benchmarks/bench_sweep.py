@@ -12,6 +12,9 @@
 3. ``lt-run experiment=paper`` into a fresh results directory on 2 joblib workers and
    on 1, alternated, and the speed-up. Each sweep takes minutes: ``--sweep-repeats``
    (default ``--repeats``) sets how many of each, ``--sweep-only`` prints this table alone.
+   Its reference is the machine's own ceiling, measured beside every pair of sweeps: the
+   speed-up of two processes over one on a pure-Python loop that shares nothing. On a VM
+   whose two vCPUs are not two free cores, that ceiling is well below 2.
 """
 
 from __future__ import annotations
@@ -149,17 +152,45 @@ def main() -> None:
         print_sweep(args.sweep_repeats or args.repeats)
 
 
+def _spin(n: int) -> int:
+    total = 0
+    for k in range(n):
+        total += k * k
+    return total
+
+
+def parallel_ceiling(n: int = 20_000_000) -> tuple[float, float]:
+    """(1-process, 2-process) wall seconds of two independent pure-Python loops."""
+    import multiprocessing
+
+    started = time.perf_counter()
+    _spin(n)
+    _spin(n)
+    one = time.perf_counter() - started
+    with multiprocessing.Pool(2) as pool:  # both workers start here, before the clock
+        started = time.perf_counter()
+        pool.map(_spin, [n, n], chunksize=1)
+        two = time.perf_counter() - started
+    return one, two
+
+
 def print_sweep(repeats: int) -> None:
     """Table 3: the paper grid on 2 workers and on 1, alternated so that a drift in the
-    machine's speed falls on both."""
-    two, one = [], []
+    machine's speed falls on both, and the machine's 2-process ceiling beside them."""
+    two, one, ceiling = [], [], []
     for _ in range(repeats):
+        ceiling.append(parallel_ceiling())
         two.append(sweep_seconds(2))
         one.append(sweep_seconds(1))
+        ceiling.append(parallel_ceiling())
     two_s, one_s = statistics.median(two), statistics.median(one)
-    print(f"| sweep (median of {repeats}) | 2 workers | 1 worker | speed-up |")
-    print("|---|---|---|---|")
-    print(f"| lt-run experiment=paper (fresh results dir) | {two_s:.1f} s | {one_s:.1f} s | {one_s / two_s:.2f}x |")
+    c_one, c_two = statistics.median(c[0] for c in ceiling), statistics.median(c[1] for c in ceiling)
+    print(f"| median of {repeats} | 2 workers | 1 worker | speed-up | x the machine's ceiling |")
+    print("|---|---|---|---|---|")
+    print(f"| lt-run experiment=paper (fresh results dir) | {two_s:.1f} s | {one_s:.1f} s | {one_s / two_s:.2f}x "
+          f"| {(one_s / two_s) / (c_one / c_two):.2f} |")
+    print(f"| reference: two pure-Python loops, 2 processes against 1 ({len(ceiling)} measurements) "
+          f"| {c_two:.2f} s | {c_one:.2f} s | {c_one / c_two:.2f}x | 1.00 |")
 
 
 if __name__ == "__main__":
