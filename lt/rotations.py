@@ -25,6 +25,7 @@ __all__ = [
     "euler_rate_derivatives_one",
     "euler_rate_matrix",
     "euler_rate_one",
+    "insertion_sort",
     "mm",
     "mtm",
     "mtv_sub",
@@ -59,6 +60,19 @@ def all_finite(a):
         if not np.isfinite(v):
             return False
     return True
+
+
+@njit(cache=True)
+def insertion_sort(values, n):
+    """Sort values[:n] in place, ascending: for the few entries of a small kernel, where
+    it is faster than ``ndarray.sort``."""
+    for i in range(1, n):
+        key = values[i]
+        j = i - 1
+        while j >= 0 and values[j] > key:
+            values[j + 1] = values[j]
+            j -= 1
+        values[j + 1] = key
 
 
 @njit(cache=True)
@@ -495,13 +509,7 @@ def symmetric_eigenvalues(A):
             d[l] -= p
             e[l] = g
             e[m] = 0.0
-    for i in range(1, n):
-        key = d[i]
-        j = i - 1
-        while j >= 0 and d[j] > key:
-            d[j + 1] = d[j]
-            j -= 1
-        d[j + 1] = key
+    insertion_sort(d, n)
     return d
 
 

@@ -38,6 +38,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from lt.rotations import insertion_sort
+
 __all__ = ["CompiledRuleBase", "evaluate", "evaluate_one", "firing_strengths", "UNIVERSE"]
 
 UNIVERSE = (-1.0, 1.0)
@@ -164,13 +166,7 @@ def _centroid(rb, cuts):
                     n_knots += 1
     if n_active == 0:
         return 0.0
-    for i in range(1, n_knots):
-        key = knots[i]
-        j = i - 1
-        while j >= 0 and knots[j] > key:
-            knots[j + 1] = knots[j]
-            j -= 1
-        knots[j + 1] = key
+    insertion_sort(knots, n_knots)
 
     # The aggregated set on the grid, one output set at a time: min and max are exact, so
     # the order changes no bit, and the loop over a row view (indices from 0, no
