@@ -211,6 +211,66 @@ def test_best_marker_counts_in_width():
     assert widths[0] >= measure("123456789 *", size, "bold") - 1e-9
 
 
+def _png(mode, pixels) -> bytes:
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(pixels, mode).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def _png_from_rows(width, height, data) -> bytes:
+    """A PNG rebuilt from what the PDF embeds (8-bit RGB rows, PNG predictors, zlib)."""
+    import struct
+    import zlib
+
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", data) + chunk(b"IEND", b""))
+
+
+def test_pdf_embeds_a_png_pixel_for_pixel():
+    import io
+
+    from PIL import Image
+
+    from lt.report.pdf import _png_rgb
+
+    rng = np.random.default_rng(3)
+    rgb = rng.integers(0, 256, (37, 53, 3), dtype=np.uint8)
+    rgba = np.concatenate([rgb, rng.integers(0, 256, (37, 53, 1), dtype=np.uint8)], axis=2)
+    over_white = np.round(rgb * (rgba[..., 3:] / 255.0) + 255.0 * (1 - rgba[..., 3:] / 255.0))
+    for mode, pixels, expected in (("RGB", rgb, rgb), ("RGBA", rgba, over_white)):
+        width, height, data = _png_rgb(_png(mode, pixels))
+        assert (width, height) == (53, 37)
+        with Image.open(io.BytesIO(_png_from_rows(width, height, data))) as im:
+            got = np.asarray(im.convert("RGB"), float)
+        assert np.abs(got - expected).max() <= 1.0, mode
+
+
+def test_pdf_text_round_trips_through_poppler(tmp_path):
+    import shutil
+    import subprocess
+
+    from lt.report.document import Document, Paragraph, Section
+    from lt.report.pdf import render_pdf
+
+    tool = shutil.which("pdftotext")
+    if tool is None:
+        pytest.skip("pdftotext (poppler-utils) is absent")
+    text = r"brackets (a) and ) ( unbalanced, a back\slash, 5 % and 1.5e-03 mm"
+    doc = Document("T", "sub", (Section("S", "s", (Paragraph(text), Table(("x (mm)",), ((text_cell("(9)"),),),
+                                                                          "t", name="t"))),))
+    pages = render_pdf(doc, tmp_path / "r.pdf")
+    out = subprocess.run([tool, str(tmp_path / "r.pdf"), "-"], capture_output=True, text=True, check=True)
+    assert len(pages) == 1 and out.stderr == ""
+    assert text in " ".join(out.stdout.split()) and "(9)" in out.stdout
+
+
 def test_progress_writes_whole_lines_in_a_log():
     import io
 

@@ -1,15 +1,15 @@
-"""The report as a PDF drawn with matplotlib alone (``PdfPages``, the PDF backend).
+"""The report as a PDF, written directly: text in the PDF core fonts, rules, and the figures' PNGs.
 
 A4 landscape pages laid out top-down by a cursor. Text is set in the PDF core fonts
-(Helvetica, Courier: nothing embedded, and an order of magnitude faster to write than
-embedded TrueType) and wrapped by its width from those fonts' metrics, so table headers
-and cells never run into each other. Each section starts on a new page; within a section, text, tables and
-figures flow one after another. A figure is the PNG both renderers share: it is
-placed on the current page if it fits, shrunk a little when that keeps the page from
-ending nearly empty, and otherwise starts the next page. A table's title, header and
-first rows stay together, and its header repeats on every page it spans. No page is
-less than a quarter full except the last one of a section; ``render_pdf`` returns
-each page's fill so that this can be checked.
+(Helvetica, Courier: nothing embedded) and wrapped by its width from those fonts'
+metrics (the AFM files matplotlib ships), so table headers and cells never run into
+each other. Each section starts on a new page; within a section, text, tables and
+figures flow one after another. A figure is the PNG both renderers share, embedded as
+it is: it is placed on the current page if it fits, shrunk a little when that keeps the
+page from ending nearly empty, and otherwise starts the next page. A table's title,
+header and first rows stay together, and its header repeats on every page it spans. No
+page is less than a quarter full except the last one of a section; ``render_pdf``
+returns each page's fill so that this can be checked.
 """
 
 from __future__ import annotations
@@ -17,19 +17,16 @@ from __future__ import annotations
 import functools
 import io
 import logging
+import struct
+import zlib
 from dataclasses import dataclass
 
-import matplotlib
-import numpy as np
 from matplotlib import _afm, font_manager
-from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.font_manager import FontProperties
-from matplotlib.lines import Line2D
 from PIL import Image
 
 from lt.io import atomic_open
 from lt.report.document import Animation, Code, Document, Paragraph, Plot, Table
-from lt.report.figures import new_figure
 
 __all__ = ["PageInfo", "column_layout", "measure", "render_pdf", "wrap_measured"]
 
@@ -54,9 +51,6 @@ class PageInfo:
 
 
 _CORE = {"sans-serif": "Helvetica", "monospace": "Courier"}
-_LP = 0.936   # Helvetica's ascender + descender (em): matplotlib's line pitch per unit linespacing
-_RC = {"pdf.use14corefonts": True, "font.family": "sans-serif", "font.sans-serif": ["Helvetica"],
-       "font.monospace": ["Courier"]}
 
 
 @functools.lru_cache(maxsize=8)
@@ -149,41 +143,184 @@ def column_layout(table: Table, usable: float) -> tuple[float, list[float], floa
     return size, widths, _GAP
 
 
+class _PdfFile:
+    """A PDF 1.4 file written object by object to a binary stream.
+
+    It knows four things: the four PDF core fonts (Helvetica and Courier, regular and
+    bold, in WinAnsiEncoding: nothing embedded), pages whose content stream draws text,
+    lines and images, images embedded as the PNG's own compressed data (an 8-bit RGB
+    PNG's IDAT stream is a valid FlateDecode stream with PNG predictors, so nothing is
+    decoded or compressed again), and the document information.
+    """
+
+    FONTS = {("normal", "sans-serif"): "F1", ("bold", "sans-serif"): "F2",
+             ("normal", "monospace"): "F3", ("bold", "monospace"): "F4"}
+    _BASE = {"F1": "Helvetica", "F2": "Helvetica-Bold", "F3": "Courier", "F4": "Courier-Bold"}
+
+    def __init__(self, fh, info: dict):
+        self.fh, self.offsets, self.kids = fh, {}, []
+        self._next = 4 + len(self._BASE)      # 1 catalog, 2 page tree, 3 info, 4-7 the fonts
+        self.fh.write(b"%PDF-1.4\n%\xe2\xe3\xcf\xd3\n")
+        self._info = info
+
+    def _new(self) -> int:
+        self._next += 1
+        return self._next - 1
+
+    def _object(self, num: int, body: bytes, stream: bytes | None = None) -> None:
+        self.offsets[num] = self.fh.tell()
+        self.fh.write(f"{num} 0 obj\n".encode() + body)
+        if stream is not None:
+            self.fh.write(b"\nstream\n" + stream + b"\nendstream")
+        self.fh.write(b"\nendobj\n")
+
+    def image(self, png: bytes) -> int:
+        """Write a PNG as an image XObject; returns its object number."""
+        width, height, data = _png_rgb(png)
+        num = self._new()
+        self._object(num, (f"<< /Type /XObject /Subtype /Image /Width {width} /Height {height} /ColorSpace "
+                           f"/DeviceRGB /BitsPerComponent 8 /Filter /FlateDecode /DecodeParms << /Predictor 15 "
+                           f"/Colors 3 /BitsPerComponent 8 /Columns {width} >> /Length {len(data)} >>").encode(),
+                     data)
+        return num
+
+    def page(self, content: bytes, images: dict) -> None:
+        """Add a page with a content stream and the image XObjects it names."""
+        data = zlib.compress(content, 6)
+        stream = self._new()
+        self._object(stream, f"<< /Filter /FlateDecode /Length {len(data)} >>".encode(), data)
+        fonts = " ".join(f"/{name} {4 + k} 0 R" for k, name in enumerate(self._BASE))
+        xobjects = " ".join(f"/{name} {num} 0 R" for name, num in images.items())
+        num = self._new()
+        self._object(num, (f"<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {_W * 72:.2f} {_H * 72:.2f}] /Resources "
+                           f"<< /Font << {fonts} >> /XObject << {xobjects} >> >> /Contents {stream} 0 R >>").encode())
+        self.kids.append(num)
+
+    def close(self) -> None:
+        for k, name in enumerate(self._BASE):
+            self._object(4 + k, f"<< /Type /Font /Subtype /Type1 /BaseFont /{self._BASE[name]} "
+                                "/Encoding /WinAnsiEncoding >>".encode())
+        self._object(2, f"<< /Type /Pages /Kids [{' '.join(f'{k} 0 R' for k in self.kids)}] "
+                        f"/Count {len(self.kids)} >>".encode())
+        self._object(1, b"<< /Type /Catalog /Pages 2 0 R >>")
+        self._object(3, ("<< " + " ".join(f"/{k} {_pdf_string(v).decode('latin-1')}" for k, v in self._info.items())
+                         + " >>").encode("latin-1"))
+        xref = self.fh.tell()
+        size = self._next
+        rows = [b"0000000000 65535 f \n"] + [f"{self.offsets[n]:010d} 00000 n \n".encode() for n in range(1, size)]
+        self.fh.write(f"xref\n0 {size}\n".encode() + b"".join(rows)
+                      + f"trailer\n<< /Size {size} /Root 1 0 R /Info 3 0 R >>\nstartxref\n{xref}\n%%EOF\n".encode())
+
+
+def _pdf_string(text: str) -> bytes:
+    """A PDF literal string in WinAnsiEncoding (a character outside it becomes ?)."""
+    raw = str(text).encode("cp1252", errors="replace")
+    return b"(" + raw.replace(b"\\", b"\\\\").replace(b"(", b"\\(").replace(b")", b"\\)").replace(b"\r", b"") + b")"
+
+
+def _png_rgb(png: bytes) -> tuple[int, int, bytes]:
+    """(width, height, compressed rows) of a PNG as 8-bit RGB with PNG predictors.
+
+    An 8-bit RGB, non-interlaced PNG gives its IDAT data as it is; any other PNG is
+    converted (transparency over white) and encoded once more.
+    """
+    if png[:8] == b"\x89PNG\r\n\x1a\n":
+        pos, header, idat = 8, None, []
+        while pos + 8 <= len(png):
+            length = int.from_bytes(png[pos:pos + 4], "big")
+            kind, body = png[pos + 4:pos + 8], png[pos + 8:pos + 8 + length]
+            pos += 12 + length
+            if kind == b"IHDR":
+                header = struct.unpack(">IIBBBBB", body)
+            elif kind == b"IDAT":
+                idat.append(body)
+            elif kind == b"IEND":
+                break
+        if header is not None and header[2:5] == (8, 2, 0) and header[6] == 0 and idat:
+            return header[0], header[1], b"".join(idat)
+    with Image.open(io.BytesIO(png)) as im:
+        rgba = im.convert("RGBA")
+    flat = Image.new("RGB", rgba.size, "white")
+    flat.paste(rgba, mask=rgba.getchannel("A"))
+    buf = io.BytesIO()
+    flat.save(buf, format="PNG")
+    return _png_rgb(buf.getvalue())
+
+
+def _rgb(color: str) -> str:
+    """ "#rrggbb" as PDF colour operands."""
+    value = color.lstrip("#")
+    return " ".join(f"{int(value[k:k + 2], 16) / 255:.3f}" for k in (0, 2, 4))
+
+
+_ASCENT = {"sans-serif": 0.718, "monospace": 0.629}   # the core fonts' ascenders (em)
+
+
+class _Canvas:
+    """One page's content stream, in inches from the bottom-left corner."""
+
+    def __init__(self, pdf: _PdfFile):
+        self.pdf, self.ops, self.images = pdf, [], {}
+
+    def text(self, x: float, y: float, lines, size: float, step: float | None = None, weight: str = "normal",
+             family: str = "sans-serif", color: str = "#222222", top: bool = True) -> None:
+        """Lines of text from (x, y): y is the top of the first line, or its baseline when not ``top``."""
+        font = _PdfFile.FONTS[("bold" if weight == "bold" else "normal", family)]
+        base = (y - _ASCENT.get(family, 0.718) * size / 72 if top else y) * 72
+        ops = [f"BT /{font} {size:g} Tf {_rgb(color)} rg {x * 72:.2f} {base:.2f} Td "
+               f"{(step if step is not None else size * 1.2 / 72) * 72:.3f} TL".encode()]
+        for k, line in enumerate(lines):
+            ops.append((b" T* " if k else b" ") + _pdf_string(line) + b" Tj")
+        self.ops.append(b"".join(ops) + b" ET")
+
+    def line(self, x0: float, y0: float, x1: float, y1: float, color: str, width: float) -> None:
+        self.ops.append(f"q {width:g} w {_rgb(color)} RG {x0 * 72:.2f} {y0 * 72:.2f} m {x1 * 72:.2f} "
+                        f"{y1 * 72:.2f} l S Q".encode())
+
+    def image(self, png: bytes, x: float, y: float, width: float, height: float) -> None:
+        """A PNG stretched over the rectangle with lower-left corner (x, y)."""
+        name = f"Im{len(self.images) + 1}"
+        self.images[name] = self.pdf.image(png)
+        self.ops.append(f"q {width * 72:.3f} 0 0 {height * 72:.3f} {x * 72:.3f} {y * 72:.3f} cm /{name} Do Q".encode())
+
+    def finish(self) -> None:
+        self.pdf.page(b"\n".join(self.ops), self.images)
+
+
 class _Pages:
     """A cursor over pages: writes top-down, starts a page when the next block is too tall."""
 
-    def __init__(self, pdf: PdfPages, title: str):
+    def __init__(self, pdf: _PdfFile, title: str):
         self.pdf, self.title = pdf, title
-        self.fig, self.y = None, 0.0
+        self.page, self.y = None, 0.0
         self.section = ""
         self.pages: list[PageInfo] = []
 
     # ---------------------------------------------------------------- pages
     def _new(self):
         self.flush()
-        self.fig = new_figure(_W, _H)
-        self.fig.set_layout_engine("none")
-        self.fig.text(_MARGIN / _W, 0.3 / _H, f"{self.title}  -  {self.section}  -  page {len(self.pages) + 1}",
-                      fontsize=7, color="#888888")
+        self.page = _Canvas(self.pdf)
+        self.page.text(_MARGIN, 0.3, [f"{self.title}  -  {self.section}  -  page {len(self.pages) + 1}"], 7,
+                      color="#888888", top=False)
         self.y = _H - _MARGIN
 
     def flush(self, last_of_section: bool = False):
-        if self.fig is not None:
+        if self.page is not None:
             fill = (_H - _MARGIN - self.y) / _USABLE_H
             self.pages.append(PageInfo(len(self.pages) + 1, self.section, min(max(fill, 0.0), 1.0), last_of_section))
-            self.pdf.savefig(self.fig)
-            self.fig = None
+            self.page.finish()
+            self.page = None
 
     @property
     def room(self) -> float:
-        return self.y - _BOTTOM if self.fig is not None else 0.0
+        return self.y - _BOTTOM if self.page is not None else 0.0
 
     @property
     def fill(self) -> float:
-        return (_H - _MARGIN - self.y) / _USABLE_H if self.fig is not None else 1.0
+        return (_H - _MARGIN - self.y) / _USABLE_H if self.page is not None else 1.0
 
     def need(self, height: float):
-        if self.fig is None or self.room < height:
+        if self.page is None or self.room < height:
             self._new()
 
     def start_section(self, title: str, first: bool):
@@ -214,8 +351,7 @@ class _Pages:
         while lines and not lines[-1]:
             lines.pop()
         if lines:
-            self.fig.text(x / _W, self.y / _H, "\n".join(lines), fontsize=size, va="top", ha="left",
-                          linespacing=step * 72 / size / _LP, **kw)
+            self.page.text(x, self.y, lines, size, step, **kw)
 
     # ---------------------------------------------------------------- tables
     def table(self, table: Table, number: int):
@@ -245,7 +381,7 @@ class _Pages:
         if self.room < keep:
             self._new()
         for line in title_lines:
-            self.fig.text(_MARGIN / _W, self.y / _H, line, fontsize=8.0, va="top", weight="bold", color="#333333")
+            self.page.text(_MARGIN, self.y, [line], 8.0, weight="bold", color="#333333")
             self.y -= 8.0 * 1.35 / 72
         self.y -= 0.05
 
@@ -253,8 +389,7 @@ class _Pages:
             for j, c in enumerate(head):
                 self._lines(xs[j], c, size, step, weight="bold")
             self.y -= head_h - 0.06
-            self.fig.add_artist(Line2D([xs[0] / _W, (xs[-1] - gap) / _W], [(self.y + 0.01) / _H] * 2,
-                                       transform=self.fig.transFigure, color="#999999", lw=0.6))
+            self.page.line(xs[0], self.y + 0.01, xs[-1] - gap, self.y + 0.01, "#999999", 0.6)
             self.y -= 0.06
 
         # The rows on a page are written column by column, a run of cells of one style
@@ -320,21 +455,16 @@ class _Pages:
             # Shrink onto this page when that keeps the page from ending nearly empty
             # (or costs little); otherwise the figure starts the next page.
             fit = (self.room - cap_h) / height if height > 0 else 0.0
-            if self.fig is not None and (fit >= 0.7 or (self.fill < _MIN_FILL and fit > 0.3)):
+            if self.page is not None and (fit >= 0.7 or (self.fill < _MIN_FILL and fit > 0.3)):
                 scale *= fit
                 height = h_in * scale
             else:
                 self._new()
         width = w_in * scale
-        with Image.open(io.BytesIO(plot.png)) as im:
-            pixels = np.asarray(im.convert("RGB"))
-        x0 = _MARGIN + (usable - width) / 2
-        ax = self.fig.add_axes([x0 / _W, (self.y - height) / _H, width / _W, height / _H])
-        ax.imshow(pixels, interpolation="none", aspect="auto")
-        ax.set_axis_off()
+        self.page.image(plot.png, _MARGIN + (usable - width) / 2, self.y - height, width, height)
         self.y -= height + 0.05
         for line in cap_lines:
-            self.fig.text(_MARGIN / _W, self.y / _H, line, fontsize=8.0, va="top", color="#444444")
+            self.page.text(_MARGIN, self.y, [line], 8.0, color="#444444")
             self.y -= 8.0 * 1.35 / 72
         self.y -= 0.15
 
@@ -342,45 +472,33 @@ class _Pages:
 def render_pdf(doc: Document, path) -> list[PageInfo]:
     """Write the document to ``path`` atomically; returns one ``PageInfo`` per page."""
     n_fig = n_tab = 0
-    quiet = logging.getLogger("matplotlib.font_manager")
-    level = quiet.level
-    quiet.setLevel(logging.ERROR)
-    try:
-        with matplotlib.rc_context(_RC):
-            return _render(doc, path)
-    finally:
-        quiet.setLevel(level)
-
-
-def _render(doc: Document, path) -> list[PageInfo]:
-    n_fig = n_tab = 0
     with atomic_open(path) as fh:
-        with PdfPages(fh, metadata={"Title": doc.title, "Creator": "lt-report"}) as pdf:
-            pages = _Pages(pdf, doc.title)
-            pages.section = doc.sections[0].title if doc.sections else ""
-            pages.need(1.0)
-            pages.text(doc.title, size=17, weight="bold")
-            pages.text(doc.subtitle, size=9.5, color="#555555")
-            for k, section in enumerate(doc.sections):
-                pages.start_section(section.title, first=(k == 0))
-                pages.y -= 0.05
-                pages.text(f"{k + 1}. {section.title}", size=13, weight="bold")
-                for block in section.blocks:
-                    if isinstance(block, Paragraph):
-                        pages.text(block.text, size=9, color=_PARA.get(block.kind, "#222222"))
-                    elif isinstance(block, Code):
-                        pages.text(block.text, size=7.5, family="monospace", indent=0.15)
-                    elif isinstance(block, Table):
-                        n_tab += 1
-                        pages.table(block, n_tab)
-                    elif isinstance(block, Plot):
-                        n_fig += 1
-                        pages.image(block, f"Figure {n_fig}. {block.caption}")
-                    elif isinstance(block, Animation):
-                        n_fig += 1
-                        files = ", ".join(str(f) for f in block.files) or "not saved"
-                        pages.image(block.still, f"Figure {n_fig} (frames of the animation; files: {files}). "
-                                                 f"{block.caption}")
-            pages.flush(last_of_section=True)
+        pdf = _PdfFile(fh, {"Title": doc.title, "Creator": "lt-report"})
+        pages = _Pages(pdf, doc.title)
+        pages.section = doc.sections[0].title if doc.sections else ""
+        pages.need(1.0)
+        pages.text(doc.title, size=17, weight="bold")
+        pages.text(doc.subtitle, size=9.5, color="#555555")
+        for k, section in enumerate(doc.sections):
+            pages.start_section(section.title, first=(k == 0))
+            pages.y -= 0.05
+            pages.text(f"{k + 1}. {section.title}", size=13, weight="bold")
+            for block in section.blocks:
+                if isinstance(block, Paragraph):
+                    pages.text(block.text, size=9, color=_PARA.get(block.kind, "#222222"))
+                elif isinstance(block, Code):
+                    pages.text(block.text, size=7.5, family="monospace", indent=0.15)
+                elif isinstance(block, Table):
+                    n_tab += 1
+                    pages.table(block, n_tab)
+                elif isinstance(block, Plot):
+                    n_fig += 1
+                    pages.image(block, f"Figure {n_fig}. {block.caption}")
+                elif isinstance(block, Animation):
+                    n_fig += 1
+                    files = ", ".join(str(f) for f in block.files) or "not saved"
+                    pages.image(block.still, f"Figure {n_fig} (frames of the animation; files: {files}). "
+                                             f"{block.caption}")
+        pages.flush(last_of_section=True)
+        pdf.close()
     return pages.pages
-

@@ -80,11 +80,28 @@ def axes_labels(fig) -> tuple[AxesLabels, ...]:
     return tuple(out)
 
 
+def png_of(fig, dpi: float = DPI) -> bytes:
+    """A matplotlib figure as an 8-bit RGB PNG (transparency over white).
+
+    RGB, not matplotlib's RGBA: the PDF embeds an RGB PNG's compressed data as it is.
+    """
+    import numpy as np
+    from PIL import Image
+
+    fig.set_dpi(dpi)
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    alpha = rgba[..., 3:]
+    rgb = rgba[..., :3] if alpha.min() == 255 else (
+        (rgba[..., :3] * (alpha / 255.0) + 255.0 * (1.0 - alpha / 255.0)).round().astype(np.uint8))
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb), "RGB").save(buf, format="PNG")
+    return buf.getvalue()
+
+
 def plot_of(fig, caption: str, name: str, dpi: float = DPI) -> Plot:
     """A ``Plot`` of a matplotlib figure: its PNG, size and axes labels."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return Plot(buf.getvalue(), (float(fig.get_figwidth()), float(fig.get_figheight())), caption, name,
+    return Plot(png_of(fig, dpi), (float(fig.get_figwidth()), float(fig.get_figheight())), caption, name,
                 axes_labels(fig), dpi)
 
 
