@@ -35,7 +35,7 @@ from lt.report.document import (
     text_cell,
 )
 from lt.report.model_figures import ga_source, robot_of
-from lt.report.render import FigureJob, Progress, start_rendering
+from lt.report.render import FigureJob, Progress, start_rendering, start_workers
 
 __all__ = ["TITLE", "ReportOutputs", "build_document", "write_report"]
 
@@ -392,30 +392,38 @@ def _baseline(data: ReportData, base: ReportData) -> list:
     return blocks
 
 
+# Each builder's drawing time relative to a force figure's, measured on the paper grid:
+# the order in which the figures are handed to the workers.
+_COST = {"animation_block": 6.0, "beam_miss": 4.0, "fk_figure": 3.0, "error_figure": 2.0, "xy_paths": 2.0,
+         "workspace_figure": 1.4, "ga_figure": 1.4, "robot_figure": 1.2, "force_figure": 1.0, "fuzzy_figure": 0.8}
+
+
 def build_document(data: ReportData, out_dir=None, base: ReportData | None = None, n_jobs: int = 1,
-                   progress: Progress | None = None) -> tuple[Document, dict]:
+                   progress: Progress | None = None, workers=None) -> tuple[Document, dict]:
     """The report for one results directory, and a summary (claim counts, gaps).
 
     ``out_dir`` receives the animation files (none without it); ``base`` adds the
     comparison against a baseline result set; ``n_jobs`` renders the figures in that
-    many processes.
+    many processes (``workers`` from ``lt.report.render.start_workers``, or new ones).
     """
     scored = tables.with_scores(data.runs, data.configs)
     miss_res_mm = _miss_resolution_mm(data, scored)
     not_drawn: list[str] = []
-    claim_blocks, counts = _claims(scored)
-    if progress:
-        progress.step("tables and claims")
     specs = _figure_jobs(data, miss_res_mm)
     jobs = [job for _, job in specs if job is not None]
     robots = data.values("robot")
     if out_dir is not None:
-        # The animations take longest: started first, they do not finish last on their own.
         chosen = {robot: animation_run(data, scored, robot) for robot in robots}
         jobs = [FigureJob("animation_block", (robot, str(out_dir), chosen[robot]), "", f"anim-{robot}",
                           module="lt.report.build") for robot in robots if chosen[robot] is not None] + jobs
-    results = start_rendering(jobs, data.results_dir, data, n_jobs, progress)
+    if progress:
+        progress.total += len(jobs)
+        progress.step("read the runs and scored them")
+    # Longest first, so that no long figure starts last and leaves one worker idle.
+    jobs.sort(key=lambda job: -_COST.get(job.builder, 1.0))
+    results = start_rendering(jobs, data.results_dir, data, n_jobs, progress, workers)
     # The sections that need no figure are built while the workers draw.
+    claim_blocks, counts = _claims(scored)
     answer_blocks = tuple(_answer(data, scored, miss_res_mm))
     comparison_blocks = tuple([Paragraph(tables.SCORE_DOC), _best_table(scored)] + tables.comparison_tables(data, scored)
                               + [tables.ranking_table(scored)])
@@ -423,6 +431,8 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     gravity_blocks = tuple(gravity.gravity_blocks(data))
     baseline_blocks = tuple(_baseline(data, base)) if base is not None else ()
     setup_blocks = tuple(_setup(data))
+    if progress:
+        progress.step("tables and claims")
     rendered = dict(zip([j.name for j in jobs], results))
     fig_blocks = []
     for heading, job in specs:
@@ -507,16 +517,16 @@ def write_report(results_dir, out_dir=None, baseline_dir=None, n_jobs: int | Non
     from lt.report.pdf import render_pdf
 
     started = time.perf_counter()
+    if n_jobs is None:
+        n_jobs = max(1, min(os.cpu_count() or 1, 4))
+    # The workers start, import and read the runs while this process reads them.
+    workers = start_workers(results_dir, n_jobs)
     data = load_report_data(results_dir)
     base = load_report_data(baseline_dir) if baseline_dir is not None else None
     out = Path(out_dir) if out_dir is not None else Path("reports") / data.experiment
     out.mkdir(parents=True, exist_ok=True)
-    if n_jobs is None:
-        n_jobs = max(1, min(os.cpu_count() or 1, 4))
-    n_figures = sum(job is not None for _, job in _figure_jobs(data, 0.0)) + len(data.values("robot"))
-    progress = Progress(n_figures + 4, stream=progress_stream)
-    progress.step("read the runs")
-    doc, info = build_document(data, out, base, n_jobs, progress)
+    progress = Progress(4, stream=progress_stream)
+    doc, info = build_document(data, out, base, n_jobs, progress, workers)
     html_path, pdf_path = out / "report.html", out / "report.pdf"
     _write_text(html_path, render_html(doc))
     progress.step("wrote report.html")

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 from lt.report.document import AxesLabels, Plot
 
-__all__ = ["FigureJob", "Progress", "axes_labels", "plot_of", "start_rendering"]
+__all__ = ["FigureJob", "Progress", "axes_labels", "plot_of", "png_of", "start_rendering", "start_workers"]
 
 DPI = 110.0
 _WORKER_DATA: dict = {}
@@ -125,14 +125,46 @@ def _run(job: FigureJob, results_dir: str, data=None):
     return plot_of(out, job.caption, job.name)
 
 
-def start_rendering(jobs, results_dir, data=None, n_jobs: int = 1, progress: Progress | None = None):
+def _warm(results_dir: str) -> bool:
+    """A worker's start: import the figure modules and read the results directory."""
+    for module in _MODULES:
+        importlib.import_module(module)
+    try:
+        _data(results_dir)
+    except Exception:  # the caller reads the directory too, and reports what is wrong with it
+        return False
+    return True
+
+
+_MODULES = ("lt.report.figures", "lt.report.compare_figures", "lt.report.model_figures", "lt.report.build")
+
+
+def start_workers(results_dir, n_jobs: int):
+    """Start ``n_jobs`` joblib worker processes now, each importing the figure code and
+    reading ``results_dir`` while the caller reads it too; pass the handle to
+    ``start_rendering``, which reuses them. None for ``n_jobs`` <= 1."""
+    if n_jobs <= 1:
+        return None
+    from joblib import Parallel, delayed
+
+    return Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=1)(
+        delayed(_warm)(str(results_dir)) for _ in range(n_jobs))
+
+
+def start_rendering(jobs, results_dir, data=None, n_jobs: int = 1, progress: Progress | None = None,
+                    workers=None):
     """An iterator over the jobs' results in order (a ``Plot``, the builder's block, or None).
 
-    With ``n_jobs`` > 1 the jobs start at once in joblib worker processes, each of which
-    reads ``results_dir`` itself, so the caller can do other work before it takes the
-    results; otherwise each job runs here on ``data`` when its result is taken.
+    With ``n_jobs`` > 1 the jobs start at once in joblib worker processes (``workers``
+    from ``start_workers``, or new ones), each of which reads ``results_dir`` itself, so
+    the caller can do other work before it takes the results; otherwise each job runs
+    here on ``data`` when its result is taken.
     """
     jobs = list(jobs)
+    if workers is not None:
+        # Taken to the end: an abandoned joblib generator stops its workers.
+        for _ in workers:
+            pass
     if n_jobs <= 1 or len(jobs) < 4:
         results = (_run(job, str(results_dir), data) for job in jobs)
     else:
@@ -140,6 +172,10 @@ def start_rendering(jobs, results_dir, data=None, n_jobs: int = 1, progress: Pro
 
         parallel = Parallel(n_jobs=n_jobs, return_as="generator", batch_size=1)
         results = parallel(delayed(_run)(job, str(results_dir)) for job in jobs)
+    return _taken(jobs, results, progress)
+
+
+def _taken(jobs, results, progress):
     for job, out in zip(jobs, results):
         if progress:
             progress.step(f"figure {job.name}")
