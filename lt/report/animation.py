@@ -360,12 +360,19 @@ def _mp4(images: list[Image.Image], path: Path, fps: int) -> Path | None:
         return None
     w, h = FRAME_SIZE
     tmp = path.with_name(f".{path.name}.tmp.mp4")
-    raw = b"".join(im.tobytes() for im in images)
-    proc = subprocess.run([ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
-                           "-r", str(fps), "-i", "-", "-pix_fmt", "yuv420p", "-vcodec", "libx264", "-preset", "veryfast",
-                           str(tmp)],
-                          input=raw, capture_output=True, check=False)
-    if proc.returncode != 0 or not tmp.is_file():
+    # Frame by frame into the pipe: subprocess.run(input=...) would write it 4 KiB at a time.
+    proc = subprocess.Popen([ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s",
+                             f"{w}x{h}", "-r", str(fps), "-i", "-", "-pix_fmt", "yuv420p", "-vcodec", "libx264",
+                             "-preset", "veryfast", str(tmp)],
+                            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        for im in images:
+            proc.stdin.write(im.tobytes())
+    except BrokenPipeError:
+        pass
+    finally:
+        proc.stdin.close()
+    if proc.wait() != 0 or not tmp.is_file():
         tmp.unlink(missing_ok=True)
         return None
     tmp.replace(path)

@@ -201,7 +201,7 @@ def _job(builder, args, caption, name, module="lt.report.compare_figures", **kw)
     return FigureJob(builder, tuple(args), caption, name, module=module, **kw)
 
 
-def _figure_jobs(data: ReportData, miss_res_mm: float) -> list:
+def _figure_jobs(data: ReportData, scored, miss_res_mm: float) -> list:
     """Every figure of the report as (section heading or None, FigureJob) in order."""
     jobs = []
     robots = data.values("robot")
@@ -227,9 +227,10 @@ def _figure_jobs(data: ReportData, miss_res_mm: float) -> list:
                                     f"{robot}, task {task}: max_i |tau_i| (N) per controller and the actuators' force "
                                     "limit.", f"force-{robot}-{task}")))
     jobs.append(("Robot against robot, and the beam miss over time.", None))
-    jobs.append((None, _job("robot_figure", (miss_res_mm,),
+    jobs.append((None, _job("robot_figure", (answer.robot_vs_robot(scored, miss_res_mm),),
                             "Each robot's best controller by RMS beam miss at 1 m after the transient, on the "
-                            "in-workspace orientation tasks, only where both robots finished.", "robots")))
+                            "in-workspace orientation tasks, only where both robots finished.", "robots",
+                            needs_data=False)))
     tracking = [t for t in data.values("task") if t.startswith("tracking") or t in position]
     for robot in robots:
         mine = [t for t in tracking if not data.select(robot=robot, task=t).empty]
@@ -409,7 +410,7 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     scored = tables.with_scores(data.runs, data.configs)
     miss_res_mm = _miss_resolution_mm(data, scored)
     not_drawn: list[str] = []
-    specs = _figure_jobs(data, miss_res_mm)
+    specs = _figure_jobs(data, scored, miss_res_mm)
     jobs = [job for _, job in specs if job is not None]
     robots = data.values("robot")
     if out_dir is not None:

@@ -8,9 +8,10 @@ Per robot and task, one column of panels per disturbance:
 - ``force_figure``: the largest actuator force max_i |tau_i| (N) against time, with the
   actuators' force limit drawn as a dashed line.
 
-A controller that has no run in a panel is listed in it as "not run" with the reason
-(left out on purpose by a skip rule, senseless for the robot, or missing from the data).
-A run that did not finish ends where it stopped; its legend entry says how.
+A controller keeps its colour in every panel, and the first panel's legend names them
+all. A controller that has no run in a panel is listed in it as "not run" with the
+reason (left out on purpose by a skip rule, senseless for the robot, or missing from the
+data). A run that did not finish ends where it stopped, and its panel says how.
 ``robot_figure`` compares the robots' best beam miss only on the cases where both
 finished, and its title says how many cases were left out.
 """
@@ -23,12 +24,11 @@ import numpy as np
 from matplotlib.ticker import LogLocator, NullLocator
 
 from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
-from lt.report.figures import fixed_spacing, new_figure
+from lt.report.figures import fixed_spacing, new_figure, one_legend, stopped_note, thin_series
 
 __all__ = ["CTRL_COLORS", "ctrl_color", "error_figure", "force_figure", "not_run_reason", "robot_figure"]
 
 CTRL_COLORS = {"pid": "C0", "smc": "C1", "fpd": "C2", "fsmc": "C3", "ctc": "C4"}
-_MAX_POINTS = 2500
 
 
 def ctrl_color(ctrl: str, order: list[str]) -> str:
@@ -46,17 +46,6 @@ def not_run_reason(data: ReportData, combo: tuple) -> str:
             text = str(entry[4])
             return "left out by the sweep's skip rule" if "skip rule" in text else text
     return "missing from the data"
-
-
-def _thin(t: np.ndarray, *ys: np.ndarray):
-    step = max(1, len(t) // _MAX_POINTS)
-    return (t[::step],) + tuple(y[::step] for y in ys)
-
-
-def _label(row) -> str:
-    if row["status"] == "ok":
-        return str(row["ctrl"])
-    return f"{row['ctrl']} ({row['status']} at {float(row['stop_time']):.2g} s)"
 
 
 def _panels(data: ReportData, robot: str, task: str, rows: int, title: str):
@@ -117,9 +106,12 @@ def error_figure(data: ReportData, robot: str, task: str) -> object | None:
     order = data.values("ctrl")
     for j, dist in enumerate(dists):
         present = set()
+        stops = []
         values = {g[0]: [] for g in groups}
         for row in runs[runs["disturbance"] == dist].to_dict("records"):
             present.add(row["ctrl"])
+            if row["status"] != "ok":
+                stops.append((row["ctrl"], row["status"], row["stop_time"]))
             ts = data.timeseries(row["run_id"])
             if ts.empty:
                 continue
@@ -129,9 +121,9 @@ def error_figure(data: ReportData, robot: str, task: str) -> object | None:
                     continue
                 err = np.sqrt(sum((ts[f"ref_{n}"].to_numpy(float) - ts[f"x_{n}"].to_numpy(float)) ** 2
                                   for n in cols)) * scale
-                t, e = _thin(ts["t"].to_numpy(float), err)
+                t, e = thin_series(ts["t"].to_numpy(float), err)
                 axes[i, j].plot(t, np.clip(e, 1e-9, None), lw=0.9, color=ctrl_color(row["ctrl"], order),
-                                label=_label(row))
+                                label=row["ctrl"])
                 values[name].append(e)
             _transient(axes[0, j], data, row["run_id"])
         for i, (name, _, _, ylabel) in enumerate(groups):
@@ -141,12 +133,12 @@ def error_figure(data: ReportData, robot: str, task: str) -> object | None:
             ax.set_title(f"disturbance {dist}" if i == 0 else "", fontsize=9)
             ax.grid(True, alpha=0.3)
             ax.tick_params(labelsize=7)
-            if ax.lines:
-                ax.legend(fontsize=6.5, loc="upper right")
+        stopped_note(axes[0, j], stops)
         _note_missing(axes[-1, j], data, robot, task, dist, present)
         axes[-1, j].set_xlabel("t (s)")
         for i in range(len(groups) - 1):
             axes[i, j].set_xlabel("t (s)", fontsize=7)
+    one_legend(axes, fontsize=6.5, loc="upper right")
     return fig
 
 
@@ -162,8 +154,11 @@ def force_figure(data: ReportData, robot: str, task: str) -> object | None:
         ax = axes[0, j]
         present = set()
         limits = set()
+        stops = []
         for row in runs[runs["disturbance"] == dist].to_dict("records"):
             present.add(row["ctrl"])
+            if row["status"] != "ok":
+                stops.append((row["ctrl"], row["status"], row["stop_time"]))
             limit = (data.configs.get(row["run_id"], {}).get("robot") or {}).get("force_limit")
             if limit is not None:
                 limits.add(float(np.max(limit)))
@@ -172,8 +167,8 @@ def force_figure(data: ReportData, robot: str, task: str) -> object | None:
             if ts.empty or not cols:
                 continue
             peak = np.max(np.abs(ts[cols].to_numpy(float)), axis=1)
-            t, f = _thin(ts["t"].to_numpy(float), peak)
-            ax.plot(t, f, lw=0.9, color=ctrl_color(row["ctrl"], order), label=_label(row))
+            t, f = thin_series(ts["t"].to_numpy(float), peak)
+            ax.plot(t, f, lw=0.9, color=ctrl_color(row["ctrl"], order), label=row["ctrl"])
         for limit in sorted(limits):
             ax.axhline(limit, color="k", ls="--", lw=1.0, label=f"force limit {limit:g} N")
         ax.set_ylabel("max |tau_i| over actuators (N)", fontsize=8)
@@ -181,18 +176,15 @@ def force_figure(data: ReportData, robot: str, task: str) -> object | None:
         ax.set_title(f"disturbance {dist}", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
-        if ax.lines:
-            ax.legend(fontsize=6.5, loc="upper right")
+        stopped_note(ax, stops)
         _note_missing(ax, data, robot, task, dist, present)
+    one_legend(axes, fontsize=6.5, loc="upper right")
     return fig
 
 
-def robot_figure(data: ReportData, miss_resolution_mm: float = 0.0) -> object | None:
-    """Each robot's best RMS beam miss per case, only where both robots finished."""
-    from lt.report.answer import robot_vs_robot
-    from lt.report.tables import with_scores
-
-    rvr = robot_vs_robot(with_scores(data.runs), miss_resolution_mm)
+def robot_figure(rvr: dict) -> object | None:
+    """Each robot's best RMS beam miss per case, only where both robots finished
+    (``rvr``: ``lt.report.answer.robot_vs_robot`` of the scored runs)."""
     if not rvr["cases"]:
         return None
     both = rvr["both"]

@@ -92,6 +92,7 @@ class ReportData:
     _timeseries: dict = field(default_factory=dict, repr=False)
     _commanded: dict = field(default_factory=dict, repr=False)
     _reference_keys: dict = field(default_factory=dict, repr=False)
+    _as_text: dict = field(default_factory=dict, repr=False)
 
     def values(self, column: str) -> list[str]:
         """The distinct values of a grid column, in a stable order."""
@@ -157,8 +158,10 @@ class ReportData:
         for key, value in criteria.items():
             if value is None:
                 continue
+            if key not in self._as_text:
+                self._as_text[key] = self.runs[key].astype(str).to_numpy()
             allowed = [str(v) for v in (value if isinstance(value, (list, tuple)) else [value])]
-            mask &= self.runs[key].astype(str).isin(allowed).to_numpy()
+            mask &= np.isin(self._as_text[key], allowed)
         return self.runs[mask]
 
 

@@ -23,7 +23,10 @@ __all__ = [
     "fuzzy_figures",
     "miss_series",
     "new_figure",
+    "one_legend",
     "plot_rule_base",
+    "stopped_note",
+    "thin_series",
     "workspace_3sps",
     "workspace_6pus",
     "xy_paths",
@@ -58,6 +61,41 @@ def fixed_spacing(fig: Figure, rows: int, cols: int, vgap: float = 0.8, hgap: fl
     ax_h = max((h - vgap * (rows - 1)) / rows, 0.5)
     ax_w = max((w - hgap * (cols - 1)) / cols, 0.5)
     fig.subplots_adjust(hspace=vgap / ax_h, wspace=hgap / ax_w)
+
+
+def one_legend(axes, **kwargs) -> None:
+    """One legend for a grid of panels whose lines share their labels (a controller has
+    one colour in every panel), in the first panel: each label once, in the order drawn.
+
+    A legend per panel repeats the same entries and costs a third of the drawing time
+    of a grid of time series.
+    """
+    handles: dict = {}
+    flat = list(np.ravel(axes))
+    for ax in flat:
+        for line in ax.get_lines():
+            label = str(line.get_label())
+            if not label.startswith("_"):
+                handles.setdefault(label, line)
+    if handles:
+        flat[0].legend(list(handles.values()), list(handles), **kwargs)
+
+
+def stopped_note(ax, stops) -> None:
+    """List in a panel the runs that did not finish: one line per (status, stop time),
+    e.g. "limit at 0.19 s: pid, smc" (``stops``: (controller, status, stop time s))."""
+    by: dict = {}
+    for ctrl, status, stop in stops:
+        by.setdefault(f"{status} at {float(stop):.2g} s", []).append(str(ctrl))
+    if by:
+        ax.text(0.01, 0.99, "\n".join(["stopped early:"] + [f"  {what}: {', '.join(cs)}" for what, cs in by.items()]),
+                transform=ax.transAxes, ha="left", va="top", fontsize=6, color="#a11d1d")
+
+
+def thin_series(t: np.ndarray, *ys: np.ndarray, n: int = 2500):
+    """Every k-th sample of a time series and its signals, at most about ``n`` of them."""
+    step = max(1, len(t) // n)
+    return (t[::step],) + tuple(y[::step] for y in ys)
 
 
 def _thin(points: np.ndarray, n: int = _MAX_POINTS, seed: int = 0) -> np.ndarray:
@@ -307,6 +345,8 @@ def miss_series(data: ReportData, row) -> tuple[np.ndarray, np.ndarray] | None:
 
 def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Figure | None:
     """The beam miss distance (mm, log scale) over time for each controller."""
+    from lt.report.compare_figures import ctrl_color, not_run_reason
+
     present = [t for t in tasks if not data.select(robot=robot, task=t).empty]
     dists = data.values("disturbance")
     if not present:
@@ -314,31 +354,33 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
     fig = new_figure(10, 2.9 * len(present) + 0.6, title, fixed=True)
     fixed_spacing(fig, len(present), len(dists))
     axes = fig.subplots(len(present), len(dists), squeeze=False, sharey=True)
+    order = data.values("ctrl")
     drawn = False
     for i, task in enumerate(present):
         for j, dist in enumerate(dists):
             ax = axes[i, j]
-            for k, row in enumerate(data.select(robot=robot, task=task, disturbance=dist).to_dict("records")):
+            stops = []
+            for row in data.select(robot=robot, task=task, disturbance=dist).to_dict("records"):
                 series = miss_series(data, row)
                 if series is None:
                     continue
-                t, m = series
-                lab = row["ctrl"] + ("" if row["status"] == "ok" else f" ({row['status']})")
-                ax.semilogy(t, np.clip(m, 1e-6, None), lw=0.8, label=lab, color=f"C{k % 10}")
+                t, m = thin_series(*series)
+                ax.plot(t, np.clip(m, 1e-6, None), lw=0.8, label=row["ctrl"], color=ctrl_color(row["ctrl"], order))
+                if row["status"] != "ok":
+                    stops.append((row["ctrl"], row["status"], row["stop_time"]))
                 drawn = True
             ax.set_title(f"{task}, disturbance {dist}", fontsize=9)
             ax.set_xlabel("t (s)")
             ax.set_ylabel("beam miss at 1 m (mm)")
             if ax.lines:
+                ax.set_yscale("log")
                 ax.yaxis.set_major_locator(LogLocator(numticks=7))
                 ax.yaxis.set_minor_locator(NullLocator())
+                stopped_note(ax, stops)
             else:
-                from lt.report.compare_figures import not_run_reason
-
                 why = sorted({not_run_reason(data, (robot, c, task, dist)) for c in data.values("ctrl")})
                 ax.text(0.5, 0.5, "not run: " + "; ".join(why), transform=ax.transAxes, ha="center", va="center",
                         fontsize=8, color="#8a5a00", wrap=True)
             ax.grid(True, alpha=0.3)
-            if ax.lines:
-                ax.legend(fontsize=6)
+    one_legend(axes, fontsize=6, loc="lower right", ncol=2)
     return fig if drawn else None
