@@ -35,7 +35,7 @@ from lt.report.document import (
     text_cell,
 )
 from lt.report.model_figures import ga_source, robot_of
-from lt.report.render import FigureJob, Progress, start_rendering, start_workers
+from lt.report.render import FigureJob, Progress, start_rendering
 
 __all__ = ["TITLE", "ReportOutputs", "build_document", "write_report"]
 
@@ -400,12 +400,12 @@ _COST = {"animation_block": 6.0, "beam_miss": 4.0, "fk_figure": 3.0, "error_figu
 
 
 def build_document(data: ReportData, out_dir=None, base: ReportData | None = None, n_jobs: int = 1,
-                   progress: Progress | None = None, workers=None) -> tuple[Document, dict]:
+                   progress: Progress | None = None) -> tuple[Document, dict]:
     """The report for one results directory, and a summary (claim counts, gaps).
 
     ``out_dir`` receives the animation files (none without it); ``base`` adds the
     comparison against a baseline result set; ``n_jobs`` renders the figures in that
-    many processes (``workers`` from ``lt.report.render.start_workers``, or new ones).
+    many processes.
     """
     scored = tables.with_scores(data.runs, data.configs)
     miss_res_mm = _miss_resolution_mm(data, scored)
@@ -422,7 +422,7 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
         progress.step("read the runs and scored them")
     # Longest first, so that no long figure starts last and leaves one worker idle.
     jobs.sort(key=lambda job: -_COST.get(job.builder, 1.0))
-    results = start_rendering(jobs, data.results_dir, data, n_jobs, progress, workers)
+    results = start_rendering(jobs, data.results_dir, data, n_jobs, progress)
     # The sections that need no figure are built while the workers draw.
     claim_blocks, counts = _claims(scored)
     answer_blocks = tuple(_answer(data, scored, miss_res_mm))
@@ -520,14 +520,12 @@ def write_report(results_dir, out_dir=None, baseline_dir=None, n_jobs: int | Non
     started = time.perf_counter()
     if n_jobs is None:
         n_jobs = max(1, min(os.cpu_count() or 1, 4))
-    # The workers start, import and read the runs while this process reads them.
-    workers = start_workers(results_dir, n_jobs)
     data = load_report_data(results_dir)
     base = load_report_data(baseline_dir) if baseline_dir is not None else None
     out = Path(out_dir) if out_dir is not None else Path("reports") / data.experiment
     out.mkdir(parents=True, exist_ok=True)
     progress = Progress(4, stream=progress_stream)
-    doc, info = build_document(data, out, base, n_jobs, progress, workers)
+    doc, info = build_document(data, out, base, n_jobs, progress)
     html_path, pdf_path = out / "report.html", out / "report.pdf"
     _write_text(html_path, render_html(doc))
     progress.step("wrote report.html")

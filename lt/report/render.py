@@ -2,8 +2,9 @@
 
 A figure of the report is described by a ``FigureJob``: the name of a builder function
 in ``lt.report.figures`` (or another ``lt.report`` module), its arguments, a caption
-and a name. ``start_rendering`` runs the builders, each in a worker that reads the results
-directory once (joblib's loky processes are reused between jobs), saves each figure as
+and a name. ``start_rendering`` runs the builders in worker processes forked from the
+caller once it has read the results directory, so that no worker imports or reads it
+again (where the platform cannot fork, each worker reads it once), saves each figure as
 PNG and records its axes' labels. The PNG is what both the HTML page and the PDF show,
 so every figure is drawn exactly once.
 """
@@ -18,7 +19,7 @@ from dataclasses import dataclass, field
 
 from lt.report.document import AxesLabels, Plot
 
-__all__ = ["FigureJob", "Progress", "axes_labels", "plot_of", "png_of", "start_rendering", "start_workers"]
+__all__ = ["FigureJob", "Progress", "axes_labels", "plot_of", "png_of", "start_rendering"]
 
 DPI = 110.0
 _WORKER_DATA: dict = {}
@@ -125,53 +126,31 @@ def _run(job: FigureJob, results_dir: str, data=None):
     return plot_of(out, job.caption, job.name)
 
 
-def _warm(results_dir: str) -> bool:
-    """A worker's start: import the figure modules and read the results directory."""
-    for module in _MODULES:
-        importlib.import_module(module)
-    try:
-        _data(results_dir)
-    except Exception:  # the caller reads the directory too, and reports what is wrong with it
-        return False
-    return True
-
-
-_MODULES = ("lt.report.figures", "lt.report.compare_figures", "lt.report.model_figures", "lt.report.build")
-
-
-def start_workers(results_dir, n_jobs: int):
-    """Start ``n_jobs`` joblib worker processes now, each importing the figure code and
-    reading ``results_dir`` while the caller reads it too; pass the handle to
-    ``start_rendering``, which reuses them. None for ``n_jobs`` <= 1."""
-    if n_jobs <= 1:
-        return None
-    from joblib import Parallel, delayed
-
-    return Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=1)(
-        delayed(_warm)(str(results_dir)) for _ in range(n_jobs))
-
-
-def start_rendering(jobs, results_dir, data=None, n_jobs: int = 1, progress: Progress | None = None,
-                    workers=None):
+def start_rendering(jobs, results_dir, data=None, n_jobs: int = 1, progress: Progress | None = None):
     """An iterator over the jobs' results in order (a ``Plot``, the builder's block, or None).
 
-    With ``n_jobs`` > 1 the jobs start at once in joblib worker processes (``workers``
-    from ``start_workers``, or new ones), each of which reads ``results_dir`` itself, so
-    the caller can do other work before it takes the results; otherwise each job runs
-    here on ``data`` when its result is taken.
+    With ``n_jobs`` > 1 the jobs start at once in that many worker processes, so the
+    caller can do other work before it takes the results. The workers are forked from
+    this process and inherit ``data``; where fork is not available they are spawned and
+    read ``results_dir`` themselves. Otherwise each job runs here on ``data`` when its
+    result is taken.
     """
     jobs = list(jobs)
-    if workers is not None:
-        # Taken to the end: an abandoned joblib generator stops its workers.
-        for _ in workers:
-            pass
     if n_jobs <= 1 or len(jobs) < 4:
         results = (_run(job, str(results_dir), data) for job in jobs)
     else:
-        from joblib import Parallel, delayed
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
 
-        parallel = Parallel(n_jobs=n_jobs, return_as="generator", batch_size=1)
-        results = parallel(delayed(_run)(job, str(results_dir)) for job in jobs)
+        fork = "fork" in multiprocessing.get_all_start_methods()
+        if fork and data is not None:
+            _WORKER_DATA.clear()
+            _WORKER_DATA[str(results_dir)] = data
+        pool = ProcessPoolExecutor(n_jobs, mp_context=multiprocessing.get_context("fork" if fork else "spawn"))
+        futures = [pool.submit(_run, job, str(results_dir)) for job in jobs]
+        pool.shutdown(wait=False)  # the submitted jobs still run; the workers exit after them
+        _WORKER_DATA.clear()       # forked at the first submit: the workers hold their copy
+        results = (future.result() for future in futures)
     return _taken(jobs, results, progress)
 
 
