@@ -211,6 +211,9 @@ def load_report_data(results_dir) -> ReportData:
     sort_key = runs.apply(lambda r: tuple(order[k][r[k]] for k in ("robot", "task", "ctrl", "disturbance")), axis=1)
     runs = runs.assign(_order=sort_key).sort_values(["_order", "run_id"]).drop(columns="_order").reset_index(drop=True)
     missing, left_out = _grid_gaps(runs, configs, data)
+    # Plain Python strings: the report reads the runs row by row and by masks, which
+    # pandas does two to three times faster on object columns than on Arrow-backed ones.
+    runs = runs.astype({c: object for c in runs.columns if isinstance(runs[c].dtype, pd.StringDtype)})
     return ReportData(path, path.resolve().name, runs, configs, missing, left_out,
                       load_shared_table(path, "verdict"), load_shared_table(path, "robustness"), gravity_runs)
 
