@@ -59,7 +59,9 @@ def _panels(data: ReportData, robot: str, task: str, rows: int, title: str):
     return runs, dists, fig, axes
 
 
-def _note_missing(ax, data: ReportData, robot: str, task: str, dist: str, present: set):
+def _note_missing(ax, data: ReportData, robot: str, task: str, dist: str, present: set, column=()):
+    """Name the controllers not run in a panel and why. A panel with no run at all shows
+    only that: its axes, and those of the rest of its ``column``, are switched off."""
     ctrls = data.values("ctrl")
     missing = [c for c in ctrls if c not in present]
     if not missing:
@@ -69,7 +71,12 @@ def _note_missing(ax, data: ReportData, robot: str, task: str, dist: str, presen
         by_reason.setdefault(not_run_reason(data, (robot, c, task, dist)), []).append(c)
     text = "not run: " + "; ".join(f"{', '.join(cs)} ({why})" for why, cs in by_reason.items())
     if not present:
-        ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=8, wrap=True,
+        for empty in (ax, *column):
+            empty.set_axis_off()
+        lines = ["not run"]
+        for why, cs in by_reason.items():
+            lines += [f"{why}:"] + [", ".join(cs[k:k + 4]) for k in range(0, len(cs), 4)]
+        ax.text(0.5, 0.5, "\n".join(lines), transform=ax.transAxes, ha="center", va="center", fontsize=8,
                 color="#8a5a00")
     else:
         ax.text(0.01, 0.01, text, transform=ax.transAxes, ha="left", va="bottom", fontsize=6.5, color="#8a5a00")
@@ -134,7 +141,7 @@ def error_figure(data: ReportData, robot: str, task: str) -> object | None:
             ax.grid(True, alpha=0.3)
             ax.tick_params(labelsize=7)
         stopped_note(axes[0, j], stops)
-        _note_missing(axes[-1, j], data, robot, task, dist, present)
+        _note_missing(axes[-1, j], data, robot, task, dist, present, axes[:-1, j])
         axes[-1, j].set_xlabel("t (s)")
         for i in range(len(groups) - 1):
             axes[i, j].set_xlabel("t (s)", fontsize=7)

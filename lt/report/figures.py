@@ -379,8 +379,11 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
                 stopped_note(ax, stops)
             else:
                 why = sorted({not_run_reason(data, (robot, c, task, dist)) for c in data.values("ctrl")})
-                ax.text(0.5, 0.5, "not run: " + "; ".join(why), transform=ax.transAxes, ha="center", va="center",
-                        fontsize=8, color="#8a5a00", wrap=True)
+                ax.set_axis_off()
+                ax.text(0.5, 0.5, f"{task}, disturbance {dist}: not run ({'; '.join(why)})", transform=ax.transAxes,
+                        ha="center", va="center", fontsize=8, color="#8a5a00", wrap=True)
             ax.grid(True, alpha=0.3)
+            # Shared, but the panel beside it may be switched off: every panel labels its own scale.
+            ax.tick_params(labelleft=True)
     one_legend(axes, fontsize=6, loc="lower right", ncol=2)
     return fig if drawn else None

@@ -96,7 +96,8 @@ def png_of(fig, dpi: float = DPI) -> bytes:
     rgb = rgba[..., :3] if alpha.min() == 255 else (
         (rgba[..., :3] * (alpha / 255.0) + 255.0 * (1.0 - alpha / 255.0)).round().astype(np.uint8))
     buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(rgb), "RGB").save(buf, format="PNG")
+    # zlib level 1: a third faster than the default 6, for files about 6 % larger.
+    Image.fromarray(np.ascontiguousarray(rgb), "RGB").save(buf, format="PNG", compress_level=1)
     return buf.getvalue()
 
 
@@ -115,15 +116,23 @@ def _data(results_dir: str):
     return _WORKER_DATA[results_dir]
 
 
+# Titles at a fixed height above their axes: matplotlib's automatic title placement
+# measures every axes' top tick labels on each draw, which none of these figures has.
+_RC = {"axes.titley": 1.0}
+
+
 def _run(job: FigureJob, results_dir: str, data=None):
+    import matplotlib
+
     builder = getattr(importlib.import_module(job.module), job.builder)
     args = job.args
     if job.needs_data:
         args = (data if data is not None else _data(results_dir),) + args
-    out = builder(*args, **dict(job.kwargs))
-    if out is None or not hasattr(out, "savefig"):
-        return out
-    return plot_of(out, job.caption, job.name)
+    with matplotlib.rc_context(_RC):
+        out = builder(*args, **dict(job.kwargs))
+        if out is None or not hasattr(out, "savefig"):
+            return out
+        return plot_of(out, job.caption, job.name)
 
 
 def start_rendering(jobs, results_dir, data=None, n_jobs: int = 1, progress: Progress | None = None):
