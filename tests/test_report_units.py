@@ -271,6 +271,24 @@ def test_pdf_text_round_trips_through_poppler(tmp_path):
     assert text in " ".join(out.stdout.split()) and "(9)" in out.stdout
 
 
+def test_thinned_series_keeps_spikes_and_envelope():
+    from lt.report.figures import thin_series
+
+    t = np.arange(20_003) * 1e-3
+    y = np.sin(2 * np.pi * 37.0 * t)          # 37 Hz: every 8th sample of 1 kHz would alias it
+    y[12_345] = 50.0                           # a one-sample spike
+    y[3_000:3_010] = np.nan                    # a gap
+    tt, yy = thin_series(t, y, n=2500)
+    assert len(tt) <= 2500 + 16 and np.all(np.diff(tt) > 0)
+    assert np.nanmax(yy) == 50.0 and np.nanmin(yy) == np.nanmin(y)
+    # The envelope: every run of 16 samples keeps its extremes, so the drawn band reaches
+    # within a sample's swing of +-1 everywhere (one 37 Hz period is 27 samples).
+    k = int(np.ceil(2 * len(t) / 2500))
+    for lo in range(0, 16_000, 997):
+        window = (tt >= t[lo]) & (tt < t[lo] + 2 * k * 1e-3 + 0.03)
+        assert np.nanmax(yy[window]) > 0.95 and np.nanmin(yy[window]) < -0.95
+
+
 def test_progress_writes_whole_lines_in_a_log():
     import io
 

@@ -92,10 +92,22 @@ def stopped_note(ax, stops) -> None:
                 transform=ax.transAxes, ha="left", va="top", fontsize=6, color="#a11d1d")
 
 
-def thin_series(t: np.ndarray, *ys: np.ndarray, n: int = 2500):
-    """Every k-th sample of a time series and its signals, at most about ``n`` of them."""
-    step = max(1, len(t) // n)
-    return (t[::step],) + tuple(y[::step] for y in ys)
+def thin_series(t: np.ndarray, y: np.ndarray, n: int = 2500) -> tuple[np.ndarray, np.ndarray]:
+    """At most about ``n`` samples of a signal, for drawing: of each run of consecutive
+    samples its smallest and its largest value, in time order. A spike or the envelope
+    of a fast oscillation survives, which keeping every k-th sample would lose or alias."""
+    m = len(t)
+    if m <= n:
+        return t, y
+    k = int(np.ceil(2 * m / n))
+    runs = m // k
+    block = y[: runs * k].reshape(runs, k)
+    lo = np.argmin(np.where(np.isnan(block), np.inf, block), axis=1)
+    hi = np.argmax(np.where(np.isnan(block), -np.inf, block), axis=1)
+    start = np.arange(runs) * k
+    idx = np.concatenate([np.column_stack([start + np.minimum(lo, hi), start + np.maximum(lo, hi)]).ravel(),
+                          np.arange(runs * k, m)])
+    return t[idx], y[idx]
 
 
 def _thin(points: np.ndarray, n: int = _MAX_POINTS, seed: int = 0) -> np.ndarray:
@@ -173,7 +185,8 @@ def xy_paths(data: ReportData, robot: str, tasks: tuple, title: str) -> Figure |
     present = [t for t in tasks if not data.select(robot=robot, task=t).empty]
     if not present:
         return None
-    fig = new_figure(5 * len(present), 4.8, title)
+    fig = new_figure(5 * len(present), 4.8, title, fixed=True)
+    fixed_spacing(fig, 1, len(present))
     axes = fig.subplots(1, len(present), squeeze=False)[0]
     for ax, task in zip(axes, present):
         runs = data.select(robot=robot, task=task)
@@ -183,17 +196,18 @@ def xy_paths(data: ReportData, robot: str, tasks: tuple, title: str) -> Figure |
             if ts is None or "x_x" not in ts:
                 continue
             home = np.asarray(data.configs[row["run_id"]].get("robot", {}).get("home_pose", [0, 0, 0]), float)[:2]
+            ref_x, ref_y, x, y = (ts[c].to_numpy(float) for c in ("ref_x", "ref_y", "x_x", "x_y"))
             if not ref_drawn:
-                ax.plot(1e3 * (ts["ref_x"] - home[0]), 1e3 * (ts["ref_y"] - home[1]), "k--", lw=1.2, label="reference")
+                ax.plot(1e3 * (ref_x - home[0]), 1e3 * (ref_y - home[1]), "k--", lw=1.2, label="reference")
                 ref_drawn = True
             lab = f"{row['ctrl']} {row['disturbance']}" + ("" if row["status"] == "ok" else f" ({row['status']})")
-            ax.plot(1e3 * (ts["x_x"] - home[0]), 1e3 * (ts["x_y"] - home[1]), lw=0.8, color=f"C{k % 10}", label=lab)
+            ax.plot(1e3 * (x - home[0]), 1e3 * (y - home[1]), lw=0.8, color=f"C{k % 10}", label=lab)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
         ax.set_title(task, fontsize=9)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=6)
+        ax.legend(fontsize=6, loc="upper right")
     return fig
 
 
@@ -286,7 +300,8 @@ def fk_statistics(robot, n: int = 1000, seed: int = 0) -> dict:
 
 def fk_validation(robots: dict, title: str, n: int = 1000) -> tuple[Figure, dict]:
     """Histograms of the pose error and the Newton iterations, warm against cold start."""
-    fig = new_figure(10, 3.2 * len(robots) + 0.6, title)
+    fig = new_figure(10, 3.2 * len(robots) + 0.6, title, fixed=True)
+    fixed_spacing(fig, len(robots), 2)
     axes = fig.subplots(len(robots), 2, squeeze=False)
     stats = {}
     for i, (name, robot) in enumerate(robots.items()):
@@ -295,9 +310,10 @@ def fk_validation(robots: dict, title: str, n: int = 1000) -> tuple[Figure, dict
         for key, color in (("warm", "C0"), ("cold", "C1")):
             err, it, conv = s[key]
             e = np.log10(np.clip(err, 1e-16, None))
-            axes[i, 0].hist(e, bins=40, alpha=0.6, color=color,
+            axes[i, 0].hist(e, bins=40, alpha=0.6, color=color, histtype="stepfilled",
                             label=f"{key}: {conv.mean() * 100:.1f} % converged, median {np.median(err):.1e}")
             axes[i, 1].hist(it, bins=np.arange(-0.5, max(int(it.max()), 1) + 1.5), alpha=0.6, color=color,
+                            histtype="stepfilled",
                             label=f"{key}: mean {it.mean():.1f}")
         axes[i, 0].set_xlabel("log10 max |x_fk - x_true| (m or rad)")
         axes[i, 0].set_ylabel(f"{name}: poses")
@@ -329,11 +345,14 @@ def miss_series(data: ReportData, row) -> tuple[np.ndarray, np.ndarray] | None:
     axis = np.asarray((cfg.get("task") or {}).get("beam_axis", pointing.E_X), float)
     home = np.asarray((cfg.get("robot") or {}).get("home_pose", np.zeros(len(names))), float)
     pos = [n for n in POSITION_NAMES if n in names]
-    ref_ang = ts[[f"ref_{n}" for n in ANGLE_NAMES]].to_numpy(float)
-    act_ang = ts[[f"x_{n}" for n in ANGLE_NAMES]].to_numpy(float)
+    def columns(names):  # one column at a time: a list of columns costs pandas an index lookup
+        return np.column_stack([ts[c].to_numpy(float) for c in names])
+
+    ref_ang = columns([f"ref_{n}" for n in ANGLE_NAMES])
+    act_ang = columns([f"x_{n}" for n in ANGLE_NAMES])
     if pos:
-        ref_org = ts[[f"ref_{n}" for n in pos]].to_numpy(float) - home[:3]
-        act_org = ts[[f"x_{n}" for n in pos]].to_numpy(float) - home[:3]
+        ref_org = columns([f"ref_{n}" for n in pos]) - home[:3]
+        act_org = columns([f"x_{n}" for n in pos]) - home[:3]
     else:
         ref_org = act_org = np.zeros((len(ts), 3))
     target = ref_org + beam_range * pointing.beam_direction(ref_ang, axis)
