@@ -289,6 +289,21 @@ def test_thinned_series_keeps_spikes_and_envelope():
         assert np.nanmax(yy[window]) > 0.95 and np.nanmin(yy[window]) < -0.95
 
 
+def test_records_equal_pandas_to_dict():
+    from lt.report.data import records
+
+    frame = pd.DataFrame({"a": [1, 2, 3], "b": [0.5, math.nan, 2.0], "c": ["x", "y", None], "d": [True, False, True],
+                          "e": [(1, 2), ("p",), ()]})
+    frame["s"] = pd.array(["u", None, "w"], dtype="str")
+    expected, got = frame.to_dict("records"), records(frame)
+    assert len(got) == len(expected)
+    for g, e in zip(got, expected):
+        assert list(g) == list(e)
+        for key in e:
+            same = (g[key] == e[key]) or (pd.isna(g[key]) and pd.isna(e[key]))
+            assert same and type(g[key]) is type(e[key]), (key, g[key], e[key])
+
+
 def test_progress_writes_whole_lines_in_a_log():
     import io
 

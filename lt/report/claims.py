@@ -47,6 +47,7 @@ import pandas as pd
 import yaml
 
 from lt.config import conf_dir
+from lt.report.data import records
 from lt.report.document import fmt
 
 __all__ = [
@@ -235,7 +236,7 @@ def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
     verdicts, measured, failing = [], [], []
     metric = args.get("metric")
     varying = [k for k in _SELECT if runs[k].nunique() > 1]
-    for row in runs.to_dict("records"):
+    for row in records(runs):
         v = _value(row, metric) if metric else math.nan
         ok = row["status"] == "ok"
         name = _short(row, varying)
@@ -259,7 +260,7 @@ def _per_run(runs: pd.DataFrame, kind: str, args: dict) -> tuple[str, str, str]:
             failing.append(name)
     # With no run finished the listing is the runs' statuses, the same for every metric of
     # the claim: unlabelled, so that a claim's cell states them once.
-    finished = any(row["status"] == "ok" for row in runs.to_dict("records"))
+    finished = bool((runs["status"] == "ok").any())
     what = f"{metric} ({metric_unit(metric)[1]})" if metric and finished else ""
     if kind == "fails":
         rule = (f"expected failure or {metric} > {_shown(metric, float(args['above']))}" if metric
@@ -312,7 +313,7 @@ def _ranks(runs: pd.DataFrame, args: dict) -> tuple[str, str, str]:
 
 def _aggregate(side: pd.DataFrame, metric: str, how: str) -> float:
     ok = side[side["status"] == "ok"]
-    vals = np.array([_value(r, metric) for r in ok.to_dict("records")], float)
+    vals = np.array([_value(r, metric) for r in records(ok)], float)
     vals = vals[np.isfinite(vals)]
     if vals.size == 0:
         return math.nan
@@ -370,7 +371,7 @@ def _outside_workspace(scored: pd.DataFrame, base: dict) -> str:
     whose reference failed the feasibility check, or that stopped at a physical limit."""
     runs = _select(scored, base["robot"], base["task"], base["ctrl"], base["disturbance"])
     reasons = []
-    for row in runs.to_dict("records"):
+    for row in records(runs):
         feasible = row.get("feasible")
         if row.get("status") == "limit":
             check = str(row.get("limit_check") or "") or "a physical limit"

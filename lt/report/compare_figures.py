@@ -23,7 +23,7 @@ import math
 import numpy as np
 from matplotlib.ticker import LogLocator, NullLocator
 
-from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
+from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData, records
 from lt.report.figures import fixed_spacing, new_figure, one_legend, stopped_note, thin_series
 
 __all__ = ["CTRL_COLORS", "ctrl_color", "error_figure", "force_figure", "not_run_reason", "robot_figure"]
@@ -115,7 +115,7 @@ def error_figure(data: ReportData, robot: str, task: str) -> object | None:
         present = set()
         stops = []
         values = {g[0]: [] for g in groups}
-        for row in runs[runs["disturbance"] == dist].to_dict("records"):
+        for row in records(runs[runs["disturbance"] == dist]):
             present.add(row["ctrl"])
             if row["status"] != "ok":
                 stops.append((row["ctrl"], row["status"], row["stop_time"]))
@@ -162,7 +162,7 @@ def force_figure(data: ReportData, robot: str, task: str) -> object | None:
         present = set()
         limits = set()
         stops = []
-        for row in runs[runs["disturbance"] == dist].to_dict("records"):
+        for row in records(runs[runs["disturbance"] == dist]):
             present.add(row["ctrl"])
             if row["status"] != "ok":
                 stops.append((row["ctrl"], row["status"], row["stop_time"]))

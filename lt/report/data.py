@@ -20,7 +20,7 @@ import pandas as pd
 from lt import store
 from lt.sim.experiment import matches_rule
 
-__all__ = ["COMBO", "SHARED_TABLES", "NoRunsError", "ReportData", "combo_label", "load_report_data",
+__all__ = ["COMBO", "SHARED_TABLES", "NoRunsError", "ReportData", "combo_label", "load_report_data", "records",
            "load_shared_table", "task_kind"]
 
 #: The four columns that name a run's place in the grid.
@@ -163,6 +163,13 @@ class ReportData:
             allowed = [str(v) for v in (value if isinstance(value, (list, tuple)) else [value])]
             mask &= np.isin(self._as_text[key], allowed)
         return self.runs[mask]
+
+
+def records(frame: pd.DataFrame) -> list[dict]:
+    """``frame.to_dict("records")``, the same Python values, several times faster on a wide
+    frame of mixed types (pandas reads such a frame cell by cell; this reads it by column)."""
+    columns = list(frame.columns)
+    return [dict(zip(columns, row)) for row in zip(*(frame[c].tolist() for c in columns))]
 
 
 def _pose_names(row: pd.Series) -> tuple[str, ...]:

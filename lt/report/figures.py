@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import LogLocator, NullLocator
 
 from lt.control.fuzzy import RuleBase
-from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
+from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData, records
 
 __all__ = [
     "RULE_BASES",
@@ -191,7 +191,7 @@ def xy_paths(data: ReportData, robot: str, tasks: tuple, title: str) -> Figure |
     for ax, task in zip(axes, present):
         runs = data.select(robot=robot, task=task)
         ref_drawn = False
-        for k, row in enumerate(runs.to_dict("records")):
+        for k, row in enumerate(records(runs)):
             ts = _series(data, row["run_id"])
             if ts is None or "x_x" not in ts:
                 continue
@@ -379,7 +379,7 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
         for j, dist in enumerate(dists):
             ax = axes[i, j]
             stops = []
-            for row in data.select(robot=robot, task=task, disturbance=dist).to_dict("records"):
+            for row in records(data.select(robot=robot, task=task, disturbance=dist)):
                 series = miss_series(data, row)
                 if series is None:
                     continue

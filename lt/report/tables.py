@@ -20,7 +20,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData
+from lt.report.data import ANGLE_NAMES, POSITION_NAMES, ReportData, records
 from lt.report.document import Cell, Table, fmt, num_cell, text_cell
 from lt.report.resolution import pose_resolution, sensor_resolution_m, ties
 
@@ -102,7 +102,7 @@ def with_scores(runs: pd.DataFrame, configs: dict | None = None) -> pd.DataFrame
 def _tied_ranks(order: pd.DataFrame) -> np.ndarray:
     """Ranks 1..n in ``order``, where consecutive finished runs within the tie resolution share one."""
     ranks = np.arange(1, len(order) + 1)
-    rows = order.to_dict("records")
+    rows = records(order)
     for k in range(1, len(rows)):
         a, b = rows[k - 1], rows[k]
         if a["finished"] and b["finished"] and ties(a["score"], b["score"], max(a.get("tie_abs", 0.0),
@@ -195,7 +195,7 @@ def comparison_tables(data: ReportData, scored: pd.DataFrame) -> list[Table]:
     for (robot, task), group in scored.groupby(["robot", "task"], sort=False):
         has_pos = any("x" in names for names in group["pose_names"])
         cols = _columns("position" if has_pos and (group["task_kind"] == "position").all() else has_pos)
-        values = {rid: [fn(row, data) for _, fn, _ in cols] for rid, row in zip(group["run_id"], group.to_dict("records"))}
+        values = {rid: [fn(row, data) for _, fn, _ in cols] for rid, row in zip(group["run_id"], records(group))}
         best = set()
         for _, sub in group.groupby("disturbance", sort=False):
             ok = sub[sub["finished"]]
@@ -209,7 +209,7 @@ def comparison_tables(data: ReportData, scored: pd.DataFrame) -> list[Table]:
                 best |= {(rid, j) for v, rid in vals if ties(v, target, tie_abs)}
         rows = []
         ordered = group.assign(_disturbed=group["disturbance"] != "none")
-        for row in ordered.sort_values(["_disturbed", "disturbance", "rank"]).to_dict("records"):
+        for row in records(ordered.sort_values(["_disturbed", "disturbance", "rank"])):
             rid = row["run_id"]
             cells = [text_cell(row["ctrl"]), text_cell(row["disturbance"]),
                      Cell(row["status"], tone=status_tone(row["status"]), title=str(row.get("message", ""))),
@@ -258,7 +258,7 @@ def ranking_table(scored: pd.DataFrame) -> Table:
 def failure_table(scored: pd.DataFrame) -> Table:
     """Every run that did not finish, whose reference leaves the workspace, or that clipped."""
     rows = []
-    for r in scored.to_dict("records"):
+    for r in records(scored):
         infeasible = r.get("feasible") is not None and not pd.isna(r.get("feasible")) and not bool(r["feasible"])
         clipped = bool(r.get("clipped_any")) or float(r.get("clipped_fraction") or 0) > 0
         if r["status"] == "ok" and not infeasible and not clipped:
