@@ -518,12 +518,12 @@ def write_report(results_dir, out_dir=None, baseline_dir=None, n_jobs: int | Non
     from lt.report.pdf import render_pdf
 
     started = time.perf_counter()
-    if n_jobs is None:
-        n_jobs = max(1, min(os.cpu_count() or 1, 4))
     data = load_report_data(results_dir)
     base = load_report_data(baseline_dir) if baseline_dir is not None else None
     out = Path(out_dir) if out_dir is not None else Path("reports") / data.experiment
     out.mkdir(parents=True, exist_ok=True)
+    if n_jobs is None:
+        n_jobs = max(1, min(os.cpu_count() or 1, 4))
     progress = Progress(4, stream=progress_stream)
     doc, info = build_document(data, out, base, n_jobs, progress)
     html_path, pdf_path = out / "report.html", out / "report.pdf"

@@ -20,8 +20,8 @@ import pandas as pd
 from lt import store
 from lt.sim.experiment import matches_rule
 
-__all__ = ["COMBO", "SHARED_TABLES", "NoRunsError", "ReportData", "combo_label", "load_report_data", "records",
-           "load_shared_table", "task_kind"]
+__all__ = ["COMBO", "SHARED_TABLES", "NoRunsError", "ReportData", "combo_label", "load_report_data",
+           "load_shared_table", "records", "task_kind"]
 
 #: The four columns that name a run's place in the grid.
 COMBO = ("robot", "ctrl", "task", "disturbance")
