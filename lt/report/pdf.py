@@ -335,7 +335,7 @@ class _Pages:
         lines = wrap_measured(text, _W - 2 * _MARGIN - indent, size, weight, family)
         step = size * 1.35 / 72
         while lines:
-            # The lines that fit on this page, as one text artist; the rest start the next.
+            # The lines that fit on this page, as one text block; the rest start the next.
             self.need(step)
             y, n = self.y, 0
             while n < len(lines) and y - _BOTTOM >= step:
@@ -346,7 +346,7 @@ class _Pages:
         self.y -= step * 0.45
 
     def _lines(self, x: float, lines: list, size: float, step: float, **kw):
-        """Several lines as one text artist (far cheaper to write than one per line)."""
+        """Several lines as one text block (one font and colour setting for all of them)."""
         lines = [line for line in lines]
         while lines and not lines[-1]:
             lines.pop()
@@ -393,8 +393,8 @@ class _Pages:
             self.y -= 0.06
 
         # The rows on a page are written column by column, a run of cells of one style
-        # as one multi-line text artist: row k starts at its line offset, so the columns
-        # stay aligned, and the PDF gets a few dozen artists per page instead of thousands.
+        # as one multi-line text block: row k starts at its line offset, so the columns
+        # stay aligned, and a page gets a few dozen blocks instead of thousands.
         pending: list[list] = [[] for _ in range(len(widths))]
         state = {"top": 0.0, "offset": 0}
 
