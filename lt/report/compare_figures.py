@@ -113,12 +113,10 @@ def error_figure(data: ReportData, robot: str, task: str) -> object | None:
     order = data.values("ctrl")
     for j, dist in enumerate(dists):
         present = set()
-        stops = []
         values = {g[0]: [] for g in groups}
-        for row in records(runs[runs["disturbance"] == dist]):
+        rows = records(runs[runs["disturbance"] == dist])
+        for row in rows:
             present.add(row["ctrl"])
-            if row["status"] != "ok":
-                stops.append((row["ctrl"], row["status"], row["stop_time"]))
             ts = data.timeseries(row["run_id"])
             if ts.empty:
                 continue
@@ -140,7 +138,7 @@ def error_figure(data: ReportData, robot: str, task: str) -> object | None:
             ax.set_title(f"disturbance {dist}" if i == 0 else "", fontsize=9)
             ax.grid(True, alpha=0.3)
             ax.tick_params(labelsize=7)
-        stopped_note(axes[0, j], stops)
+        stopped_note(axes[0, j], rows)
         _note_missing(axes[-1, j], data, robot, task, dist, present, axes[:-1, j])
         axes[-1, j].set_xlabel("t (s)")
         for i in range(len(groups) - 1):
@@ -161,11 +159,9 @@ def force_figure(data: ReportData, robot: str, task: str) -> object | None:
         ax = axes[0, j]
         present = set()
         limits = set()
-        stops = []
-        for row in records(runs[runs["disturbance"] == dist]):
+        rows = records(runs[runs["disturbance"] == dist])
+        for row in rows:
             present.add(row["ctrl"])
-            if row["status"] != "ok":
-                stops.append((row["ctrl"], row["status"], row["stop_time"]))
             limit = (data.configs.get(row["run_id"], {}).get("robot") or {}).get("force_limit")
             if limit is not None:
                 limits.add(float(np.max(limit)))
@@ -183,7 +179,7 @@ def force_figure(data: ReportData, robot: str, task: str) -> object | None:
         ax.set_title(f"disturbance {dist}", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
-        stopped_note(ax, stops)
+        stopped_note(ax, rows)
         _note_missing(ax, data, robot, task, dist, present)
     one_legend(axes, fontsize=6.5, loc="upper right")
     return fig

@@ -81,14 +81,19 @@ def one_legend(axes, **kwargs) -> None:
         flat[0].legend(list(handles.values()), list(handles), **kwargs)
 
 
-def stopped_note(ax, stops) -> None:
-    """List in a panel the runs that did not finish: one line per (status, stop time),
-    e.g. "limit at 0.19 s: pid, smc" (``stops``: (controller, status, stop time s))."""
+def stopped_note(ax, rows) -> None:
+    """List in a panel those of its runs (``rows``: records with ``ctrl``, ``status`` and
+    ``stop_time``) that did not finish: one line per status and stop time, e.g.
+    "limit at 0.19 s: pid, smc"."""
     by: dict = {}
-    for ctrl, status, stop in stops:
-        by.setdefault(f"{status} at {float(stop):.2g} s", []).append(str(ctrl))
+    for row in rows:
+        if row["status"] != "ok":
+            by.setdefault(f"{row['status']} at {float(row['stop_time']):.2g} s", []).append(str(row["ctrl"]))
+    lines = ["stopped early:"]
+    for what, cs in by.items():  # four controllers a line keep the note inside its panel
+        lines += [f"  {what}: {', '.join(cs[:4])}"] + [f"    {', '.join(cs[k:k + 4])}" for k in range(4, len(cs), 4)]
     if by:
-        ax.text(0.01, 0.99, "\n".join(["stopped early:"] + [f"  {what}: {', '.join(cs)}" for what, cs in by.items()]),
+        ax.text(0.01, 0.99, "\n".join(lines),
                 transform=ax.transAxes, ha="left", va="top", fontsize=6, color="#a11d1d")
 
 
@@ -345,6 +350,7 @@ def miss_series(data: ReportData, row) -> tuple[np.ndarray, np.ndarray] | None:
     axis = np.asarray((cfg.get("task") or {}).get("beam_axis", pointing.E_X), float)
     home = np.asarray((cfg.get("robot") or {}).get("home_pose", np.zeros(len(names))), float)
     pos = [n for n in POSITION_NAMES if n in names]
+
     def columns(names):  # one column at a time: a list of columns costs pandas an index lookup
         return np.column_stack([ts[c].to_numpy(float) for c in names])
 
@@ -378,15 +384,14 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
     for i, task in enumerate(present):
         for j, dist in enumerate(dists):
             ax = axes[i, j]
-            stops = []
+            drawn_rows = []
             for row in records(data.select(robot=robot, task=task, disturbance=dist)):
                 series = miss_series(data, row)
                 if series is None:
                     continue
                 t, m = thin_series(*series)
                 ax.plot(t, np.clip(m, 1e-6, None), lw=0.8, label=row["ctrl"], color=ctrl_color(row["ctrl"], order))
-                if row["status"] != "ok":
-                    stops.append((row["ctrl"], row["status"], row["stop_time"]))
+                drawn_rows.append(row)
                 drawn = True
             ax.set_title(f"{task}, disturbance {dist}", fontsize=9)
             ax.set_xlabel("t (s)")
@@ -395,7 +400,7 @@ def beam_miss(data: ReportData, robot: str, tasks: list[str], title: str) -> Fig
                 ax.set_yscale("log")
                 ax.yaxis.set_major_locator(LogLocator(numticks=7))
                 ax.yaxis.set_minor_locator(NullLocator())
-                stopped_note(ax, stops)
+                stopped_note(ax, drawn_rows)
             else:
                 why = sorted({not_run_reason(data, (robot, c, task, dist)) for c in data.values("ctrl")})
                 ax.set_axis_off()
