@@ -1,5 +1,6 @@
 """What a user meets at the command line: bad input, gains, provenance, timing and progress."""
 
+import json
 import os
 import subprocess
 import sys
@@ -295,3 +296,66 @@ def test_runs_of_different_columns_and_types_read_as_pandas_joins_them(tmp_path)
         got = store.load_runs(tmp_path / name)
         assert list(got.columns) == list(expected.columns)
         assert got.astype(str).equals(expected.astype(str)), (got, expected)
+
+
+_COLD_LOOP = """
+import json, sys
+import numpy as np
+from numba.core import event
+from lt.config import compose
+from lt.sim import ahead
+from lt.sim.experiment import build, run_built
+
+compiled = []
+
+class Names(event.Listener):
+    def on_start(self, e):
+        compiled.append(e.data["dispatcher"].py_func.__qualname__)
+
+    def on_end(self, e):
+        pass
+
+event.register("numba:compile", Names())
+exp = build(compose(sys.argv[1:]))
+with ahead.spare_core():
+    result = run_built(exp).result
+np.savez("cold.npz", x=result.x, tau=result.tau, u=result.u)
+print(json.dumps({"compiled": compiled, "status": result.status}))
+"""
+
+
+@pytest.mark.slow
+def test_a_cold_loop_compiles_its_plant_on_a_second_core(tmp_path):
+    """From an empty cache, the forked process compiles the RK4 plant step; this process
+    loads it from the cache instead of compiling it, and the run is the serial run."""
+    overrides = ["robot=3sps", "ctrl=smc", "task=regulation_scaled", "task.duration=0.05"]
+    env = {**os.environ, "LT_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(REPO)}
+    run = subprocess.run([sys.executable, "-c", _COLD_LOOP, *overrides], cwd=tmp_path, env=env, capture_output=True,
+                         text=True, timeout=900)
+    assert run.returncode == 0, run.stderr[-3000:]
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    assert out["status"] == "ok", out["status"]
+    compiled = set(out["compiled"])
+    assert {"closed_loop", "controller_step"} <= compiled, sorted(compiled)
+    assert not {"rk4", "_acceleration", "read_encoders"} & compiled, sorted(compiled)
+    assert list((tmp_path / "cache" / "numba").glob("*/loops/*")), "no marker of the compiled loop"
+    serial = run_built(build(compose(overrides))).result
+    cold = np.load(tmp_path / "cold.npz")
+    for name in ("x", "tau", "u"):
+        assert np.array_equal(cold[name], getattr(serial, name), equal_nan=True), name
+
+
+def test_only_a_cold_loop_with_a_spare_core_forks(monkeypatch):
+    from lt.sim import ahead
+
+    exp = build(compose(["robot=3sps", "ctrl=pid", "task=regulation_scaled", "task.duration=0.01"]))
+    run_built(exp)
+    loaded = next(iter(ahead.loop.closed_loop.overloads))
+    assert not ahead.wanted(loaded)  # no spare core granted
+    monkeypatch.setattr(ahead, "_cores", lambda: 2)
+    with ahead.spare_core():
+        assert not ahead.wanted(loaded)  # compiled in this process already
+    monkeypatch.setattr(ahead, "_cores", lambda: 1)
+    with ahead.spare_core():
+        assert not ahead._ALLOWED[0]
+    assert not ahead._ALLOWED[0]

@@ -220,8 +220,9 @@ def control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
 
 
 def needs_model(gains) -> bool:
-    """Whether the law of ``gains`` reads the model (M, h)."""
-    return _LAWS[type(gains)][1]
+    """Whether the law of ``gains`` (a gains record, or its numba type while typing)
+    reads the model (M, h)."""
+    return _law_of(gains)[1] if hasattr(gains, "instance_class") else _LAWS[type(gains)][1]
 
 
 @overload(control_law)
@@ -229,12 +230,6 @@ def _control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     law = _law_of(gains)[0]
     return lambda gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h: law(
         gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h)
-
-
-@overload(needs_model)
-def _needs_model(gains):
-    flag = _law_of(gains)[1]
-    return lambda gains: flag
 
 
 @njit(cache=True)

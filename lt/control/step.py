@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from lt.control.laws import actuator_stage, control_law, memory_size, needs_model
 from lt.robots import kernels
@@ -60,6 +61,26 @@ def new_state(n_dof: int, n_act: int) -> ControllerState:
                            np.zeros(3, dtype=np.int64))
 
 
+def _law_model(gains, model, x, xd, scale):
+    """(scale M, scale h) of the controller's model at (x, xd) for a law that reads it,
+    zeros for one that does not (compiled callers: the choice is made while typing, so
+    a PID step holds no dynamics code)."""
+    raise NotImplementedError("lt.control.step._law_model is called from compiled code")
+
+
+@overload(_law_model)
+def _law_model_typed(gains, model, x, xd, scale):
+    if needs_model(gains):
+        def terms(gains, model, x, xd, scale):
+            M, h, _ = kernels.dynamics(model, x, xd)
+            return scale * M, scale * h
+    else:
+        def terms(gains, model, x, xd, scale):
+            n = x.shape[0]
+            return np.zeros((n, n)), np.zeros(n)
+    return terms
+
+
 @njit(cache=True)
 def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J, u_ff):
     """Take a sample if t has reached the next sample instant; otherwise hold.
@@ -95,12 +116,7 @@ def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J, u_ff):
     if t + 1e-9 * dt < counters[NEXT_SAMPLE] * dt:
         return False
     n = x.shape[0]
-    if needs_model(ctrl.gains):
-        M, h, _ = kernels.dynamics(model, x, xd)
-        M = ctrl.model_scale * M
-        h = ctrl.model_scale * h
-    else:
-        M, h = np.zeros((n, n)), np.zeros(n)
+    M, h = _law_model(ctrl.gains, model, x, xd, ctrl.model_scale)
     u = control_law(ctrl.gains, state.memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h) + u_ff
     tau, clipped, cond = actuator_stage(J, u, ctrl.force_limit, ctrl.max_condition)
     state.memory[2 * n] = 1.0 if clipped else 0.0

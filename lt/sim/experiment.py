@@ -198,9 +198,9 @@ def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome
     """Check and simulate an experiment from ``build``, and compute its metrics."""
     started = time.perf_counter()
     with compile_timer() as compiled:
-        record = feasibility_record(exp) if feasibility else {}
         result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings,
                           sensor=exp.sensor, rng=streams(exp.seed)["sensing"], gravity=exp.gravity)
+        record = feasibility_record(exp) if feasibility else {}
         metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
     config = exp.config
     row = {

@@ -17,7 +17,7 @@ import pandas as pd
 from lt.control import gravity as gravity_treatment
 from lt.jit_cache import compile_timer
 from lt.robots import kernels
-from lt.sim import loop
+from lt.sim import ahead, loop
 from lt.sim.limits import LimitHit
 from lt.sim.sensing import SensorModel, SensorRecord
 
@@ -225,12 +225,19 @@ def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.
     if type(model.model) is not type(robot.model):
         raise ValueError(f"the controller's model ({type(model.model).__name__}) must be a robot of the plant's kind "
                          f"({type(robot.model).__name__})")
+    args = (robot.model, model.model, controller.record, controller.state, x_d, xd_d, xdd_d,
+            np.ascontiguousarray(u_ff, dtype=float), dist, np.ascontiguousarray(x0, dtype=float),
+            np.ascontiguousarray(xd0, dtype=float), settings, sensor, limits)
     controller.reset()
     started = time.perf_counter()
+    types = ahead.loop_types(args)
+    first = not ahead.loaded(types)
     with compile_timer() as compiled:
-        out = loop.closed_loop(robot.model, model.model, controller.record, controller.state, x_d, xd_d, xdd_d,
-                               np.ascontiguousarray(u_ff, dtype=float), dist, np.ascontiguousarray(x0, dtype=float),
-                               np.ascontiguousarray(xd0, dtype=float), settings, sensor, limits)
+        if first and ahead.wanted(types):
+            ahead.compile_parts(*args[:3], *args[4:])
+        out = loop.closed_loop(*args)
+    if first:
+        ahead.mark_compiled(types)
     return out, time.perf_counter() - started - compiled.seconds, compiled.seconds
 
 

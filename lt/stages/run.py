@@ -22,6 +22,7 @@ import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from lt import store
@@ -146,6 +147,12 @@ def precompile(groups: list[list[dict]], n_jobs: int | None = None, samples: int
     n = max(1, min(int(n_jobs or 1), len(groups)))
     log.info("compiling the kernels of %d configurations in %d groups on %d worker(s)",
              sum(map(len, groups)), len(groups), n)
+    if n == 1:
+        # One group: compiled here, where a cold loop may use a second core.
+        from lt.sim.ahead import spare_core
+
+        with spare_core():
+            return [_compile_group(g, samples) for g in groups]
     return Parallel(n_jobs=n)(delayed(_compile_group)(g, samples) for g in groups)
 
 
@@ -324,7 +331,14 @@ def _progress(cfg, status: str) -> None:
 
 @hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
-    run(cfg)
+    if HydraConfig.get().mode == RunMode.RUN:
+        # One job owns the machine: a cold loop may compile on two cores.
+        from lt.sim.ahead import spare_core
+
+        with spare_core():
+            run(cfg)
+    else:
+        run(cfg)
 
 
 def main() -> None:

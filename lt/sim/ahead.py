@@ -1,0 +1,118 @@
+"""A cold closed loop compiled on two cores.
+
+Compiling ``lt.sim.loop.closed_loop`` for a new robot x controller takes tens of seconds,
+nearly all of it in its callees, which numba compiles one after the other. On a machine
+with a spare core, ``compile_parts`` forks a process that compiles the plant's side
+(the RK4 step with the plant's dynamics, the encoders) while this process compiles the
+controller's side (the controller step, the physical-limit check, the sensor's forward
+kinematics): two halves of about equal cost. Both write numba's cache; the loop then
+loads the forked
+process's kernels from it instead of compiling them again. Each part is compiled by
+calling it with the loop's own argument types (rows of the loop's arrays), so the
+cached specialisation is the one the loop asks for.
+
+Nothing depends on the forked process: if it fails, the loop compiles what is missing.
+Only a process that owns both cores should fork (``spare_core``): a single ``lt-run``,
+not a worker of a pool whose other workers are busy.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+import os
+from contextlib import contextmanager
+
+import numpy as np
+
+from lt.control.step import controller_step, new_state
+from lt.integrate import rk4
+from lt.jit_cache import kernel_cache_dir
+from lt.robots import kernels
+from lt.sim import loop, sensing
+
+__all__ = ["spare_core", "loop_types", "loaded", "wanted", "mark_compiled", "compile_parts"]
+
+_ALLOWED = [False]
+
+
+@contextmanager
+def spare_core():
+    """Let the loops started in the block fork a compiling process when they are cold."""
+    before = _ALLOWED[0]
+    _ALLOWED[0] = _cores() >= 2 and "fork" in multiprocessing.get_all_start_methods()
+    try:
+        yield
+    finally:
+        _ALLOWED[0] = before
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _types(args) -> tuple:
+    return tuple(loop.closed_loop.typeof_pyval(a) for a in args)
+
+
+def _marker(types: tuple):
+    digest = hashlib.sha256(str(types).encode()).hexdigest()[:16]
+    return kernel_cache_dir() / "loops" / digest
+
+
+def loaded(types: tuple) -> bool:
+    """Whether this process holds the loop compiled for ``types`` (``loop_types``)."""
+    return types in loop.closed_loop.overloads
+
+
+def loop_types(args) -> tuple:
+    """The numba types of ``closed_loop``'s arguments ``args``."""
+    return _types(args)
+
+
+def wanted(types: tuple) -> bool:
+    """Whether ``compile_parts`` should run before the loop: a spare core, and a loop
+    that was never compiled for ``types`` into the cache of these kernel sources (a
+    marker file beside the kernels, ``mark_compiled``)."""
+    return _ALLOWED[0] and not loaded(types) and not _marker(types).is_file()
+
+
+def mark_compiled(types: tuple) -> None:
+    """Record that the loop for ``types`` is in the kernel cache (best effort)."""
+    path = _marker(types)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    except OSError:  # a read-only cache only loses the marker
+        pass
+
+
+def compile_parts(plant, model, ctrl, x_d, xd_d, xdd_d, u_ff, dist, x0, xd0, settings, sensor, limits) -> bool:
+    """Compile the loop's callees on two cores (the loop's arguments, as ``closed_loop``'s).
+
+    Returns whether the forked process compiled its part. The controller's state is not
+    touched: the controller step runs on a scratch state.
+    """
+    n, m = x0.shape[0], ctrl.force_limit.shape[0]
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            rk4(plant, x0.copy(), xd0.copy(), np.zeros(m), 0.0, ctrl.sample_time / settings.substeps, dist)
+            q = kernels.system_one(plant, x0.copy(), np.zeros(m))[0]
+            z = np.zeros(m)
+            sensing.read_encoders(q, sensor.noise[0], sensor.resolution, z)
+            sensing.observer_reset(np.zeros(m), np.zeros(m), z)
+            sensing.observer_update(np.zeros(m), np.zeros(m), z, sensor.alpha, sensor.beta, ctrl.sample_time)
+            code = 0
+        finally:
+            os._exit(code)
+    J = np.ascontiguousarray(np.eye(m, n))
+    controller_step(ctrl, model, new_state(n, m), 0.0, x0.copy(), xd0.copy(), x_d[0], xd_d[0], xdd_d[0], J, u_ff[0])
+    kernels.first_limit(limits, x_d[0], x0.copy())
+    kernels.newton_batch(model, np.zeros((1, m)), x0.copy()[None], settings.fk_tolerance, settings.fk_max_iterations)
+    _, status = os.waitpid(pid, 0)
+    return os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
