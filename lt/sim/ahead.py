@@ -3,8 +3,8 @@
 Compiling ``lt.sim.loop.closed_loop`` for a new robot x controller takes tens of seconds,
 nearly all of it in its callees, which numba compiles one after the other. On a machine
 with a spare core, ``compile_parts`` forks a process that compiles the plant's side
-(the RK4 step with the plant's dynamics, the encoders) while this process compiles the
-controller's side (the controller step, the physical-limit check, the sensor's forward
+(the RK4 step with the plant's dynamics, the encoders, the physical-limit check) while
+this process compiles the controller's side (the controller step, the sensor's forward
 kinematics): two halves of about equal cost. Both write numba's cache; the loop then
 loads the forked
 process's kernels from it instead of compiling them again. Each part is compiled by
@@ -105,6 +105,7 @@ def compile_parts(plant, model, ctrl, x_d, xd_d, xdd_d, u_ff, dist, x0, xd0, set
             q = kernels.system_one(plant, x0.copy(), np.zeros(m))[0]
             z = np.zeros(m)
             sensing.read_encoders(q, sensor.noise[0], sensor.resolution, z)
+            kernels.first_limit(limits, x_d[0], x0.copy())
             sensing.observer_reset(np.zeros(m), np.zeros(m), z)
             sensing.observer_update(np.zeros(m), np.zeros(m), z, sensor.alpha, sensor.beta, ctrl.sample_time)
             code = 0
@@ -112,7 +113,6 @@ def compile_parts(plant, model, ctrl, x_d, xd_d, xdd_d, u_ff, dist, x0, xd0, set
             os._exit(code)
     J = np.ascontiguousarray(np.eye(m, n))
     controller_step(ctrl, model, new_state(n, m), 0.0, x0.copy(), xd0.copy(), x_d[0], xd_d[0], xdd_d[0], J, u_ff[0])
-    kernels.first_limit(limits, x_d[0], x0.copy())
     kernels.newton_batch(model, np.zeros((1, m)), x0.copy()[None], settings.fk_tolerance, settings.fk_max_iterations)
     _, status = os.waitpid(pid, 0)
     return os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
