@@ -8,6 +8,8 @@ networks, the welding arm's SMR paths); each measurement below starts from an em
 1. Install to first result: a fresh venv (it sees this environment's packages through
    a ``.pth`` file, so no download is timed), ``pip install --no-deps .``, then the
    README's ``lt-run`` (the default experiment, 20 s simulated), from an empty cache.
+   The same first run pinned to one core (``taskset``) compiles its loop serially: the
+   reference for the two-core compile (``lt.sim.ahead``).
 2. The same ``lt-run`` again, warm: the reference the cold start is compared with.
 3. A cold 4-run sweep on 2 workers (``robot=3sps,6pus ctrl=pid,smc``): lt's sweeper
    compiles each robot x controller once, in the workers, before launching.
@@ -73,12 +75,17 @@ def cold_start(work: Path) -> dict:
     lt_run = str(py.parent / "lt-run")
     t_first, _ = timed([lt_run, f"results_dir={work / 'first'}"], env, work)
     first = rows_of(work / "first")[0]
+    t_one_core = float("nan")
+    if shutil.which("taskset"):  # the same first run with one core: the loop compiles serially
+        shutil.rmtree(cache)
+        t_one_core, _ = timed(["taskset", "-c", "0", lt_run, f"results_dir={work / 'one_core'}"], env, work)
     t_warm, _ = timed([lt_run, f"results_dir={work / 'warm'}"], env, work)
     shutil.rmtree(cache)
     t_sweep, proc = timed([lt_run, "-m", "robot=3sps,6pus", "ctrl=pid,smc", f"results_dir={work / 'sweep'}",
                            "hydra.launcher.n_jobs=2"], env, work)
     sweep = rows_of(work / "sweep")
-    return {"install": t_install, "first": t_first, "first_row": first, "warm": t_warm, "sweep": t_sweep,
+    return {"install": t_install, "first": t_first, "first_row": first, "one_core": t_one_core, "warm": t_warm,
+            "sweep": t_sweep,
             "sweep_rows": sweep}
 
 
@@ -102,13 +109,15 @@ def main() -> None:
     for _ in range(args.repeats):
         with tempfile.TemporaryDirectory(prefix="lt-cold-") as tmp:
             runs.append(cold_start(Path(tmp)))
-    med = {k: statistics.median(r[k] for r in runs) for k in ("install", "first", "warm", "sweep")}
+    med = {k: statistics.median(r[k] for r in runs) for k in ("install", "first", "one_core", "warm", "sweep")}
     first = runs[-1]["first_row"]
     print(f"\n| step (empty caches, median of {args.repeats}) | wall (s) |")
     print("|---|---|")
     print(f"| `pip install --no-deps .` into a fresh venv | {med['install']:.1f} |")
     print(f"| first `lt-run` (3sps pid regulation, 20 s simulated) | {med['first']:.1f} |")
     print(f"| install to first result | {med['install'] + med['first']:.1f} |")
+    print(f"| the first `lt-run` on one core (`taskset -c 0`: the loop compiles serially) | {med['one_core']:.1f} |")
+    print(f"| two-core/one-core ratio of the first `lt-run` | {med['first'] / med['one_core']:.2f} |")
     print(f"| the same `lt-run`, warm caches (reference) | {med['warm']:.1f} |")
     print(f"| cold/warm ratio of `lt-run` | {med['first'] / med['warm']:.2f} |")
     print(f"| cold 4-run sweep, 2 workers (robot=3sps,6pus ctrl=pid,smc) | {med['sweep']:.1f} |")

@@ -6,10 +6,9 @@ with a spare core, ``compile_parts`` forks a process that compiles the plant's s
 (the RK4 step with the plant's dynamics, the encoders, the physical-limit check) while
 this process compiles the controller's side (the controller step, the sensor's forward
 kinematics): two halves of about equal cost. Both write numba's cache; the loop then
-loads the forked
-process's kernels from it instead of compiling them again. Each part is compiled by
-calling it with the loop's own argument types (rows of the loop's arrays), so the
-cached specialisation is the one the loop asks for.
+loads the forked process's kernels from it instead of compiling them again. Each part
+is compiled by calling it with the loop's own argument types (rows of the loop's
+arrays), so the cached specialisation is the one the loop asks for.
 
 Nothing depends on the forked process: if it fails, the loop compiles what is missing.
 Only a process that owns both cores should fork (``spare_core``): a single ``lt-run``,
@@ -54,10 +53,6 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _types(args) -> tuple:
-    return tuple(loop.closed_loop.typeof_pyval(a) for a in args)
-
-
 def _marker(types: tuple):
     digest = hashlib.sha256(str(types).encode()).hexdigest()[:16]
     return kernel_cache_dir() / "loops" / digest
@@ -70,7 +65,7 @@ def loaded(types: tuple) -> bool:
 
 def loop_types(args) -> tuple:
     """The numba types of ``closed_loop``'s arguments ``args``."""
-    return _types(args)
+    return tuple(loop.closed_loop.typeof_pyval(a) for a in args)
 
 
 def wanted(types: tuple) -> bool:
