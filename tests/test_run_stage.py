@@ -348,13 +348,15 @@ def test_a_cold_loop_compiles_its_plant_on_a_second_core(tmp_path):
 def test_only_a_cold_loop_with_a_spare_core_forks(monkeypatch):
     from lt.sim import ahead
 
+    forks = []
+    monkeypatch.setattr(ahead, "compile_parts", lambda *args: forks.append(args))
     exp = build(compose(["robot=3sps", "ctrl=pid", "task=regulation_scaled", "task.duration=0.01"]))
     run_built(exp)
-    loaded = next(iter(ahead.loop.closed_loop.overloads))
-    assert not ahead.wanted(loaded)  # no spare core granted
+    assert not forks  # no spare core granted
     monkeypatch.setattr(ahead, "_cores", lambda: 2)
     with ahead.spare_core():
-        assert not ahead.wanted(loaded)  # compiled in this process already
+        run_built(exp)
+    assert not forks  # compiled in this process already
     monkeypatch.setattr(ahead, "_cores", lambda: 1)
     with ahead.spare_core():
         assert not ahead._ALLOWED[0]

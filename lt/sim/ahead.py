@@ -30,7 +30,7 @@ from lt.jit_cache import kernel_cache_dir
 from lt.robots import kernels
 from lt.sim import loop, sensing
 
-__all__ = ["spare_core", "loop_types", "loaded", "wanted", "mark_compiled", "compile_parts"]
+__all__ = ["spare_core", "loop_types", "loaded", "prepare", "mark_compiled", "compile_parts"]
 
 _ALLOWED = [False]
 
@@ -68,11 +68,22 @@ def loop_types(args) -> tuple:
     return tuple(loop.closed_loop.typeof_pyval(a) for a in args)
 
 
-def wanted(types: tuple) -> bool:
-    """Whether ``compile_parts`` should run before the loop: a spare core, and a loop
-    that was never compiled for ``types`` into the cache of these kernel sources (a
-    marker file beside the kernels, ``mark_compiled``)."""
-    return _ALLOWED[0] and not loaded(types) and not _marker(types).is_file()
+def prepare(args):
+    """Before ``closed_loop(*args)``: in a ``spare_core`` block, compile the loop's parts
+    on two cores (``compile_parts``) when the loop was never compiled for these types
+    into the cache of these kernel sources (a marker file beside the kernels).
+
+    Returns the loop's types for ``mark_compiled`` when this process compiles or loads
+    the loop now, None otherwise (always outside ``spare_core``, where no type is read).
+    """
+    if not _ALLOWED[0]:
+        return None
+    types = loop_types(args)
+    if loaded(types):
+        return None
+    if not _marker(types).is_file():
+        compile_parts(*args[:3], *args[4:])
+    return types
 
 
 def mark_compiled(types: tuple) -> None:

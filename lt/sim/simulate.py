@@ -230,14 +230,11 @@ def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.
             np.ascontiguousarray(xd0, dtype=float), settings, sensor, limits)
     controller.reset()
     started = time.perf_counter()
-    types = ahead.loop_types(args)
-    first = not ahead.loaded(types)
     with compile_timer() as compiled:
-        if first and ahead.wanted(types):
-            ahead.compile_parts(*args[:3], *args[4:])
+        cold = ahead.prepare(args)
         out = loop.closed_loop(*args)
-    if first:
-        ahead.mark_compiled(types)
+    if cold is not None:
+        ahead.mark_compiled(cold)
     return out, time.perf_counter() - started - compiled.seconds, compiled.seconds
 
 
