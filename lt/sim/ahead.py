@@ -103,7 +103,10 @@ def compile_parts(plant, model, ctrl, x_d, xd_d, xdd_d, u_ff, dist, x0, xd0, set
     touched: the controller step runs on a scratch state.
     """
     n, m = x0.shape[0], ctrl.force_limit.shape[0]
-    pid = os.fork()
+    try:
+        pid = os.fork()
+    except OSError:  # no process to spare: the loop compiles everything here
+        return False
     if pid == 0:
         code = 1
         try:
