@@ -68,26 +68,21 @@ def loop_types(args) -> tuple:
     return tuple(loop.closed_loop.typeof_pyval(a) for a in args)
 
 
-def prepare(args):
+def prepare(args) -> None:
     """Before ``closed_loop(*args)``: in a ``spare_core`` block, compile the loop's parts
     on two cores (``compile_parts``) when the loop was never compiled for these types
-    into the cache of these kernel sources (a marker file beside the kernels).
-
-    Returns the loop's types for ``mark_compiled`` when this process compiles or loads
-    the loop now, None otherwise (always outside ``spare_core``, where no type is read).
-    """
+    into the cache of these kernel sources (no marker file, ``mark_compiled``). Outside
+    the block it reads nothing."""
     if not _ALLOWED[0]:
-        return None
+        return
     types = loop_types(args)
-    if loaded(types):
-        return None
-    if not _marker(types).is_file():
+    if not loaded(types) and not _marker(types).is_file():
         compile_parts(*args[:3], *args[4:])
-    return types
 
 
 def mark_compiled(types: tuple) -> None:
-    """Record that the loop for ``types`` is in the kernel cache (best effort)."""
+    """Record that the loop for ``types`` is in the kernel cache (best effort); called
+    after a call that compiled or loaded it."""
     path = _marker(types)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

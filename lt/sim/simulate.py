@@ -225,16 +225,17 @@ def run_loop(robot, controller, x_d, xd_d, xdd_d, dist, x0, xd0, settings: loop.
     if type(model.model) is not type(robot.model):
         raise ValueError(f"the controller's model ({type(model.model).__name__}) must be a robot of the plant's kind "
                          f"({type(robot.model).__name__})")
+    controller.reset()  # a new state: the loop below updates it in place
     args = (robot.model, model.model, controller.record, controller.state, x_d, xd_d, xdd_d,
             np.ascontiguousarray(u_ff, dtype=float), dist, np.ascontiguousarray(x0, dtype=float),
             np.ascontiguousarray(xd0, dtype=float), settings, sensor, limits)
-    controller.reset()
     started = time.perf_counter()
+    known = len(loop.closed_loop.overloads)
     with compile_timer() as compiled:
-        cold = ahead.prepare(args)
+        ahead.prepare(args)
         out = loop.closed_loop(*args)
-    if cold is not None:
-        ahead.mark_compiled(cold)
+    if len(loop.closed_loop.overloads) > known:  # compiled, or loaded from the cache, just now
+        ahead.mark_compiled(ahead.loop_types(args))
     return out, time.perf_counter() - started - compiled.seconds, compiled.seconds
 
 
