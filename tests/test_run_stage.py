@@ -325,6 +325,7 @@ print(json.dumps({"compiled": compiled, "status": result.status}))
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="one core: a cold loop compiles in one process")
 def test_a_cold_loop_compiles_its_plant_on_a_second_core(tmp_path):
     """From an empty cache, the forked process compiles the RK4 plant step; this process
     loads it from the cache instead of compiling it, and the run is the serial run."""
