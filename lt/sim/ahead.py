@@ -10,6 +10,10 @@ loads the forked process's kernels from it instead of compiling them again. Each
 is compiled by calling it with the loop's own argument types (rows of the loop's
 arrays), so the cached specialisation is the one the loop asks for.
 
+A run may give the forked process more to compile once its half is done (``alongside``):
+``lt.sim.experiment.run_built`` gives it the feasibility check, which then compiles while
+this process compiles the loop's own module.
+
 Nothing depends on the forked process: if it fails, the loop compiles what is missing.
 Only a process that owns both cores should fork (``spare_core``): a single ``lt-run``,
 not a worker of a pool whose other workers are busy.
@@ -30,9 +34,11 @@ from lt.jit_cache import kernel_cache_dir
 from lt.robots import kernels
 from lt.sim import loop, sensing
 
-__all__ = ["spare_core", "loop_types", "loaded", "prepare", "mark_compiled", "compile_parts"]
+__all__ = ["spare_core", "alongside", "loop_types", "loaded", "prepare", "mark_compiled", "compile_parts"]
 
 _ALLOWED = [False]
+_AFTER: list = []  # what a forked compile also runs after its half (``alongside``)
+_RUNNING: list = []  # forked compiles still running those
 
 
 @contextmanager
@@ -95,16 +101,21 @@ def compile_parts(plant, model, ctrl, x_d, xd_d, xdd_d, u_ff, dist, x0, xd0, set
     """Compile the loop's callees on two cores (the loop's arguments, as ``closed_loop``'s).
 
     Returns whether the forked process compiled its part. The controller's state is not
-    touched: the controller step runs on a scratch state.
+    touched: the controller step runs on a scratch state. Inside ``alongside``, the
+    forked process goes on with what it was given there, and the block's end reaps it.
     """
     n, m = x0.shape[0], ctrl.force_limit.shape[0]
+    done_r, done_w = os.pipe()
     try:
         pid = os.fork()
     except OSError:  # no process to spare: the loop compiles everything here
+        os.close(done_r)
+        os.close(done_w)
         return False
     if pid == 0:
         code = 1
         try:
+            os.close(done_r)
             rk4(plant, x0.copy(), xd0.copy(), np.zeros(m), 0.0, ctrl.sample_time / settings.substeps, dist)
             q = kernels.system_one(plant, x0.copy(), np.zeros(m))[0]
             z = np.zeros(m)
@@ -112,11 +123,35 @@ def compile_parts(plant, model, ctrl, x_d, xd_d, xdd_d, u_ff, dist, x0, xd0, set
             kernels.first_limit(limits, x_d[0], x0.copy())
             sensing.observer_reset(np.zeros(m), np.zeros(m), z)
             sensing.observer_update(np.zeros(m), np.zeros(m), z, sensor.alpha, sensor.beta, ctrl.sample_time)
+            os.write(done_w, b"1")
+            os.close(done_w)
+            for fn in _AFTER:  # while the loop compiles its own module
+                fn()
             code = 0
         finally:
             os._exit(code)
+    os.close(done_w)
     J = np.ascontiguousarray(np.eye(m, n))
     controller_step(ctrl, model, new_state(n, m), 0.0, x0.copy(), xd0.copy(), x_d[0], xd_d[0], xdd_d[0], J, u_ff[0])
     kernels.newton_batch(model, np.zeros((1, m)), x0.copy()[None], settings.fk_tolerance, settings.fk_max_iterations)
-    _, status = os.waitpid(pid, 0)
-    return os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
+    with os.fdopen(done_r, "rb") as done:
+        compiled = done.read(1) == b"1"  # b"" when the forked process ended without its half
+    if _AFTER:
+        _RUNNING.append(pid)
+    else:
+        os.waitpid(pid, 0)
+    return compiled
+
+
+@contextmanager
+def alongside(fn):
+    """Let a forked compile started in the block also call ``fn()`` once its half is
+    done, while this process compiles the loop's own module; the block's end waits for
+    it, so that ``fn``'s kernels are in the cache for the code after the block."""
+    _AFTER.append(fn)
+    try:
+        yield
+    finally:
+        _AFTER.remove(fn)
+        while _RUNNING:
+            os.waitpid(_RUNNING.pop(), 0)

@@ -28,6 +28,7 @@ from lt.metrics import run_metrics
 from lt.robots.mismatch import mismatch_from_config, perturbed_robot
 from lt.schema import LTConfig
 from lt.seeds import streams
+from lt.sim import ahead
 from lt.sim.sensing import SensorModel, sensor_from_config
 from lt.sim.simulate import SimResult, SimSettings, home_offset, simulate
 from lt.tasks import pointing
@@ -198,8 +199,10 @@ def run_built(exp: Experiment, *, feasibility: bool = True) -> ExperimentOutcome
     """Check and simulate an experiment from ``build``, and compute its metrics."""
     started = time.perf_counter()
     with compile_timer() as compiled:
-        result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings,
-                          sensor=exp.sensor, rng=streams(exp.seed)["sensing"], gravity=exp.gravity)
+        # A cold loop's forked compile (lt.sim.ahead) also compiles the feasibility check.
+        with ahead.alongside(lambda: feasibility_record(exp) if feasibility else None):
+            result = simulate(exp.robot, exp.controller, exp.reference, exp.disturbance, exp.settings,
+                              sensor=exp.sensor, rng=streams(exp.seed)["sensing"], gravity=exp.gravity)
         record = feasibility_record(exp) if feasibility else {}
         metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
     config = exp.config
