@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -362,3 +363,15 @@ def test_only_a_cold_loop_with_a_spare_core_forks(monkeypatch):
     with ahead.spare_core():
         assert not ahead._ALLOWED[0]
     assert not ahead._ALLOWED[0]
+
+
+def test_waiting_for_a_forked_compile_counts_as_compiling():
+    from lt.sim import ahead
+
+    pid = os.fork()
+    if pid == 0:
+        time.sleep(0.5)
+        os._exit(0)
+    with jit_cache.compile_timer() as waited:
+        ahead.reap(pid)
+    assert waited.seconds >= 0.45, waited.seconds

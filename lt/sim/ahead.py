@@ -27,6 +27,7 @@ import os
 from contextlib import contextmanager
 
 import numpy as np
+from numba.core.compiler_lock import global_compiler_lock
 
 from lt.control.step import controller_step, new_state
 from lt.integrate import rk4
@@ -34,7 +35,8 @@ from lt.jit_cache import kernel_cache_dir
 from lt.robots import kernels
 from lt.sim import loop, sensing
 
-__all__ = ["spare_core", "alongside", "loop_types", "loaded", "prepare", "mark_compiled", "compile_parts"]
+__all__ = ["spare_core", "alongside", "loop_types", "loaded", "prepare", "mark_compiled", "compile_parts",
+           "reap"]
 
 _ALLOWED = [False]
 _AFTER: list = []  # what a forked compile also runs after its half (``alongside``)
@@ -134,13 +136,21 @@ def compile_parts(plant, model, ctrl, x_d, xd_d, xdd_d, u_ff, dist, x0, xd0, set
     J = np.ascontiguousarray(np.eye(m, n))
     controller_step(ctrl, model, new_state(n, m), 0.0, x0.copy(), xd0.copy(), x_d[0], xd_d[0], xdd_d[0], J, u_ff[0])
     kernels.newton_batch(model, np.zeros((1, m)), x0.copy()[None], settings.fk_tolerance, settings.fk_max_iterations)
-    with os.fdopen(done_r, "rb") as done:
+    with global_compiler_lock, os.fdopen(done_r, "rb") as done:
         compiled = done.read(1) == b"1"  # b"" when the forked process ended without its half
     if _AFTER:
         _RUNNING.append(pid)
     else:
-        os.waitpid(pid, 0)
+        reap(pid)
     return compiled
+
+
+def reap(pid: int) -> None:
+    """Wait for the forked compile ``pid`` to end. The wait holds numba's compiler lock,
+    so that ``lt.jit_cache.compile_timer`` counts it as compiling, which it is, and not
+    as the simulation that follows."""
+    with global_compiler_lock:
+        os.waitpid(pid, 0)
 
 
 @contextmanager
@@ -154,4 +164,4 @@ def alongside(fn):
     finally:
         _AFTER.remove(fn)
         while _RUNNING:
-            os.waitpid(_RUNNING.pop(), 0)
+            reap(_RUNNING.pop())
