@@ -12,7 +12,8 @@ API only (``lt.robots.make``, ``lt.control.make``, ``make_reference``, ``simulat
    wall time. A second process on the same folder shows what loading from the cache costs.
 2. Real-time factor of every robot x controller closed loop, 20 s at 1 kHz (the tasks
    of ``bench_sweep.py``), median of ``--repeats`` runs after a warm-up, in ``--rounds``
-   alternations; each checkout uses its usual caches (``$LT_CACHE_DIR``, numba's).
+   alternations; each checkout uses its usual caches (``$LT_CACHE_DIR``, numba's). The
+   physical-limit checks are off where a checkout has them, since older ones do not.
 """
 
 from __future__ import annotations
@@ -49,20 +50,22 @@ print(json.dumps({"import": t1 - t0, "first_simulate": t3 - t2, "total": t3 - t0
 """
 
 RTF = r"""
-import json, statistics, sys
+import dataclasses, json, statistics, sys
 import lt.control, lt.robots
 from lt.config import load_group_yaml
-from lt.sim import simulate
+from lt.sim import SimSettings, simulate
 from lt.tasks.references import make_reference
 repeats = int(sys.argv[1])
+# Like for like: a checkout whose loop can check the physical limits runs with them off.
+settings = SimSettings(limits="ignore") if "limits" in {f.name for f in dataclasses.fields(SimSettings)} else SimSettings()
 out = {}
 for name, task in (("3sps", "regulation_scaled"), ("6pus", "circle")):
     robot = lt.robots.make(name)
     ref = make_reference(load_group_yaml("task", task), robot.pose_names)
     for scheme in ("pid", "smc", "fpd", "fsmc", "ctc"):
         ctrl = lt.control.make(scheme, robot)
-        simulate(robot, ctrl, ref)
-        runs = [simulate(robot, ctrl, ref) for _ in range(repeats)]
+        simulate(robot, ctrl, ref, settings=settings)
+        runs = [simulate(robot, ctrl, ref, settings=settings) for _ in range(repeats)]
         out[f"{name} {scheme}"] = [statistics.median(r.real_time_factor for r in runs), runs[0].status]
 print(json.dumps(out))
 """
