@@ -223,7 +223,7 @@ def test_provenance_of_a_checkout():
 
 
 def test_summary_line_puts_the_status_first_to_three_figures():
-    exp = build(compose(["results_dir=unused"]))
+    exp = build(compose(["task=regulation", "results_dir=unused"]))
     row = {"status": "diverged", "rmse_after_omega": 7.1234e-10, "rmse_after_phi": 0.0123456, "rmse_after_psi": np.nan,
            "miss_rms_mm": 4.56789, "rtf": 152.345, "compile_s": 12.345}
     line = summary_line(exp, row)
