@@ -250,6 +250,19 @@ def test_sweep_progress_is_written_to_a_log(tmp_path):
     assert "[lt-run] 4/4 jobs (2 skipped, 2 done before), 0 to go" in again.stderr
 
 
+def test_a_finished_single_run_exits_at_once_with_its_output_and_log_complete(tmp_path):
+    results = tmp_path / "r"
+    proc = lt_run(f"results_dir={results}", "task.duration=0.5", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    output = (proc.stdout + proc.stderr).splitlines()
+    summary = [line for line in output if "[lt.run][INFO] - ok: 3sps pid regulation_scaled" in line]
+    assert len(summary) == 1, proc.stderr
+    (log,) = (results / "hydra").glob("*/run.log")
+    assert log.read_text().rstrip().endswith(summary[0].split("[lt.run][INFO] - ", 1)[1])
+    runs = store.load_runs(results)
+    assert len(runs) == 1 and runs.status.iloc[0] == "ok"
+
+
 def _results_with_a_corrupt_run(tmp_path) -> Path:
     results = tmp_path / "r"
     proc = lt_run("-m", f"results_dir={results}", "ctrl=pid,ctc", "task.duration=0.2", cwd=tmp_path)

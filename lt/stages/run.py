@@ -329,6 +329,9 @@ def _progress(cfg, status: str) -> None:
     sys.stderr.flush()
 
 
+_single_run_done = [False]
+
+
 @hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
     if HydraConfig.get().mode == RunMode.RUN:
@@ -337,14 +340,27 @@ def _hydra_main(cfg: DictConfig) -> None:
 
         with spare_core():
             run(cfg)
+        _single_run_done[0] = True
     else:
         run(cfg)
 
 
 def main() -> None:
-    """Console entry point of ``lt-run``."""
+    """Console entry point of ``lt-run``.
+
+    A single run that finished ends the process at once, once its logs are flushed: its
+    results are on disk (written atomically) and no worker or child process is left,
+    while the interpreter's teardown would free the compiled kernels' LLVM objects one
+    by one, 0.6-1.3 s on this project's 2-core machine. A sweep, and any run that
+    failed, exit the usual way.
+    """
     register_schemas()
     _hydra_main()
+    if _single_run_done[0]:
+        logging.shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
 
 
 if __name__ == "__main__":
