@@ -114,7 +114,7 @@ def main() -> None:
     print(f"\n| step (empty caches, median of {args.repeats}) | wall (s) |")
     print("|---|---|")
     print(f"| `pip install --no-deps .` into a fresh venv | {med['install']:.1f} |")
-    print(f"| first `lt-run` (3sps pid regulation, 20 s simulated) | {med['first']:.1f} |")
+    print(f"| first `lt-run` (the default: 3sps pid regulation_scaled, 20 s simulated) | {med['first']:.1f} |")
     print(f"| install to first result | {med['install'] + med['first']:.1f} |")
     print(f"| the first `lt-run` on one core (`taskset -c 0`: the loop compiles serially) | {med['one_core']:.1f} |")
     print(f"| two-core/one-core ratio of the first `lt-run` | {med['first'] / med['one_core']:.2f} |")
