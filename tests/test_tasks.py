@@ -486,6 +486,18 @@ def test_reference_derivatives_match_finite_differences(name):
     _assert_derivatives(_reference(name))
 
 
+@pytest.mark.parametrize("name", ["tracking", "circle"])
+def test_evaluating_a_grid_again_gives_the_same_samples_and_a_copy(name):
+    r = _reference(name)
+    t = np.arange(0.0, 2.0, 1e-3)
+    expected = _reference(name).evaluate(t)  # another instance, which shares nothing with r
+    first = r.evaluate(t)
+    first[0][:] = np.nan  # a caller's edit must not reach the next evaluation
+    for again, want in zip(r.evaluate(t.copy()), expected):
+        np.testing.assert_array_equal(again, want)
+    assert not np.array_equal(r.evaluate(t + 5e-4)[0], expected[0])
+
+
 def test_tracking_derivatives_with_the_simulated_arm():
     # The arm's torque is held over each step, so its acceleration jumps by about
     # dt * jerk (15 rad/s^3 here) at every sample: the second derivative agrees to O(dt).

@@ -89,6 +89,7 @@ class Reference:
     task: str = ""
     generator: Generator | None = field(default=None, repr=False)
     allow_singular_start: bool = False
+    _last: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         t = np.asarray(self.t, dtype=float)
@@ -132,10 +133,18 @@ class Reference:
         """
         ta = np.asarray(t, dtype=float)
         flat = np.atleast_1d(ta).reshape(-1)
-        if self.generator is not None:
-            out = self.generator(flat)
+        # The last grid's samples are kept: runs of one reference (a robustness batch, a
+        # tuning search) sample it at the same controller times again and again.
+        last = self._last[0] if self._last else None
+        if last is not None and np.array_equal(last[0], flat):
+            out = tuple(o.copy() for o in last[1])
         else:
-            out = hermite(self.t, self.x_d, self.xdot_d, self.xddot_d, flat)
+            if self.generator is not None:
+                out = self.generator(flat)
+            else:
+                out = hermite(self.t, self.x_d, self.xdot_d, self.xddot_d, flat)
+            out = tuple(np.array(o, dtype=float) for o in out)
+            self._last[:] = [(flat.copy(), tuple(o.copy() for o in out))]
         if ta.ndim == 0:
             return tuple(np.asarray(o)[0] for o in out)
         return tuple(np.asarray(o) for o in out)
