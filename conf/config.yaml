@@ -6,7 +6,7 @@ defaults:
   - lt_schema
   - robot: 3sps
   - ctrl: pid
-  - task: regulation_scaled  # the paper's regulation at amplitudes inside the workspace; regulation as printed leaves it at t = 0
+  - task: regulation_scaled  # inside the workspace; the printed regulation leaves it at t = 0
   - disturbance: none
   - sim: default
   - sensing: realistic     # quantised, noisy encoders and an observer for the rates; ideal for checks

@@ -351,8 +351,8 @@ def main() -> None:
     A single run that finished ends the process at once, once its logs are flushed: its
     results are on disk (written atomically) and no worker or child process is left,
     while the interpreter's teardown would free the compiled kernels' LLVM objects one
-    by one, 0.6-1.3 s on this project's 2-core machine. A sweep, and any run that
-    failed, exit the usual way.
+    by one (0.6-1.3 s measured on a 2-core machine). A sweep, and any run that failed,
+    exit the usual way.
     """
     register_schemas()
     _hydra_main()

@@ -134,7 +134,8 @@ class Reference:
         ta = np.asarray(t, dtype=float)
         flat = np.atleast_1d(ta).reshape(-1)
         # The last grid's samples are kept: runs of one reference (a robustness batch, a
-        # tuning search) sample it at the same controller times again and again.
+        # tuning search) sample it at the same controller times again and again. A single
+        # time does not replace them.
         last = self._last[0] if self._last else None
         if last is not None and np.array_equal(last[0], flat):
             out = tuple(o.copy() for o in last[1])
@@ -144,7 +145,8 @@ class Reference:
             else:
                 out = hermite(self.t, self.x_d, self.xdot_d, self.xddot_d, flat)
             out = tuple(np.array(o, dtype=float) for o in out)
-            self._last[:] = [(flat.copy(), tuple(o.copy() for o in out))]
+            if flat.size > 1:
+                self._last[:] = [(flat.copy(), tuple(o.copy() for o in out))]
         if ta.ndim == 0:
             return tuple(np.asarray(o)[0] for o in out)
         return tuple(np.asarray(o) for o in out)
