@@ -144,7 +144,7 @@ class Reference:
                 out = self.generator(flat)
             else:
                 out = hermite(self.t, self.x_d, self.xdot_d, self.xddot_d, flat)
-            out = tuple(np.array(o, dtype=float) for o in out)
+            out = tuple(np.asarray(o, dtype=float) for o in out)
             if flat.size > 1:
                 self._last[:] = [(flat.copy(), tuple(o.copy() for o in out))]
         if ta.ndim == 0:
