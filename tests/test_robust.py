@@ -202,16 +202,61 @@ def test_resume_after_kill_redoes_only_the_unfinished_batches(tmp_path):
     pd.testing.assert_frame_equal(rows, _rows(fresh))
 
 
+def _fixed_world(**values):
+    """Overrides that pin every drawn parameter to its nominal value, or to ``values``."""
+    spec = _spec()
+    pinned = {n: values.get(n, getattr(spec, n).nominal) for n in PARAMETERS}
+    return [f"robustness.parameters.{n}={{low: {v}, nominal: {v}, high: {v}}}" for n, v in pinned.items()]
+
+
+def test_a_draw_reads_the_experiments_encoders_at_its_noise_level():
+    from lt.robust.world import perturbed_sensor
+    from lt.sim.sensing import sensor_from_config
+
+    nominal = sensor_from_config(compose(["experiment=robustness"]).sensing)
+    assert nominal.noise_std > 0 and nominal.resolution > 0 and nominal.rate == "observer"
+    d = draw(_spec(noise_scale={"low": 3.0, "nominal": 3.0, "high": 3.0}), 5, 2)
+    sensor, rng = perturbed_sensor(nominal, d)
+    assert (sensor.resolution, sensor.rate) == (nominal.resolution, nominal.rate)
+    noise = sensor.record(20000, 3, 1e-3, rng).noise
+    # The sample standard deviation of 60,000 normal numbers is within 2 % of sigma (7 sigmas).
+    assert np.std(noise) == pytest.approx(3.0 * nominal.noise_std, rel=0.02)
+    # The noise is draw (5, 2)'s own stream, whatever the ranges the parameters came from.
+    child = np.random.SeedSequence(5, spawn_key=(2,)).spawn(1)[0]
+    expected = 3.0 * nominal.noise_std * np.random.default_rng(child).standard_normal((20000, 3))
+    np.testing.assert_array_equal(noise, expected)
+    other = draw(_spec(), 5, 2)
+    assert other.noise_scale != 3.0
+    sensor, rng = perturbed_sensor(nominal, other)
+    np.testing.assert_allclose(sensor.record(20000, 3, 1e-3, rng).noise, expected * other.noise_scale / 3.0,
+                               rtol=1e-14)
+
+
+def test_the_encoder_noise_level_of_a_draw_changes_its_error(tmp_path):
+    """Two draws of one pinned world, read by encoders with no noise and with 40x the
+    nominal noise (20 um, 1 sigma). Without noise the two runs are the same run; with it
+    each draw has its own noise, and a larger error."""
+    errors = {}
+    for scale in (0.0, 40.0):
+        results = tmp_path / f"noise{scale:g}"
+        run_job(_cfg(results, "robot=3sps", "ctrl=pid", "robustness.draws=2", "robustness.batch_size=2",
+                     *_fixed_world(noise_scale=scale)))
+        rows = load_rows(results)
+        assert (rows.status == "ok").all() and (rows.p_noise_scale == scale).all()
+        errors[scale] = rows.rmse_after_angles_mrad.to_numpy()
+    assert errors[0.0][0] == errors[0.0][1]
+    assert errors[40.0][0] != errors[40.0][1]
+    assert np.all(errors[40.0] > errors[0.0][0]), errors
+
+
 def test_unguarded_unstable_gain_degrades_to_zero(tmp_path):
     """A derivative gain 30x the tuned one, no force limit: stable on the nominal wrist,
     unstable once the platform's inertia drops below about 0.55 of nominal (sampled at 1 kHz,
-    kd T / M passes the discrete stability limit). Only the inertia is drawn."""
-    fixed = [f"robustness.parameters.{n}={{low: {v}, nominal: {v}, high: {v}}}"
-             for n, v in [("mass_scale", 1.0), ("com_offset_mm", 0.0), ("leg_inertia_scale", 1.0),
-                          ("geometry_mm", 0.0), ("noise_scale", 1.0), ("dist_amp_scale", 1.0),
-                          ("dist_freq_hz", 5.0), ("x0_error_mrad", 0.0)]]
+    kd T / M passes the discrete stability limit). Only the inertia is drawn, and the
+    sensing is ideal: the limit is the sampled dynamics', not the noise's."""
+    fixed = [o for o in _fixed_world() if not o.startswith("robustness.parameters.inertia_scale=")]
     kd = 30 * np.array(compose(["ctrl=pid"]).ctrl.gains["3sps"]["kd"])
-    run_job(_cfg(tmp_path, "robot=3sps", "ctrl=pid", "robot.force_limit=1e9", f"ctrl.gains={{3sps: {{kd: [{','.join(map(str, kd))}], derivative_filter_s: 1e-4}}}}",
+    run_job(_cfg(tmp_path, "robot=3sps", "ctrl=pid", "sensing=ideal", "robot.force_limit=1e9", f"ctrl.gains={{3sps: {{kd: [{','.join(map(str, kd))}], derivative_filter_s: 1e-4}}}}",
                  "robustness.draws=16", "robustness.batch_size=16",
                  "robustness.level={low: 1.0, high: 1.0}",
                  "robustness.parameters.inertia_scale={low: 0.2, nominal: 1.0, high: 1.0}", *fixed))

@@ -16,9 +16,7 @@ parameters:
   com_offset_mm:     {low: 0.0, nominal: 0.0, high: 10.0}   # centre-of-mass shift, random direction
   leg_inertia_scale: {low: 0.5, nominal: 1.0, high: 1.5}    # 3sps leg inertia; 6pus slider mass
   geometry_mm:       {low: 0.0, nominal: 0.0, high: 1.0}    # every radius / height / rod length off by up to this
-  # Sensor noise factor: recorded with each draw; the compiled loop has no sensor-noise
-  # model to scale yet, so it does not change the run.
-  noise_scale:       {low: 0.0, nominal: 1.0, high: 2.0}
+  noise_scale:       {low: 0.0, nominal: 1.0, high: 2.0}    # encoder reading noise, x sensing.noise_std
   dist_amp_scale:    {low: 0.0, nominal: 1.0, high: 2.0}    # floor vibration amplitude, x nominal
   dist_freq_hz:      {low: 1.0, nominal: 5.0, high: 20.0, scale: log}
   x0_error_mrad:     {low: 0.0, nominal: 0.0, high: 20.0}   # initial angle error, random direction

@@ -43,7 +43,7 @@ from lt.config import reject_unknown
 from lt.io import atomic_open
 from lt.metrics import run_metrics
 from lt.robust.draws import UncertaintySpec, draw
-from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant
+from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant, perturbed_sensor
 from lt.sim.simulate import simulate
 
 __all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "simulate_draw",
@@ -159,8 +159,9 @@ def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
 
     d = draw(settings.uncertainty, settings.seed, index)
     plant = perturbed_plant(exp.robot, d)
+    sensor, rng = perturbed_sensor(exp.sensor, d)
     result = simulate(plant, exp.controller, exp.reference, perturbed_disturbance(exp.disturbance, d),
-                      exp.settings, x0=initial_pose(plant, d))
+                      exp.settings, x0=initial_pose(plant, d), sensor=sensor, rng=rng, gravity=exp.gravity)
     metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
     names = result.pose_names
     angle_errors = [metrics[f"max_error_after_{n}"] for n in ("omega", "phi", "psi")]

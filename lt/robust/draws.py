@@ -8,7 +8,7 @@ A draw is one plausible real robot and environment around the nominal one:
 ``com_offset_mm``      a centre-of-mass shift of this size (mm), random direction
 ``leg_inertia_scale``  factor on the legs' inertia (3-SPS-1S) or the slider mass (6-PUS)
 ``geometry_mm``        each link length (radii, height or rod length) off by up to this (mm)
-``noise_scale``        factor on the sensor-noise level
+``noise_scale``        factor on the encoders' reading noise (``sensing.noise_std``)
 ``dist_amp_scale``     factor on the floor vibration's amplitude (0-2x by default)
 ``dist_freq_hz``       the vibration's frequency (1-20 Hz by default)
 ``x0_error_mrad``      the initial pose is this far (mrad) from home, random direction
@@ -25,9 +25,11 @@ uncertainty level" a curve one can read (``lt.robust.stats.degradation_curve``).
 
 Seeding: draw ``i`` of a study with seed ``s`` uses ``SeedSequence(s, spawn_key=(i,))``,
 which is exactly ``SeedSequence(s).spawn(i + 1)[i]``: its numbers depend on the seed and
-the draw index only, never on the batch it falls in or the worker that runs it. Every
-robot x controller cell sees the same worlds (common random numbers), so controllers are
-compared on identical draws.
+the draw index only, never on the batch it falls in or the worker that runs it. The
+draw's encoder noise comes from that sequence's first child (``noise_rng``), a stream of
+its own: drawing another parameter would change neither the noise nor the other
+parameters. Every robot x controller cell sees the same worlds (common random numbers),
+so controllers are compared on identical draws.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from typing import Literal, Mapping
 
 import numpy as np
 
-__all__ = ["ParameterRange", "UncertaintySpec", "Draw", "PARAMETERS", "draw", "draw_rng"]
+__all__ = ["ParameterRange", "UncertaintySpec", "Draw", "PARAMETERS", "draw", "draw_rng", "noise_rng"]
 
 #: The drawn parameters, in the order their unit numbers are taken from a draw's generator.
 PARAMETERS = ("mass_scale", "inertia_scale", "com_offset_mm", "leg_inertia_scale", "geometry_mm",
@@ -183,6 +185,12 @@ def draw_rng(seed: int, index: int) -> np.random.Generator:
     if int(seed) != seed or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed}")
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(index),)))
+
+
+def noise_rng(seed: int, index: int) -> np.random.Generator:
+    """The generator of draw ``index``'s encoder noise: ``SeedSequence(seed, spawn_key=(index,)).spawn(1)[0]``."""
+    draw_rng(seed, index)  # the same checks of seed and index
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(index), 0)))
 
 
 def _unit(rng: np.random.Generator, n: int) -> tuple:

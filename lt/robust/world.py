@@ -1,4 +1,4 @@
-"""A draw applied to the nominal experiment: the perturbed plant, disturbance and start.
+"""A draw applied to the nominal experiment: the perturbed plant, disturbance, sensor and start.
 
 The plant is rebuilt from the nominal robot's parameters with the draw's overrides
 (``lt.robots.from_config``); the controller keeps the nominal robot it was built and
@@ -9,9 +9,12 @@ What the controller sees of the drawn plant: the compiled loop
 (``lt.sim.loop.closed_loop``) integrates the plant, and the model-based laws (SMC, F-SMC,
 CTC) compute M and h from the controller's own robot, the nominal one, so the drawn
 mass, inertia, centre of mass, leg inertia and geometry are a real model mismatch for
-them and an unknown plant for PID and F-PD. The loop's measurement (forward kinematics and
-the actuator map J^-T) uses the plant's geometry: a geometry error changes the dynamics
-and the Jacobian the forces act through, not the pose the controller measures.
+them and an unknown plant for PID and F-PD. The encoders read the drawn plant's actuator
+coordinates, and the controller turns them into a pose with its own model's forward
+kinematics and Jacobian (``lt.sim.loop``): a geometry error biases the measured pose as
+well as changing the dynamics. The encoders are the experiment's (``sensing``, realistic
+by default) with the draw's noise level, and their noise is the draw's own stream
+(``lt.robust.draws.noise_rng``).
 """
 
 from __future__ import annotations
@@ -21,9 +24,10 @@ import dataclasses
 import numpy as np
 
 import lt.robots
-from lt.robust.draws import Draw
+from lt.robust.draws import Draw, noise_rng
+from lt.sim.sensing import SensorModel
 
-__all__ = ["plant_overrides", "perturbed_plant", "perturbed_disturbance", "initial_pose"]
+__all__ = ["plant_overrides", "perturbed_plant", "perturbed_disturbance", "perturbed_sensor", "initial_pose"]
 
 ANGLE_NAMES = ("omega", "phi", "psi")
 
@@ -70,6 +74,12 @@ def perturbed_disturbance(disturbance, d: Draw):
         return disturbance
     return dataclasses.replace(disturbance, amplitude=disturbance.amplitude * d.dist_amp_scale,
                                frequency=d.dist_freq_hz)
+
+
+def perturbed_sensor(sensor: SensorModel, d: Draw) -> tuple[SensorModel, np.random.Generator]:
+    """The nominal encoders with their reading noise scaled by ``noise_scale`` (resolution
+    unchanged), and the generator of the draw's noise."""
+    return dataclasses.replace(sensor, noise_std=sensor.noise_std * d.noise_scale), noise_rng(d.seed, d.index)
 
 
 def initial_pose(robot, d: Draw) -> np.ndarray:
