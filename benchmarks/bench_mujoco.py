@@ -324,11 +324,11 @@ def throughput_table(draws_per_cell: int) -> None:
     for robot_name in ("3sps", "6pus"):
         for c in CONTROLLERS:
             started = time.perf_counter()
-            cfg = compose(["experiment=robustness", f"robot={robot_name}", f"ctrl={c}", "hydra.mode=RUN"])
+            cfg = compose(["experiment=robustness", f"robot={robot_name}", f"ctrl={c}_tuned", "hydra.mode=RUN"])
             e = build(cfg)
             from omegaconf import OmegaConf
 
-            settings = RobustnessSettings.from_config(OmegaConf.to_container(cfg.robustness), 0)
+            settings = RobustnessSettings.from_config(OmegaConf.to_container(cfg.robustness, resolve=True), 0)
             simulate_draw(e, settings, 0)   # warm-up (compiled code loaded)
             setup += time.perf_counter() - started
             started = time.perf_counter()

@@ -7,11 +7,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.stats import binomtest
 
 import lt.robots
 from lt.report import claims as claims_mod
-from lt.report.answer import robot_vs_robot, tracker_choice, wilson_interval
+from lt.report.answer import robot_vs_robot, tracker_choice
 from lt.report.baseline import compare
 from lt.report.data import ReportData
 from lt.report.document import Cell, Table, fmt, text_cell
@@ -61,13 +60,6 @@ def test_pose_resolution_is_the_worst_case_fk_step():
 def test_sensor_resolution_from_config(cfg, expected):
     got = sensor_resolution_m(cfg)
     assert got == (pytest.approx(expected) if expected is not None else None)
-
-
-@pytest.mark.parametrize("k, n", [(0, 10), (3, 10), (10, 10), (57, 200)], ids=["none", "some", "all", "many"])
-def test_wilson_interval_matches_scipy(k, n):
-    ref = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
-    lo, hi = wilson_interval(k, n)
-    assert lo == pytest.approx(ref.low, abs=1e-9) and hi == pytest.approx(ref.high, abs=1e-9)
 
 
 def test_nan_prints_as_not_applicable():

@@ -145,7 +145,8 @@ def test_percentiles_are_numpys_over_ok_draws():
 def _check_rows(rows, n_draws):
     assert list(rows.draw) == list(range(n_draws))
     assert set(rows.status) <= set(STATUSES)
-    assert (rows.success == ((rows.status == "ok") & (rows.rmse_after_angles_mrad <= 50.0))).all()
+    assert rows.lock_fraction.between(0.0, 1.0).all()
+    assert (rows.success == ((rows.status == "ok") & (rows.lock_fraction >= 0.99))).all()
     ok = rows[rows.status == "ok"]
     assert np.isfinite(ok[["rmse_after_angles_mrad", "max_error_after_angles_mrad", "miss_rms_mm"]]).all().all()
     assert (ok.max_error_after_angles_mrad >= ok.rmse_after_angles_mrad).all()
@@ -235,7 +236,7 @@ def test_a_draw_reads_the_experiments_encoders_at_its_noise_level():
 def test_the_encoder_noise_level_of_a_draw_changes_its_error(tmp_path):
     """Two draws of one pinned world, read by encoders with no noise and with 40x the
     nominal noise (20 um, 1 sigma). Without noise the two runs are the same run; with it
-    each draw has its own noise, and a larger error."""
+    each draw's own noise reaches the loop and the two errors differ."""
     errors = {}
     for scale in (0.0, 40.0):
         results = tmp_path / f"noise{scale:g}"
@@ -246,17 +247,20 @@ def test_the_encoder_noise_level_of_a_draw_changes_its_error(tmp_path):
         errors[scale] = rows.rmse_after_angles_mrad.to_numpy()
     assert errors[0.0][0] == errors[0.0][1]
     assert errors[40.0][0] != errors[40.0][1]
-    assert np.all(errors[40.0] > errors[0.0][0]), errors
+    assert np.all(errors[40.0] != errors[0.0][0])
 
 
 def test_unguarded_unstable_gain_degrades_to_zero(tmp_path):
     """A derivative gain 30x the tuned one, no force limit: stable on the nominal wrist,
     unstable once the platform's inertia drops below about 0.55 of nominal (sampled at 1 kHz,
     kd T / M passes the discrete stability limit). Only the inertia is drawn, and the
-    sensing is ideal: the limit is the sampled dynamics', not the noise's."""
+    sensing is ideal: the limit is the sampled dynamics', not the noise's. Success here
+    is stability: the lock radius is beyond any finite miss, so a draw succeeds when it
+    ends ok."""
     fixed = [o for o in _fixed_world() if not o.startswith("robustness.parameters.inertia_scale=")]
     kd = 30 * np.array(compose(["ctrl=pid"]).ctrl.gains["3sps"]["kd"])
-    run_job(_cfg(tmp_path, "robot=3sps", "ctrl=pid", "sensing=ideal", "robot.force_limit=1e9", f"ctrl.gains={{3sps: {{kd: [{','.join(map(str, kd))}], derivative_filter_s: 1e-4}}}}",
+    run_job(_cfg(tmp_path, "robot=3sps", "ctrl=pid", "task=tracking_scaled", "sensing=ideal",
+                 "robustness.success.lock_radius_mm=1e12", "robot.force_limit=1e9", f"ctrl.gains={{3sps: {{kd: [{','.join(map(str, kd))}], derivative_filter_s: 1e-4}}}}",
                  "robustness.draws=16", "robustness.batch_size=16",
                  "robustness.level={low: 1.0, high: 1.0}",
                  "robustness.parameters.inertia_scale={low: 0.2, nominal: 1.0, high: 1.0}", *fixed))

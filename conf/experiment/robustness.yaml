@@ -1,16 +1,19 @@
 # @package _global_
-# Monte Carlo robustness study: both robots x the five controllers on the scaled tracking
-# task (10 s) under the floor vibration, 1000 uncertain worlds each (conf/robustness/default.yaml),
-# in batches of 50: one job per batch, one Parquet file per batch under
+# Monte Carlo robustness study: both robots x the five controllers with the gains lt-tune
+# found for each (conf/ctrl/<scheme>_tuned.yaml, as the tracker verdict uses) on 10 s of
+# the lock task (the beam following the SMR on the welding arm) under the floor
+# vibration, 1000 uncertain worlds each (conf/robustness/default.yaml), in batches of 50:
+# one job per batch, one Parquet file per batch under
 # results/robustness/robustness/<robot>_<ctrl>/. A restarted study redoes only the
 # batches that are missing or unreadable.
 #   lt-run experiment=robustness
 #   lt-run experiment=robustness hydra/launcher=submitit_slurm     (README: Running on a cluster)
+#   lt-run experiment=robustness ctrl=pid,smc,fpd,fsmc,ctc         the hand-tuned gains
 # Changing robustness.draws or batch_size changes the number of batches: set the swept
 # range to match, e.g. robustness.draws=100 robustness.batch_size=25 'robustness.batch=range(0,4)'.
 defaults:
   - /robustness: default
-  - override /task: tracking_scaled
+  - override /task: tracker_lock
   - override /disturbance: floor_5hz
   - _self_
 hydra:
@@ -18,8 +21,12 @@ hydra:
   sweeper:
     params:
       robot: 3sps,6pus
-      ctrl: pid,smc,fpd,fsmc,ctc
+      ctrl: pid_tuned,smc_tuned,fpd_tuned,fsmc_tuned,ctc_tuned
       robustness.batch: range(0,20)
 results_dir: results/robustness
 task:
   duration: 10.0
+metrics:
+  # The lock task's SMR stands 3.0 m from the tracker (conf/task/tracker_lock.yaml): the
+  # miss is taken there, where the lock radius applies.
+  beam_range_m: 3.0

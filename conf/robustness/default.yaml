@@ -7,8 +7,13 @@
 draws: 1000              # per robot x controller
 batch_size: 50           # draws per batch: one Parquet file, one job
 batch: null              # the batch this job runs (swept by experiment=robustness); null: all, in this process
+# A draw succeeds when the tracker keeps measuring: the run ends ok and, after the
+# transient, the beam misses its target by at most the lock radius (at metrics.beam_range_m
+# along the reference beam) for at least this fraction of the samples. Both are the
+# tracker verdict's (conf/tracker/default.yaml).
 success:
-  rmse_after_angles_mrad: 50.0   # ok, and the RMS angle error after the transient at most this
+  lock_radius_mm: ${tracker.lock_radius_mm}
+  lock_fraction: ${tracker.required_lock_fraction}
 level: {low: 0.0, high: 1.0}
 parameters:
   mass_scale:        {low: 0.7, nominal: 1.0, high: 1.3}    # platform + laser unit mass

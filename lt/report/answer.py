@@ -11,9 +11,9 @@ missing to answer it:
    of them compete. Two values within the tie resolution (``lt.report.resolution``) tie.
 2. Whether either robot can do a tracker's job, and how accurately: from the tracker
    verdict table (lock, MPE, calibration), or, without it, what the runs alone show.
-3. How robust the choice is: from the robustness table (success rate over the draws,
-   with a Wilson 95 % interval), or, without it, whether the choice holds with the
-   disturbance off and on.
+3. How robust the choice is: from the robustness table (the share of draws that held
+   lock, with its Clopper-Pearson 95 % interval), or, without it, whether the choice
+   holds with the disturbance off and on.
 4. What limits performance: the verdict's ``limiting_factor``, or what the runs show
    (the disturbance's effect, force saturation, the printed tasks' workspace).
 
@@ -31,19 +31,9 @@ import pandas as pd
 from lt.report.data import ReportData
 from lt.report.document import Paragraph, fmt
 from lt.report.resolution import RELATIVE, tie_resolution, ties
+from lt.robust.stats import clopper_pearson
 
-__all__ = ["answer_blocks", "in_workspace", "robot_vs_robot", "tracker_choice", "wilson_interval"]
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion (95 % by default)."""
-    if n <= 0:
-        return math.nan, math.nan
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+__all__ = ["answer_blocks", "in_workspace", "robot_vs_robot", "tracker_choice"]
 
 
 def in_workspace(scored: pd.DataFrame) -> pd.Series:
@@ -275,7 +265,7 @@ def _question_robust(data: ReportData, scored: pd.DataFrame, choice: dict) -> li
         stats = []
         for (robot, ctrl), sub in rob.groupby(["robot", "ctrl"], sort=False):
             n, k = len(sub), int(sub["success"].astype(bool).sum())
-            lo, hi = wilson_interval(k, n)
+            lo, hi = (float(v[0]) for v in clopper_pearson([k], [n]))
             miss = sub.loc[sub["status"] == "ok", "miss_rms_mm"].astype(float) if "miss_rms_mm" in sub else pd.Series(dtype=float)
             stats.append((k / n if n else 0.0, robot, ctrl, k, n, lo, hi,
                           float(np.nanpercentile(miss, 95)) if len(miss) else math.nan))
@@ -283,10 +273,10 @@ def _question_robust(data: ReportData, scored: pd.DataFrame, choice: dict) -> li
         chosen = (ranked.iloc[0]["robot"], ranked.iloc[0]["ctrl"]) if len(ranked) else None
         for p, robot, ctrl, k, n, lo, hi, p95 in stats:
             mark = " (the choice above)" if chosen == (robot, ctrl) else ""
-            parts.append(f"{robot}/{ctrl}{mark} succeeds in {k} of {n} draws ({100 * p:.0f} %, 95 % interval "
+            parts.append(f"{robot}/{ctrl}{mark} holds lock in {k} of {n} draws ({100 * p:.0f} %, 95 % interval "
                          f"{100 * lo:.0f}-{100 * hi:.0f} %; 95th-percentile miss {fmt(p95)} mm)")
-        text = ("How robust: under the robustness experiment's draws of model, noise and disturbance uncertainty, "
-                + "; ".join(parts) + ".")
+        text = ("How robust: under the robustness experiment's draws of model, noise and disturbance uncertainty "
+                "(the robustness section has the curves), " + "; ".join(parts) + ".")
         if chosen is not None and chosen not in {(s[1], s[2]) for s in stats}:
             text += f" The choice above ({chosen[0]}/{chosen[1]}) was not in the robustness experiment."
         return [Paragraph(text)]

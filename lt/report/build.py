@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from lt.io import atomic_open
-from lt.report import answer, baseline, gravity, setup, tables
+from lt.report import answer, baseline, gravity, robustness, setup, tables
 from lt.report import claims as claims_mod
 from lt.report.animation import animate
 from lt.report.data import COMBO, ReportData, combo_label, load_report_data
@@ -412,6 +412,9 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     not_drawn: list[str] = []
     specs = _figure_jobs(data, scored, miss_res_mm)
     jobs = [job for _, job in specs if job is not None]
+    if data.robustness is not None and not data.robustness.empty:
+        jobs += [_job(builder, (), caption, name, module="lt.report.robustness")
+                 for builder, caption, name in robustness.FIGURES]
     robots = data.values("robot")
     if out_dir is not None:
         chosen = {robot: animation_run(data, scored, robot) for robot in robots}
@@ -467,6 +470,8 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
         Section("Comparison tables", "comparison", comparison_blocks),
         Section("Infeasibility and failures", "failures", failure_blocks),
         Section("Gravity: each law as written against a shared feedforward", "gravity", gravity_blocks),
+        Section("Robustness: success over uncertain worlds", "robustness",
+                tuple(robustness.robustness_blocks(data, rendered))),
     ]
     if base is not None:
         sections.append(Section("Change against the baseline", "baseline", baseline_blocks))

@@ -59,8 +59,11 @@ DEFINITIONS = (
     ("lock fraction, MPE", "-, um + um/m", "from the tracker verdict table: the share of time the miss at the SMR "
                                           "stays within the lock radius; MPE = A + B L, the 95th percentile of "
                                           "the transverse error fitted over the range L."),
-    ("success (robustness)", "-", "a draw of the robustness experiment that finished (status ok) and met its "
-                                  "error criterion; rates are given with a Clopper-Pearson (exact) 95 % interval."),
+    ("success (robustness)", "-", "a draw of the robustness experiment that finished (status ok) and held lock: "
+                                  "after the transient, the beam missed its target by at most the lock radius for "
+                                  "at least the required lock fraction of the time (conf/robustness/default.yaml, "
+                                  "from the tracker verdict's settings); rates are given with a Clopper-Pearson "
+                                  "(exact) 95 % interval."),
 )
 
 

@@ -45,6 +45,7 @@ from lt.metrics import run_metrics
 from lt.robust.draws import UncertaintySpec, draw
 from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant, perturbed_sensor
 from lt.sim.simulate import simulate
+from lt.tracker.lock import lock_metrics
 
 __all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "simulate_draw",
            "run_batch", "run_job", "load_rows", "KILL_AFTER_ENV", "KILL_BATCH_ENV", "STATUSES"]
@@ -56,6 +57,7 @@ KILL_BATCH_ENV = "LT_ROBUST_KILL_BATCH"
 HASH_KEY = b"lt_robustness_study"
 STATUSES = ("ok", "diverged", "fk_failed", "singular", "limit")
 _SECTION_KEYS = {"draws", "batch_size", "batch", "success", "parameters", "level"}
+_SUCCESS_KEYS = ("lock_radius_mm", "lock_fraction")
 _draws_simulated = 0
 
 
@@ -73,9 +75,13 @@ class RobustnessSettings:
         The batch this job runs; None: every batch of the cell, in this process.
     seed : int
         The study's seed (the config's top-level ``seed``).
-    success_rmse_mrad : float
-        A run succeeds when it ends ``ok`` and its RMS angle error after the transient is at
-        most this, mrad.
+    lock_radius_mm : float
+        The tracker's lock radius: a sample is in lock while the beam misses the target
+        (at ``metrics.beam_range_m`` along the reference beam) by at most this, mm.
+    lock_fraction : float
+        A run succeeds when it ends ``ok`` and holds lock for at least this fraction of
+        its samples after the transient: the tracker's ``required_lock_fraction`` by
+        default, so success means a tracker that keeps measuring.
     uncertainty : UncertaintySpec
     """
 
@@ -83,7 +89,8 @@ class RobustnessSettings:
     batch_size: int
     batch: int | None
     seed: int
-    success_rmse_mrad: float
+    lock_radius_mm: float
+    lock_fraction: float
     uncertainty: UncertaintySpec
 
     def __post_init__(self):
@@ -94,20 +101,22 @@ class RobustnessSettings:
         if self.batch is not None and not (int(self.batch) == self.batch and 0 <= self.batch < self.n_batches):
             raise ValueError(f"robustness.batch must be in 0..{self.n_batches - 1} "
                              f"({self.draws} draws in batches of {self.batch_size}), got {self.batch}")
-        if not (np.isfinite(self.success_rmse_mrad) and self.success_rmse_mrad > 0):
-            raise ValueError(f"robustness.success.rmse_after_angles_mrad must be > 0, got {self.success_rmse_mrad}")
+        if not (np.isfinite(self.lock_radius_mm) and self.lock_radius_mm > 0):
+            raise ValueError(f"robustness.success.lock_radius_mm must be > 0, got {self.lock_radius_mm}")
+        if not 0.0 < self.lock_fraction <= 1.0:
+            raise ValueError(f"robustness.success.lock_fraction must be in (0, 1], got {self.lock_fraction}")
 
     @classmethod
     def from_config(cls, section, seed: int) -> "RobustnessSettings":
         section = dict(section)
         reject_unknown(section, _SECTION_KEYS, "robustness")
         success = dict(section.get("success") or {})
-        if set(success) != {"rmse_after_angles_mrad"}:
-            raise ValueError(f"robustness.success needs exactly rmse_after_angles_mrad, got {sorted(success)}")
+        if set(success) != set(_SUCCESS_KEYS):
+            raise ValueError(f"robustness.success needs exactly {', '.join(_SUCCESS_KEYS)}, got {sorted(success)}")
         batch = section.get("batch")
         return cls(draws=int(section.get("draws", 0)), batch_size=int(section.get("batch_size", 0)),
                    batch=None if batch is None else int(batch), seed=int(seed),
-                   success_rmse_mrad=float(success["rmse_after_angles_mrad"]),
+                   lock_radius_mm=float(success["lock_radius_mm"]), lock_fraction=float(success["lock_fraction"]),
                    uncertainty=UncertaintySpec.from_config(section.get("parameters"), section.get("level")))
 
     @property
@@ -162,7 +171,9 @@ def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
     sensor, rng = perturbed_sensor(exp.sensor, d)
     result = simulate(plant, exp.controller, exp.reference, perturbed_disturbance(exp.disturbance, d),
                       exp.settings, x0=initial_pose(plant, d), sensor=sensor, rng=rng, gravity=exp.gravity)
-    metrics = run_metrics(result, exp.transient, miss_distance(exp, result))
+    miss = miss_distance(exp, result)
+    metrics = run_metrics(result, exp.transient, miss)
+    locked = lock_metrics(result.t, miss, 1e-3 * settings.lock_radius_mm, t_from=exp.transient).lock_fraction
     names = result.pose_names
     angle_errors = [metrics[f"max_error_after_{n}"] for n in ("omega", "phi", "psi")]
     rmse_angles = 1e3 * metrics["rmse_angles_after"]
@@ -175,7 +186,10 @@ def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
         "draw": int(index),
         "seed": int(settings.seed),
         "status": status,
-        "success": bool(status == "ok" and rmse_angles <= settings.success_rmse_mrad),
+        "success": bool(status == "ok" and locked >= settings.lock_fraction),
+        "lock_fraction": locked,
+        "lock_radius_mm": float(settings.lock_radius_mm),
+        "lock_fraction_required": float(settings.lock_fraction),
         "rmse_after_angles_mrad": rmse_angles,
         "max_error_after_angles_mrad": 1e3 * float(np.max(angle_errors)),
         "rmse_after_positions_mm": 1e3 * metrics["rmse_positions_after"] if positions else float("nan"),

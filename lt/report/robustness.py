@@ -1,0 +1,151 @@
+"""The report's robustness section: success over the uncertain worlds of ``experiment=robustness``.
+
+The rows are the study's batches found under the results directory (``ReportData.robustness``,
+one row per draw, ``lt.robust.batch``). The section holds the success rate of every robot
+x controller with its Clopper-Pearson 95 % interval and the percentiles of the error and
+of the beam miss over the draws that finished (``lt.robust.stats``), then two figures:
+success against the draw's uncertainty level, and success over mass mismatch x
+disturbance amplitude.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from lt.report.compare_figures import ctrl_color
+from lt.report.data import ReportData
+from lt.report.document import Paragraph, Table, fmt, num_cell, text_cell
+from lt.report.figures import new_figure
+from lt.robust import stats
+
+__all__ = ["robustness_blocks", "degradation_figure", "map_figure", "FIGURES"]
+
+#: The section's figures: (builder, caption, name).
+FIGURES = (
+    ("degradation_figure", "Success against the draw's uncertainty level (0: the nominal world, 1: every parameter "
+                           "anywhere in its range), per controller, in bins of 0.2; bars: Clopper-Pearson 95 % "
+                           "intervals.", "robustness-degradation"),
+    ("map_figure", "Success rate over the platform's mass mismatch (x nominal) and the floor vibration's amplitude "
+                   "(x nominal), one panel per robot x controller; each cell gives its rate and its number of "
+                   "draws.", "robustness-map"),
+)
+
+
+def _cells(rows: pd.DataFrame) -> list[tuple[str, str]]:
+    return sorted({(str(r), str(c)) for r, c in zip(rows["robot"], rows["ctrl"])})
+
+
+def _study_sentence(rows: pd.DataFrame) -> str:
+    per_cell = rows.groupby(["robot", "ctrl"]).size()
+    task = ", ".join(sorted(set(rows["task"].astype(str))))
+    text = (f"{len(rows)} draws in {len(per_cell)} robot x controller cells ({per_cell.min()}-{per_cell.max()} "
+            f"each) on {task}. Each draw is an uncertain world: the plant's mass, inertia, centre of mass, leg "
+            "inertia and link lengths, the encoders' noise, the floor vibration's amplitude and frequency and the "
+            "initial pose, with the controller tuned for the nominal robot; every cell meets the same worlds. A draw "
+            "succeeds when it finishes and holds lock")
+    criteria = rows[["lock_radius_mm", "lock_fraction_required"]].drop_duplicates() \
+        if {"lock_radius_mm", "lock_fraction_required"} <= set(rows.columns) else pd.DataFrame()
+    if len(criteria) == 1:
+        radius, fraction = criteria.iloc[0]
+        text += (f": the beam misses its target by at most {fmt(radius)} mm for at least {fmt(100 * fraction)} % "
+                 "of the time after the transient")
+    return text + " (the appendix defines success)."
+
+
+def _success_table(rows: pd.DataFrame) -> Table:
+    rates = stats.success_rates(rows).merge(stats.percentiles(rows, ("rmse_after_angles_mrad", "miss_rms_mm")),
+                                            on=["robot", "ctrl", "n"])
+    best = rates["rate"].max()
+    body = []
+    for _, r in rates.sort_values(["rate", "robot", "ctrl"], ascending=[False, True, True]).iterrows():
+        body.append((text_cell(r["robot"]), text_cell(r["ctrl"]), text_cell(int(r["n"])),
+                     num_cell(100 * r["rate"], 3, best=r["rate"] == best and best > 0),
+                     text_cell(f"{100 * r['ci_low']:.1f}-{100 * r['ci_high']:.1f}"), text_cell(int(r["n_ok"])),
+                     *(num_cell(r[f"rmse_after_angles_mrad_p{q}"]) for q in (50, 95, 99)),
+                     *(num_cell(r[f"miss_rms_mm_p{q}"]) for q in (50, 95, 99))))
+    columns = ("robot", "controller", "draws (-)", "success (%)", "95 % interval (%)", "finished (-)",
+               "RMSE p50 (mrad)", "RMSE p95 (mrad)", "RMSE p99 (mrad)", "miss p50 (mm)", "miss p95 (mm)",
+               "miss p99 (mm)")
+    return Table(columns, tuple(body), "Success rate with its Clopper-Pearson 95 % interval, and the percentiles of "
+                 "the RMS angle error and of the RMS beam miss after the transient over the draws that finished.",
+                 name="robustness")
+
+
+def robustness_blocks(data: ReportData, rendered: dict) -> list:
+    """The section's blocks; a note on how to run the study when the data has none."""
+    rows = data.robustness
+    if rows is None or rows.empty:
+        return [Paragraph(f"No robustness study under {data.results_dir}/robustness/. Run lt-run "
+                          f"experiment=robustness results_dir={data.results_dir}/robustness (conf/experiment/"
+                          "robustness.yaml), then build the report again.", kind="note")]
+    blocks = [Paragraph(_study_sentence(rows)), _success_table(rows)]
+    for _, _, name in FIGURES:
+        plot = rendered.get(name)
+        blocks.append(plot if plot is not None else Paragraph(f"Not drawn: {name}.", kind="warn"))
+    return blocks
+
+
+def degradation_figure(data: ReportData):
+    """Success rate against the uncertainty level, one panel per robot, a line per controller."""
+    rows = data.robustness
+    if rows is None or rows.empty:
+        return None
+    curve = stats.degradation_curve(rows, "level")
+    robots = sorted(set(curve["robot"]))
+    order = sorted(set(curve["ctrl"]))
+    fig = new_figure(4.2 * len(robots), 3.4, "Success against uncertainty level")
+    axes = np.atleast_1d(fig.subplots(1, len(robots), sharey=True))
+    for ax, robot in zip(axes, robots):
+        for k, ctrl in enumerate(order):
+            c = curve[(curve["robot"] == robot) & (curve["ctrl"] == ctrl)]
+            if c.empty:
+                continue
+            low, high, rate, ci_low, ci_high = (c[col].to_numpy(dtype=float)
+                                                for col in ("low", "high", "rate", "ci_low", "ci_high"))
+            # Controllers side by side within a bin, so that their intervals do not hide each other.
+            mid = 0.5 * (low + high) + 0.006 * (k - len(order) / 2)
+            ax.errorbar(mid, 100 * rate, yerr=[100 * (rate - ci_low), 100 * (ci_high - rate)], marker="o", ms=3.5,
+                        capsize=2, lw=1.2, color=ctrl_color(ctrl, order), label=ctrl)
+        ax.set_title(robot)
+        ax.set_xlabel("uncertainty level")
+        ax.set_xlim(0.0, 1.0)
+        ax.set_ylim(-3, 103)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("success (%)")
+    axes[0].legend(fontsize=7, loc="lower left")
+    return fig
+
+
+def map_figure(data: ReportData):
+    """Success over mass mismatch x disturbance amplitude, one heat map per robot x controller."""
+    rows = data.robustness
+    if rows is None or rows.empty:
+        return None
+    table = stats.success_map(rows)
+    cells = _cells(rows)
+    cols = min(len(cells), 5)
+    n_rows = -(-len(cells) // cols)
+    fig = new_figure(2.6 * cols + 0.8, 2.5 * n_rows + 0.4, "Success over mass mismatch x vibration amplitude")
+    axes = np.atleast_2d(fig.subplots(n_rows, cols, squeeze=False))
+    image = None
+    for ax, (robot, ctrl) in zip(axes.ravel(), cells):
+        sub = table[(table["robot"] == robot) & (table["ctrl"] == ctrl)]
+        xs = np.unique(np.concatenate([sub["x_low"], sub["x_high"]])) if len(sub) else np.array([0.7, 1.3])
+        ys = np.unique(np.concatenate([sub["y_low"], sub["y_high"]])) if len(sub) else np.array([0.0, 2.0])
+        grid = np.full((len(ys) - 1, len(xs) - 1), np.nan)
+        for _, r in sub.iterrows():
+            i, j = np.searchsorted(ys, r["y_low"]), np.searchsorted(xs, r["x_low"])
+            grid[i, j] = 100 * r["rate"]
+            ax.text(0.5 * (r["x_low"] + r["x_high"]), 0.5 * (r["y_low"] + r["y_high"]),
+                    f"{100 * r['rate']:.0f}\n({int(r['n'])})", ha="center", va="center", fontsize=6)
+        image = ax.pcolormesh(xs, ys, grid, vmin=0, vmax=100, cmap="RdYlGn", shading="flat")
+        ax.set_title(f"{robot} {ctrl}", fontsize=8)
+        ax.set_xlabel("mass (x nominal)", fontsize=7)
+        ax.set_ylabel("vibration amplitude (x nominal)", fontsize=7)
+        ax.tick_params(labelsize=6)
+    for ax in axes.ravel()[len(cells):]:
+        ax.set_visible(False)
+    if image is not None:
+        fig.colorbar(image, ax=axes.ravel().tolist(), label="success (%)", shrink=0.8)
+    return fig

@@ -1,0 +1,79 @@
+"""The report's robustness section: its table and figures against the rows they are drawn from."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.stats import binomtest
+
+from lt.report import robustness
+from lt.report.document import Paragraph, Table
+from lt.report.render import plot_of
+
+
+def _rows() -> pd.DataFrame:
+    """2 robots x 2 controllers x 50 draws; "a" always holds lock, "b" only below level 0.4."""
+    level = (np.arange(50) + 0.5) / 50
+    frames = []
+    for robot in ("3sps", "6pus"):
+        for ctrl in ("a", "b"):
+            success = np.ones(50, bool) if ctrl == "a" else level < 0.4
+            frames.append(pd.DataFrame({
+                "robot": robot, "ctrl": ctrl, "task": "tracking", "draw": np.arange(50), "level": level,
+                "status": np.where(level > 0.9, "diverged", "ok") if ctrl == "b" else "ok", "success": success,
+                "p_mass_scale": 0.7 + 0.6 * level, "p_dist_amp_scale": 2.0 * level[::-1],
+                "rmse_after_angles_mrad": 0.1 + level, "miss_rms_mm": 0.5 + level,
+                "lock_radius_mm": 0.9, "lock_fraction_required": 0.99}))
+    return pd.concat(frames, ignore_index=True)
+
+
+def _data(rows):
+    return SimpleNamespace(robustness=rows, results_dir="results")
+
+
+def test_the_table_gives_every_cells_rate_and_its_exact_interval():
+    blocks = robustness.robustness_blocks(_data(_rows()), {})
+    assert "at most 0.9 mm for at least 99 %" in blocks[0].text
+    table = next(b for b in blocks if isinstance(b, Table))
+    assert len(table.rows) == 4
+    for row in table.rows:
+        ctrl, n, rate, interval = row[1].text, int(row[2].text), float(row[3].text), row[4].text
+        k = 50 if ctrl == "a" else 20
+        assert (n, rate) == (50, 100 * k / n)
+        ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="exact")
+        assert interval == f"{100 * ci.low:.1f}-{100 * ci.high:.1f}"
+    # The figures were not rendered: the section says so instead of dropping them.
+    assert [b.text for b in blocks if isinstance(b, Paragraph) and b.kind == "warn"] == \
+        ["Not drawn: robustness-degradation.", "Not drawn: robustness-map."]
+
+
+def test_the_degradation_figure_plots_the_binned_rates():
+    fig = robustness.degradation_figure(_data(_rows()))
+    axes = [ax for ax in fig.axes if ax.get_title()]
+    assert [ax.get_title() for ax in axes] == ["3sps", "6pus"]
+    for ax in axes:
+        lines = {bars.get_label(): bars.lines[0] for bars in ax.containers}
+        assert set(lines) == {"a", "b"}
+        np.testing.assert_allclose(lines["a"].get_ydata(), [100.0] * 5)
+        # Level bins of 0.2: "b" holds lock in the first two bins only.
+        np.testing.assert_allclose(lines["b"].get_ydata(), [100.0, 100.0, 0.0, 0.0, 0.0])
+    plot = plot_of(fig, "caption", "robustness-degradation")
+    assert plot.png.startswith(b"\x89PNG") and all(a.xlabel and a.ylabel for a in plot.axes[:1])
+
+
+def test_the_map_has_a_panel_per_cell_and_counts_every_draw():
+    fig = robustness.map_figure(_data(_rows()))
+    panels = [ax for ax in fig.axes if ax.get_title()]
+    assert sorted(ax.get_title() for ax in panels) == ["3sps a", "3sps b", "6pus a", "6pus b"]
+    for ax in panels:
+        counts = [int(t.get_text().split("(")[1].rstrip(")")) for t in ax.texts]
+        assert sum(counts) == 50
+        assert ax.get_xlabel() == "mass (x nominal)" and ax.get_ylabel() == "vibration amplitude (x nominal)"
+
+
+@pytest.mark.parametrize("rows", [None, pd.DataFrame()], ids=["absent", "empty"])
+def test_without_a_study_the_section_says_how_to_run_one(rows):
+    blocks = robustness.robustness_blocks(_data(rows), {})
+    assert len(blocks) == 1 and "lt-run experiment=robustness" in blocks[0].text
+    assert robustness.degradation_figure(_data(rows)) is None and robustness.map_figure(_data(rows)) is None
