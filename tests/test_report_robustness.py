@@ -24,6 +24,7 @@ def _rows() -> pd.DataFrame:
                 "status": np.where(level > 0.9, "diverged", "ok") if ctrl == "b" else "ok", "success": success,
                 "p_mass_scale": 0.7 + 0.6 * level, "p_dist_amp_scale": 2.0 * level[::-1],
                 "rmse_after_angles_mrad": 0.1 + level, "miss_rms_mm": 0.5 + level,
+                "lock_fraction": 1.0 if ctrl == "a" else 1.0 - level,
                 "lock_radius_mm": 0.9, "lock_fraction_required": 0.99}))
     return pd.concat(frames, ignore_index=True)
 
@@ -35,6 +36,12 @@ def _data(rows):
 def test_the_table_gives_every_cells_rate_and_its_exact_interval():
     blocks = robustness.robustness_blocks(_data(_rows()), {})
     assert "at most 0.9 mm for at least 99 %" in blocks[0].text
+    table = next(b for b in blocks if isinstance(b, Table))
+    lock_p50 = table.columns.index("time in lock p50 (%)")
+    level = (np.arange(50) + 0.5) / 50
+    b_median = 100 * np.median(1.0 - level[level <= 0.9])  # over the draws that finished
+    assert sorted(float(row[lock_p50].text) for row in table.rows) == \
+        pytest.approx([float(f"{b_median:.3g}")] * 2 + [100.0] * 2)
     table = next(b for b in blocks if isinstance(b, Table))
     assert len(table.rows) == 4
     for row in table.rows:
@@ -50,16 +57,25 @@ def test_the_table_gives_every_cells_rate_and_its_exact_interval():
 
 def test_the_degradation_figure_plots_the_binned_rates():
     fig = robustness.degradation_figure(_data(_rows()))
-    axes = [ax for ax in fig.axes if ax.get_title()]
-    assert [ax.get_title() for ax in axes] == ["3sps", "6pus"]
-    for ax in axes:
+    axes = {ax.get_title(): ax for ax in fig.axes if ax.get_title()}
+    assert sorted(axes) == [f"{r}: {what}" for r in ("3sps", "6pus") for what in ("finished", "held lock",
+                                                                                  "time in lock")]
+    # Level bins of 0.2: "b" holds lock in the first two bins only, and stops in half of the last bin's draws;
+    # its time in lock, 1 - level, has the median of the draws of each bin that finished.
+    level = (np.arange(50) + 0.5) / 50
+    bins = np.minimum((level / 0.2).astype(int), 4)
+    b_lock = [100 * np.median(1.0 - level[(bins == k) & (level <= 0.9)]) for k in range(5)]
+    expected = {"finished": {"a": [100.0] * 5, "b": [100.0] * 4 + [50.0]},
+                "held lock": {"a": [100.0] * 5, "b": [100.0, 100.0, 0.0, 0.0, 0.0]},
+                "time in lock": {"a": [100.0] * 5, "b": b_lock}}
+    for title, ax in axes.items():
         lines = {bars.get_label(): bars.lines[0] for bars in ax.containers}
         assert set(lines) == {"a", "b"}
-        np.testing.assert_allclose(lines["a"].get_ydata(), [100.0] * 5)
-        # Level bins of 0.2: "b" holds lock in the first two bins only.
-        np.testing.assert_allclose(lines["b"].get_ydata(), [100.0, 100.0, 0.0, 0.0, 0.0])
+        for ctrl, rates in expected[title.split(": ")[1]].items():
+            np.testing.assert_allclose(lines[ctrl].get_ydata(), rates)
     plot = plot_of(fig, "caption", "robustness-degradation")
-    assert plot.png.startswith(b"\x89PNG") and all(a.xlabel and a.ylabel for a in plot.axes[:1])
+    assert plot.png.startswith(b"\x89PNG") and all(a.xlabel and a.ylabel for a in plot.axes if a.title.endswith("finished")
+                                                   and a.title.startswith("3sps"))
 
 
 def test_the_map_has_a_panel_per_cell_and_counts_every_draw():
@@ -77,3 +93,23 @@ def test_without_a_study_the_section_says_how_to_run_one(rows):
     blocks = robustness.robustness_blocks(_data(rows), {})
     assert len(blocks) == 1 and "lt-run experiment=robustness" in blocks[0].text
     assert robustness.degradation_figure(_data(rows)) is None and robustness.map_figure(_data(rows)) is None
+
+
+def test_the_report_reads_a_studys_batches_and_not_its_summary(tmp_path):
+    from lt.report.data import load_shared_table
+    from lt.robust.batch import batch_path
+    from lt.robust.summary import write_summary
+
+    rows = _rows()
+    study = tmp_path / "robustness"  # experiment=robustness writes to <results>/robustness
+    for (robot, ctrl), cell in rows.groupby(["robot", "ctrl"]):
+        for k, batch in enumerate((cell.iloc[:30], cell.iloc[30:])):
+            path = batch_path(study, f"{robot}_{ctrl}", k)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            batch.to_parquet(path)
+    write_summary(study)
+    assert (study / "robustness_summary" / "success.parquet").is_file()
+    loaded = load_shared_table(tmp_path, "robustness")
+    assert len(loaded) == len(rows) == 200
+    pd.testing.assert_frame_equal(loaded.sort_values(["robot", "ctrl", "draw"], ignore_index=True),
+                                  rows.sort_values(["robot", "ctrl", "draw"], ignore_index=True))

@@ -20,7 +20,11 @@ parameters:
   inertia_scale:     {low: 0.7, nominal: 1.0, high: 1.3}    # platform inertia tensor
   com_offset_mm:     {low: 0.0, nominal: 0.0, high: 10.0}   # centre-of-mass shift, random direction
   leg_inertia_scale: {low: 0.5, nominal: 1.0, high: 1.5}    # 3sps leg inertia; 6pus slider mass
-  geometry_mm:       {low: 0.0, nominal: 0.0, high: 1.0}    # every radius / height / rod length off by up to this
+  # Every radius / height / rod length of the plant off by up to this: the residual of a
+  # kinematic calibration (conf/mismatch/default.yaml: 20 um, 1 sigma). The controller
+  # turns the readings into a pose with its model's geometry, so this error biases the
+  # measured pose: 50 um on the wrist's 0.1 m radius is about 0.5 mrad of pointing.
+  geometry_mm:       {low: 0.0, nominal: 0.0, high: 0.05}
   noise_scale:       {low: 0.0, nominal: 1.0, high: 2.0}    # encoder reading noise, x sensing.noise_std
   dist_amp_scale:    {low: 0.0, nominal: 1.0, high: 2.0}    # floor vibration amplitude, x nominal
   dist_freq_hz:      {low: 1.0, nominal: 5.0, high: 20.0, scale: log}

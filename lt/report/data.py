@@ -230,10 +230,13 @@ SHARED_TABLES = {
     "verdict": ("robot", "ctrl", "instrument", "status"),
     "robustness": ("robot", "ctrl", "task", "draw", "status", "success"),
 }
+#: The files of each shared table: a robustness study's batches, not its summary tables.
+_SHARED_FILES = {"verdict": "*.parquet", "robustness": "batch_*.parquet"}
 
 
 def load_shared_table(results_dir, name: str) -> pd.DataFrame | None:
-    """Every ``<results_dir>/<name>/**/*.parquet`` as one table, or None when there is none.
+    """Every ``<results_dir>/<name>/**/*.parquet`` (a robustness study: its ``batch_*.parquet``)
+    as one table, or None when there is none.
 
     A file that cannot be read (cut short) is skipped; a table without the columns the
     report needs (``SHARED_TABLES``) raises ``ValueError`` naming the file.
@@ -242,7 +245,7 @@ def load_shared_table(results_dir, name: str) -> pd.DataFrame | None:
     if not folder.is_dir():
         return None
     frames = []
-    for path in sorted(folder.rglob("*.parquet")):
+    for path in sorted(folder.rglob(_SHARED_FILES[name])):
         try:
             frame = pd.read_parquet(path)
         except (OSError, ValueError):

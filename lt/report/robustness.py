@@ -19,13 +19,18 @@ from lt.report.document import Paragraph, Table, fmt, num_cell, text_cell
 from lt.report.figures import new_figure
 from lt.robust import stats
 
-__all__ = ["robustness_blocks", "degradation_figure", "map_figure", "FIGURES"]
+__all__ = ["robustness_blocks", "degradation_figure", "map_figure", "FIGURES", "LEVEL_EDGES"]
+
+#: The bins of the uncertainty level in the degradation figure.
+LEVEL_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 
 #: The section's figures: (builder, caption, name).
 FIGURES = (
-    ("degradation_figure", "Success against the draw's uncertainty level (0: the nominal world, 1: every parameter "
-                           "anywhere in its range), per controller, in bins of 0.2; bars: Clopper-Pearson 95 % "
-                           "intervals.", "robustness-degradation"),
+    ("degradation_figure", "Against the draw's uncertainty level (0: the nominal world, 1: every parameter anywhere "
+                           "in its range), per controller, in bins of 0.2: the share of draws that finished (top) and "
+                           "that held lock (middle), with Clopper-Pearson 95 % intervals, and over the draws that "
+                           "finished the median time in lock after the transient with its quartiles (bottom).",
+     "robustness-degradation"),
     ("map_figure", "Success rate over the platform's mass mismatch (x nominal) and the floor vibration's amplitude "
                    "(x nominal), one panel per robot x controller; each cell gives its rate and its number of "
                    "draws.", "robustness-map"),
@@ -53,8 +58,12 @@ def _study_sentence(rows: pd.DataFrame) -> str:
     return text + " (the appendix defines success)."
 
 
+_PERCENTILES = ("lock_fraction", "rmse_after_angles_mrad", "miss_rms_mm")
+
+
 def _success_table(rows: pd.DataFrame) -> Table:
-    rates = stats.success_rates(rows).merge(stats.percentiles(rows, ("rmse_after_angles_mrad", "miss_rms_mm")),
+    columns = [c for c in _PERCENTILES if c in rows.columns]
+    rates = stats.success_rates(rows).merge(stats.percentiles(rows, columns, q=(5, 50, 95, 99)),
                                             on=["robot", "ctrl", "n"])
     best = rates["rate"].max()
     body = []
@@ -62,13 +71,15 @@ def _success_table(rows: pd.DataFrame) -> Table:
         body.append((text_cell(r["robot"]), text_cell(r["ctrl"]), text_cell(int(r["n"])),
                      num_cell(100 * r["rate"], 3, best=r["rate"] == best and best > 0),
                      text_cell(f"{100 * r['ci_low']:.1f}-{100 * r['ci_high']:.1f}"), text_cell(int(r["n_ok"])),
-                     *(num_cell(r[f"rmse_after_angles_mrad_p{q}"]) for q in (50, 95, 99)),
-                     *(num_cell(r[f"miss_rms_mm_p{q}"]) for q in (50, 95, 99))))
-    columns = ("robot", "controller", "draws (-)", "success (%)", "95 % interval (%)", "finished (-)",
-               "RMSE p50 (mrad)", "RMSE p95 (mrad)", "RMSE p99 (mrad)", "miss p50 (mm)", "miss p95 (mm)",
-               "miss p99 (mm)")
-    return Table(columns, tuple(body), "Success rate with its Clopper-Pearson 95 % interval, and the percentiles of "
-                 "the RMS angle error and of the RMS beam miss after the transient over the draws that finished.",
+                     *(num_cell(100 * r.get(f"lock_fraction_p{q}", np.nan)) for q in (5, 50)),
+                     *(num_cell(r.get(f"rmse_after_angles_mrad_p{q}", np.nan)) for q in (50, 95, 99)),
+                     *(num_cell(r.get(f"miss_rms_mm_p{q}", np.nan)) for q in (50, 95, 99))))
+    header = ("robot", "controller", "draws (-)", "success (%)", "95 % interval (%)", "finished (-)",
+              "time in lock p5 (%)", "time in lock p50 (%)", "RMSE p50 (mrad)", "RMSE p95 (mrad)",
+              "RMSE p99 (mrad)", "miss p50 (mm)", "miss p95 (mm)", "miss p99 (mm)")
+    return Table(header, tuple(body), "Success rate with its Clopper-Pearson 95 % interval; over the draws that "
+                 "finished, the 5th and 50th percentiles of the time in lock after the transient and the "
+                 "percentiles of the RMS angle error and of the RMS beam miss after the transient.",
                  name="robustness")
 
 
@@ -87,15 +98,40 @@ def robustness_blocks(data: ReportData, rendered: dict) -> list:
 
 
 def degradation_figure(data: ReportData):
-    """Success rate against the uncertainty level, one panel per robot, a line per controller."""
+    """Against the uncertainty level, per robot (columns) and controller (lines): the share
+    of draws that finished (top) and that held lock (bottom)."""
     rows = data.robustness
     if rows is None or rows.empty:
         return None
-    curve = stats.degradation_curve(rows, "level")
-    robots = sorted(set(curve["robot"]))
-    order = sorted(set(curve["ctrl"]))
-    fig = new_figure(4.2 * len(robots), 3.4, "Success against uncertainty level")
-    axes = np.atleast_1d(fig.subplots(1, len(robots), sharey=True))
+    curves = [("finished (%)", stats.degradation_curve(rows.assign(success=rows["status"] == "ok"), "level",
+                                                       LEVEL_EDGES)),
+              ("held lock (%)", stats.degradation_curve(rows, "level", LEVEL_EDGES))]
+    if "lock_fraction" in rows.columns:
+        curves.append(("time in lock (%)", _lock_quartiles(rows)))
+    robots = sorted(set(rows["robot"]))
+    order = sorted(set(rows["ctrl"]))
+    fig = new_figure(4.2 * len(robots), 2.8 * len(curves))
+    axes = np.atleast_2d(fig.subplots(len(curves), len(robots), sharex=True, sharey=True, squeeze=False))
+    for (label, curve), row in zip(curves, axes):
+        _degradation_row(row, curve, robots, order, label)
+    axes[0, 0].legend(fontsize=7, loc="lower left")
+    return fig
+
+
+def _lock_quartiles(rows: pd.DataFrame, edges=LEVEL_EDGES) -> pd.DataFrame:
+    """Per robot x controller and level bin, over the draws that finished: the median
+    time in lock as ``rate`` and its quartiles as ``ci_low``, ``ci_high`` (fractions)."""
+    ok = rows[rows["status"] == "ok"]
+    index = np.clip(np.searchsorted(edges, ok["level"].to_numpy(dtype=float), side="right") - 1, 0, len(edges) - 2)
+    out = []
+    for (robot, ctrl, b), group in ok.assign(_bin=index).groupby(["robot", "ctrl", "_bin"], sort=True):
+        q1, q2, q3 = np.percentile(group["lock_fraction"].to_numpy(dtype=float), (25, 50, 75))
+        out.append({"robot": robot, "ctrl": ctrl, "low": edges[b], "high": edges[b + 1], "rate": q2,
+                    "ci_low": q1, "ci_high": q3})
+    return pd.DataFrame(out, columns=["robot", "ctrl", "low", "high", "rate", "ci_low", "ci_high"])
+
+
+def _degradation_row(axes, curve: pd.DataFrame, robots: list, order: list, label: str) -> None:
     for ax, robot in zip(axes, robots):
         for k, ctrl in enumerate(order):
             c = curve[(curve["robot"] == robot) & (curve["ctrl"] == ctrl)]
@@ -107,14 +143,12 @@ def degradation_figure(data: ReportData):
             mid = 0.5 * (low + high) + 0.006 * (k - len(order) / 2)
             ax.errorbar(mid, 100 * rate, yerr=[100 * (rate - ci_low), 100 * (ci_high - rate)], marker="o", ms=3.5,
                         capsize=2, lw=1.2, color=ctrl_color(ctrl, order), label=ctrl)
-        ax.set_title(robot)
+        ax.set_title(f"{robot}: {label.split(' (')[0]}")
         ax.set_xlabel("uncertainty level")
         ax.set_xlim(0.0, 1.0)
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("success (%)")
-    axes[0].legend(fontsize=7, loc="lower left")
-    return fig
+    axes[0].set_ylabel(label)
 
 
 def map_figure(data: ReportData):
@@ -126,7 +160,7 @@ def map_figure(data: ReportData):
     cells = _cells(rows)
     cols = min(len(cells), 5)
     n_rows = -(-len(cells) // cols)
-    fig = new_figure(2.6 * cols + 0.8, 2.5 * n_rows + 0.4, "Success over mass mismatch x vibration amplitude")
+    fig = new_figure(2.6 * cols + 0.8, 2.5 * n_rows + 0.4)
     axes = np.atleast_2d(fig.subplots(n_rows, cols, squeeze=False))
     image = None
     for ax, (robot, ctrl) in zip(axes.ravel(), cells):
