@@ -15,8 +15,9 @@ Three tables:
    laws, the law, the actuator stage), the plant's four RK4 stages (no disturbance), the
    disturbance at the four stages, the physical-limit checks of the reference and the
    pose, and storing the sample. "loop" is the whole compiled loop's wall time per step.
-3. Throughput of the robustness study: draws of the 10 s task per second on one core,
-   mixed over both robots and the five controllers, and what that makes 10,000 draws.
+3. Throughput of the robustness study (``experiment=robustness``: 10 s of the lock task,
+   the tuned gains, realistic encoders): draws per second on one core, mixed over both
+   robots and the five controllers, and what that makes 10,000 draws.
 
 The MuJoCo models: the wrist's platform hangs on a ball joint at P, each leg is a ball
 joint at A_i carrying a prismatic joint whose tip is welded to B_i by a ``connect``
@@ -318,8 +319,8 @@ def breakdown_table(repeats: int, duration: float) -> None:
 def throughput_table(draws_per_cell: int) -> None:
     from lt.robust.batch import RobustnessSettings, simulate_draw
 
-    print(f"\n3. Robustness throughput: {draws_per_cell} draws x 2 robots x 5 controllers of the 10 s "
-          "tracking_scaled task, one process (set-up once per cell, as in a batch job)")
+    print(f"\n3. Robustness throughput: {draws_per_cell} draws x 2 robots x 5 tuned controllers of experiment=robustness "
+          "(10 s of the lock task, realistic encoders), one process (set-up once per cell, as in a batch job)")
     total_draws, total_wall, setup = 0, 0.0, 0.0
     for robot_name in ("3sps", "6pus"):
         for c in CONTROLLERS:

@@ -18,6 +18,7 @@ from lt.report.data import ReportData
 from lt.report.document import Paragraph, Table, fmt, num_cell, text_cell
 from lt.report.figures import new_figure
 from lt.robust import stats
+from lt.robust.summary import PERCENTILE_COLUMNS
 
 __all__ = ["robustness_blocks", "degradation_figure", "map_figure", "FIGURES", "LEVEL_EDGES"]
 
@@ -58,11 +59,8 @@ def _study_sentence(rows: pd.DataFrame) -> str:
     return text + " (the appendix defines success)."
 
 
-_PERCENTILES = ("lock_fraction", "rmse_after_angles_mrad", "miss_rms_mm")
-
-
 def _success_table(rows: pd.DataFrame) -> Table:
-    columns = [c for c in _PERCENTILES if c in rows.columns]
+    columns = [c for c in PERCENTILE_COLUMNS if c in rows.columns]
     rates = stats.success_rates(rows).merge(stats.percentiles(rows, columns, q=(5, 50, 95, 99)),
                                             on=["robot", "ctrl", "n"])
     best = rates["rate"].max()

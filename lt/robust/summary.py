@@ -3,7 +3,7 @@
 ``write_summary(results_dir)`` reads every batch (``lt.robust.batch.load_rows``) and writes
 ``<results_dir>/robustness_summary/<table>.parquet`` atomically, one file per table of
 ``summary_tables``: ``success`` (rate and Clopper-Pearson 95 % interval), ``percentiles``
-(50/95/99th of the error and the beam miss), ``degradation`` (success against the
+(50/95/99th of the time in lock, the error and the beam miss), ``degradation`` (success against the
 uncertainty level) and ``map`` (mass mismatch x disturbance amplitude).
 """
 
@@ -19,14 +19,17 @@ from lt.io import atomic_open
 from lt.robust import stats
 from lt.robust.batch import load_rows
 
-__all__ = ["summary_tables", "write_summary"]
+__all__ = ["summary_tables", "write_summary", "PERCENTILE_COLUMNS"]
+
+#: The columns whose percentiles the summary gives (those a study's rows have).
+PERCENTILE_COLUMNS = ("lock_fraction", "rmse_after_angles_mrad", "miss_rms_mm")
 
 
 def summary_tables(rows: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """The four summary tables of the rows of one study."""
     return {
         "success": stats.success_rates(rows),
-        "percentiles": stats.percentiles(rows),
+        "percentiles": stats.percentiles(rows, [c for c in PERCENTILE_COLUMNS if c in rows.columns]),
         "degradation": stats.degradation_curve(rows, "level"),
         "map": stats.success_map(rows),
     }
