@@ -94,6 +94,22 @@ def test_bad_batch_index_names_the_key(tmp_path):
         run_job(_cfg(tmp_path, "robustness.draws=4", "robustness.batch_size=2", "robustness.batch=2"))
 
 
+def test_a_transient_past_the_task_end_names_both_keys(tmp_path):
+    with pytest.raises(ValueError, match=r"transient \(0.6 s.*must end before the task \(0.6 s, task.duration\)"):
+        run_job(_cfg(tmp_path, "robustness.draws=2", "robustness.batch_size=2", "metrics.transient_s=0.6"))
+    assert not (tmp_path / "robustness").exists()
+
+
+@pytest.mark.parametrize("override, message", [
+    ("~robustness.success.lock_fraction", r"robustness.success needs exactly lock_radius_mm, lock_fraction"),
+    ("robustness.success.lock_radius_mm=0.0", r"robustness.success.lock_radius_mm must be > 0"),
+    ("robustness.success.lock_fraction=1.5", r"robustness.success.lock_fraction must be in \(0, 1\]"),
+], ids=["missing", "radius", "fraction"])
+def test_bad_success_criteria_name_the_key(tmp_path, override, message):
+    with pytest.raises(ValueError, match=message):
+        run_job(_cfg(tmp_path, "robustness.draws=2", "robustness.batch_size=2", override))
+
+
 # -- statistics --------------------------------------------------------------------------
 @pytest.mark.parametrize("k, n", [(0, 10), (1, 10), (5, 10), (10, 10), (37, 1000), (999, 1000), (3, 7)],
                          ids=lambda v: str(v))

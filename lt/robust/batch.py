@@ -47,7 +47,7 @@ from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant
 from lt.sim.simulate import simulate
 from lt.tracker.lock import lock_metrics
 
-__all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "simulate_draw",
+__all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "check_study", "simulate_draw",
            "run_batch", "run_job", "load_rows", "KILL_AFTER_ENV", "KILL_BATCH_ENV", "STATUSES"]
 
 log = logging.getLogger("lt.robust")
@@ -162,6 +162,15 @@ def read_batch(path: Path, draws: range, study: str) -> pd.DataFrame | None:
     return frame
 
 
+def check_study(exp) -> None:
+    """Raise ValueError when a draw's success could not be judged: lock is counted after
+    the transient, so the transient must end before the task does."""
+    end = float(exp.reference.t[-1])
+    if not exp.transient < end:
+        raise ValueError(f"robustness: the transient ({exp.transient:g} s, task.transient or metrics.transient_s) "
+                         f"must end before the task ({end:g} s, task.duration): lock is counted after it")
+
+
 def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
     """Simulate draw ``index`` of the nominal experiment ``exp``; its row (SCHEMAS.md)."""
     from lt.sim.experiment import miss_distance
@@ -246,6 +255,7 @@ def run_job(cfg) -> dict:
     config = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
     settings = RobustnessSettings.from_config(config["robustness"], int(config.get("seed", 0)))
     exp = build(cfg)
+    check_study(exp)
     batches = range(settings.n_batches) if settings.batch is None else [settings.batch]
     overwrite = bool((config.get("store") or {}).get("overwrite", False))
     frames = [run_batch(exp, settings, k, config["results_dir"], overwrite=overwrite) for k in batches]

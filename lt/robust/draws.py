@@ -178,19 +178,22 @@ class Draw:
         return {"level": self.level, **{f"p_{name}": getattr(self, name) for name in PARAMETERS}}
 
 
-def draw_rng(seed: int, index: int) -> np.random.Generator:
-    """The generator of draw ``index``: ``SeedSequence(seed).spawn(index + 1)[index]``."""
+def _sequence(seed: int, index: int, *child: int) -> np.random.SeedSequence:
     if int(index) != index or index < 0:
         raise ValueError(f"draw index must be an integer >= 0, got {index}")
     if int(seed) != seed or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed}")
-    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(index),)))
+    return np.random.SeedSequence(int(seed), spawn_key=(int(index), *child))
+
+
+def draw_rng(seed: int, index: int) -> np.random.Generator:
+    """The generator of draw ``index``: ``SeedSequence(seed).spawn(index + 1)[index]``."""
+    return np.random.default_rng(_sequence(seed, index))
 
 
 def noise_rng(seed: int, index: int) -> np.random.Generator:
     """The generator of draw ``index``'s encoder noise: ``SeedSequence(seed, spawn_key=(index,)).spawn(1)[0]``."""
-    draw_rng(seed, index)  # the same checks of seed and index
-    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(index), 0)))
+    return np.random.default_rng(_sequence(seed, index, 0))
 
 
 def _unit(rng: np.random.Generator, n: int) -> tuple:

@@ -3,8 +3,8 @@
 ``write_summary(results_dir)`` reads every batch (``lt.robust.batch.load_rows``) and writes
 ``<results_dir>/robustness_summary/<table>.parquet`` atomically, one file per table of
 ``summary_tables``: ``success`` (rate and Clopper-Pearson 95 % interval), ``percentiles``
-(50/95/99th of the time in lock, the error and the beam miss), ``degradation`` (success against the
-uncertainty level) and ``map`` (mass mismatch x disturbance amplitude).
+(50/95/99th of the time in lock, the error and the beam miss), ``degradation`` (success
+against the uncertainty level) and ``map`` (mass mismatch x disturbance amplitude).
 """
 
 from __future__ import annotations

@@ -80,14 +80,18 @@ def prepare(config: dict):
     from lt.sim.experiment import SkippedExperiment, build
 
     check_results_dir(config.get("results_dir", "results"))
-    if config.get("robustness") is not None:
-        from lt.robust.batch import RobustnessSettings
+    study = config.get("robustness") is not None
+    if study:
+        from lt.robust.batch import RobustnessSettings, check_study
 
         RobustnessSettings.from_config(config["robustness"], int(config.get("seed", 0)))
     try:
-        return build(config)
+        exp = build(config)
     except SkippedExperiment:
         return None
+    if study:
+        check_study(exp)
+    return exp
 
 
 def _compile_one(config: dict, samples: int) -> float:
