@@ -98,6 +98,13 @@ def test_a_transient_past_the_task_end_names_both_keys(tmp_path):
     with pytest.raises(ValueError, match=r"transient \(0.6 s.*must end before the task \(0.6 s, task.duration\)"):
         run_job(_cfg(tmp_path, "robustness.draws=2", "robustness.batch_size=2", "metrics.transient_s=0.6"))
     assert not (tmp_path / "robustness").exists()
+    # A sweep checks it before launching (and compiles its kernels on a shortened task all the same).
+    proc = _lt_run(["experiment=robustness", "robot=3sps", "ctrl=pid", "task.duration=0.6", "metrics.transient_s=0.6",
+                    "robustness.draws=4", "robustness.batch_size=2", "robustness.batch=range(0,2)",
+                    f"results_dir={tmp_path}/sweep"])
+    assert proc.returncode != 0
+    assert proc.stderr.strip().splitlines()[-1].startswith("lt-run: error: robustness: the transient (0.6 s")
+    assert not (tmp_path / "sweep").exists()
 
 
 @pytest.mark.parametrize("override, message", [

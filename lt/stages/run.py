@@ -103,6 +103,9 @@ def _compile_one(config: dict, samples: int) -> float:
     short = json.loads(json.dumps(config))
     rate = float(short["ctrl"].get("rate_hz", 1000.0))
     short["task"]["duration"] = samples / rate
+    # A few samples of one run compile what a study's draws run; the study's own checks
+    # (its transient within the task) are for its full-length config.
+    short.pop("robustness", None)
     with compile_timer() as compiled:
         exp = prepare(short)
         if exp is not None:
