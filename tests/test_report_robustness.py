@@ -52,7 +52,7 @@ def test_the_table_gives_every_cells_rate_and_its_exact_interval():
         assert interval == f"{100 * ci.low:.1f}-{100 * ci.high:.1f}"
     # The figures were not rendered: the section says so instead of dropping them.
     assert [b.text for b in blocks if isinstance(b, Paragraph) and b.kind == "warn"] == \
-        ["Not drawn: robustness-degradation.", "Not drawn: robustness-map."]
+        ["Not drawn: robustness-degradation.", "Not drawn: robustness-map.", "Not drawn: robustness-lock-map."]
 
 
 def test_the_degradation_figure_plots_the_binned_rates():
@@ -78,21 +78,48 @@ def test_the_degradation_figure_plots_the_binned_rates():
                                                    and a.title.startswith("3sps"))
 
 
-def test_the_map_has_a_panel_per_cell_and_counts_every_draw():
+def _cell_texts(ax) -> dict:
+    """{(mass, amplitude) cell centre: (value %, draws)} of a map panel."""
+    out = {}
+    for t in ax.texts:
+        value, n = t.get_text().split("\n")
+        out[tuple(round(c, 3) for c in t.get_position())] = (float(value), int(n.strip("()")))
+    return out
+
+
+def test_the_success_map_has_a_panel_per_cell_and_counts_every_draw():
     fig = robustness.map_figure(_data(_rows()))
     panels = [ax for ax in fig.axes if ax.get_title()]
     assert sorted(ax.get_title() for ax in panels) == ["3sps a", "3sps b", "6pus a", "6pus b"]
     for ax in panels:
-        counts = [int(t.get_text().split("(")[1].rstrip(")")) for t in ax.texts]
-        assert sum(counts) == 50
+        assert sum(n for _, n in _cell_texts(ax).values()) == 50
         assert ax.get_xlabel() == "mass (x nominal)" and ax.get_ylabel() == "vibration amplitude (x nominal)"
+
+
+def test_the_lock_map_gives_each_cells_median_over_the_draws_that_finished():
+    rows = _rows()
+    fig = robustness.lock_map_figure(_data(rows))
+    panel = next(ax for ax in fig.axes if ax.get_title() == "3sps b")
+    level = (np.arange(50) + 0.5) / 50
+    mass, amplitude, finished = 0.7 + 0.6 * level, 2.0 * level[::-1], level <= 0.9
+    expected = {}
+    for i, (x0, x1) in enumerate(zip(robustness.MASS_EDGES[:-1], robustness.MASS_EDGES[1:])):
+        for y0, y1 in zip(robustness.AMPLITUDE_EDGES[:-1], robustness.AMPLITUDE_EDGES[1:]):
+            last_x, last_y = x1 == robustness.MASS_EDGES[-1], y1 == robustness.AMPLITUDE_EDGES[-1]
+            inside = finished & (mass >= x0) & ((mass < x1) | last_x) & (amplitude >= y0) & ((amplitude < y1) | last_y)
+            if inside.any():
+                key = (round(0.5 * (x0 + x1), 3), round(0.5 * (y0 + y1), 3))
+                expected[key] = (float(f"{100 * np.median(1.0 - level[inside]):.0f}"), int(inside.sum()))
+    assert _cell_texts(panel) == expected
+    assert sum(n for _, n in expected.values()) == 45
 
 
 @pytest.mark.parametrize("rows", [None, pd.DataFrame()], ids=["absent", "empty"])
 def test_without_a_study_the_section_says_how_to_run_one(rows):
     blocks = robustness.robustness_blocks(_data(rows), {})
     assert len(blocks) == 1 and "lt-run experiment=robustness" in blocks[0].text
-    assert robustness.degradation_figure(_data(rows)) is None and robustness.map_figure(_data(rows)) is None
+    assert all(f(_data(rows)) is None for f in (robustness.degradation_figure, robustness.map_figure,
+                                                robustness.lock_map_figure))
 
 
 def test_the_report_reads_a_studys_batches_and_not_its_summary(tmp_path):

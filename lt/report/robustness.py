@@ -2,10 +2,11 @@
 
 The rows are the study's batches found under the results directory (``ReportData.robustness``,
 one row per draw, ``lt.robust.batch``). The section holds the success rate of every robot
-x controller with its Clopper-Pearson 95 % interval and the percentiles of the error and
-of the beam miss over the draws that finished (``lt.robust.stats``), then two figures:
-success against the draw's uncertainty level, and success over mass mismatch x
-disturbance amplitude.
+x controller with its Clopper-Pearson 95 % interval and the percentiles of the time in
+lock, the error and the beam miss over the draws that finished (``lt.robust.stats``),
+then three figures: finished, held lock and the time in lock against the draw's
+uncertainty level, and two maps over mass mismatch x disturbance amplitude, of the
+success rate and of the median time in lock.
 """
 
 from __future__ import annotations
@@ -20,10 +21,14 @@ from lt.report.figures import new_figure
 from lt.robust import stats
 from lt.robust.summary import PERCENTILE_COLUMNS
 
-__all__ = ["robustness_blocks", "degradation_figure", "map_figure", "FIGURES", "LEVEL_EDGES"]
+__all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_figure", "FIGURES", "LEVEL_EDGES",
+           "MASS_EDGES", "AMPLITUDE_EDGES"]
 
 #: The bins of the uncertainty level in the degradation figure.
 LEVEL_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+#: The cells of the maps: the mass and the vibration amplitude, x nominal (the default ranges).
+MASS_EDGES = (0.7, 0.85, 1.0, 1.15, 1.3)
+AMPLITUDE_EDGES = (0.0, 0.5, 1.0, 1.5, 2.0)
 
 #: The section's figures: (builder, caption, name).
 FIGURES = (
@@ -33,8 +38,10 @@ FIGURES = (
                            "finished the median time in lock after the transient with its quartiles (bottom).",
      "robustness-degradation"),
     ("map_figure", "Success rate over the platform's mass mismatch (x nominal) and the floor vibration's amplitude "
-                   "(x nominal), one panel per robot x controller; each cell gives its rate and its number of "
+                   "(x nominal), one panel per robot x controller; each cell gives its rate (%) and its number of "
                    "draws.", "robustness-map"),
+    ("lock_map_figure", "The median time in lock after the transient over the same cells, of the draws that "
+                        "finished; each cell gives the median (%) and its number of draws.", "robustness-lock-map"),
 )
 
 
@@ -120,9 +127,9 @@ def _lock_quartiles(rows: pd.DataFrame, edges=LEVEL_EDGES) -> pd.DataFrame:
     """Per robot x controller and level bin, over the draws that finished: the median
     time in lock as ``rate`` and its quartiles as ``ci_low``, ``ci_high`` (fractions)."""
     ok = rows[rows["status"] == "ok"]
-    index = np.clip(np.searchsorted(edges, ok["level"].to_numpy(dtype=float), side="right") - 1, 0, len(edges) - 2)
+    binned = ok.assign(_bin=stats.bin_index(ok["level"].to_numpy(dtype=float), edges))
     out = []
-    for (robot, ctrl, b), group in ok.assign(_bin=index).groupby(["robot", "ctrl", "_bin"], sort=True):
+    for (robot, ctrl, b), group in binned[binned["_bin"] >= 0].groupby(["robot", "ctrl", "_bin"], sort=True):
         q1, q2, q3 = np.percentile(group["lock_fraction"].to_numpy(dtype=float), (25, 50, 75))
         out.append({"robot": robot, "ctrl": ctrl, "low": edges[b], "high": edges[b + 1], "rate": q2,
                     "ci_low": q1, "ci_high": q3})
@@ -149,12 +156,27 @@ def _degradation_row(axes, curve: pd.DataFrame, robots: list, order: list, label
     axes[0].set_ylabel(label)
 
 
-def map_figure(data: ReportData):
-    """Success over mass mismatch x disturbance amplitude, one heat map per robot x controller."""
+def _lock_map(rows: pd.DataFrame, x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES) -> pd.DataFrame:
+    """Per robot x controller and cell of the map, over the draws that finished: the median
+    time in lock as ``rate`` (a fraction) and the number of those draws ``n``."""
+    ok = rows[rows["status"] == "ok"]
+    frame = ok.assign(_x=stats.bin_index(ok["p_mass_scale"].to_numpy(dtype=float), x_edges),
+                      _y=stats.bin_index(ok["p_dist_amp_scale"].to_numpy(dtype=float), y_edges))
+    frame = frame[(frame["_x"] >= 0) & (frame["_y"] >= 0)]
+    out = frame.groupby(["robot", "ctrl", "_x", "_y"])["lock_fraction"].agg(rate="median", n="size").reset_index()
+    return out.assign(x_low=np.asarray(x_edges)[out["_x"]], y_low=np.asarray(y_edges)[out["_y"]],
+                      x_high=np.asarray(x_edges)[out["_x"] + 1], y_high=np.asarray(y_edges)[out["_y"] + 1])
+
+
+def map_figure(data: ReportData, value: str = "success"):
+    """Over mass mismatch x disturbance amplitude, one heat map per robot x controller: the
+    success rate (``value`` "success") or the median time in lock of the draws that
+    finished ("lock")."""
     rows = data.robustness
-    if rows is None or rows.empty:
+    if rows is None or rows.empty or (value == "lock" and "lock_fraction" not in rows.columns):
         return None
-    table = stats.success_map(rows)
+    table = (stats.success_map(rows, x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES) if value == "success"
+             else _lock_map(rows))
     cells = _cells(rows)
     cols = min(len(cells), 5)
     n_rows = -(-len(cells) // cols)
@@ -163,15 +185,13 @@ def map_figure(data: ReportData):
     image = None
     for ax, (robot, ctrl) in zip(axes.ravel(), cells):
         sub = table[(table["robot"] == robot) & (table["ctrl"] == ctrl)]
-        xs = np.unique(np.concatenate([sub["x_low"], sub["x_high"]])) if len(sub) else np.array([0.7, 1.3])
-        ys = np.unique(np.concatenate([sub["y_low"], sub["y_high"]])) if len(sub) else np.array([0.0, 2.0])
-        grid = np.full((len(ys) - 1, len(xs) - 1), np.nan)
+        grid = np.full((len(AMPLITUDE_EDGES) - 1, len(MASS_EDGES) - 1), np.nan)
         for _, r in sub.iterrows():
-            i, j = np.searchsorted(ys, r["y_low"]), np.searchsorted(xs, r["x_low"])
+            i, j = np.searchsorted(AMPLITUDE_EDGES, r["y_low"]), np.searchsorted(MASS_EDGES, r["x_low"])
             grid[i, j] = 100 * r["rate"]
             ax.text(0.5 * (r["x_low"] + r["x_high"]), 0.5 * (r["y_low"] + r["y_high"]),
                     f"{100 * r['rate']:.0f}\n({int(r['n'])})", ha="center", va="center", fontsize=6)
-        image = ax.pcolormesh(xs, ys, grid, vmin=0, vmax=100, cmap="RdYlGn", shading="flat")
+        image = ax.pcolormesh(MASS_EDGES, AMPLITUDE_EDGES, grid, vmin=0, vmax=100, cmap="RdYlGn", shading="flat")
         ax.set_title(f"{robot} {ctrl}", fontsize=8)
         ax.set_xlabel("mass (x nominal)", fontsize=7)
         ax.set_ylabel("vibration amplitude (x nominal)", fontsize=7)
@@ -179,5 +199,11 @@ def map_figure(data: ReportData):
     for ax in axes.ravel()[len(cells):]:
         ax.set_visible(False)
     if image is not None:
-        fig.colorbar(image, ax=axes.ravel().tolist(), label="success (%)", shrink=0.8)
+        label = "success (%)" if value == "success" else "time in lock, median (%)"
+        fig.colorbar(image, ax=axes.ravel().tolist(), label=label, shrink=0.8)
     return fig
+
+
+def lock_map_figure(data: ReportData):
+    """``map_figure`` of the median time in lock."""
+    return map_figure(data, "lock")

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-__all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map"]
+__all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map", "bin_index"]
 
 GROUP = ["robot", "ctrl"]
 
@@ -80,7 +80,9 @@ def percentiles(rows: pd.DataFrame, columns: Sequence[str] = ("rmse_after_angles
     return pd.DataFrame(out)
 
 
-def _bins(values: np.ndarray, edges) -> np.ndarray:
+def bin_index(values: np.ndarray, edges) -> np.ndarray:
+    """The bin of each value between increasing ``edges`` (the last bin closed); -1 outside
+    them or for a value that is not finite."""
     edges = np.asarray(edges, dtype=float)
     if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
         raise ValueError(f"bin edges must be increasing, at least two, got {edges}")
@@ -101,7 +103,7 @@ def degradation_curve(rows: pd.DataFrame, column: str = "level", edges=(0.0, 0.2
     if column not in rows:
         raise ValueError(f"degradation_curve: no column {column!r}; known: {', '.join(rows.columns)}")
     edges = np.asarray(edges, dtype=float)
-    index = _bins(rows[column].to_numpy(dtype=float), edges)
+    index = bin_index(rows[column].to_numpy(dtype=float), edges)
     frame = rows.assign(_bin=index)
     frame = frame[frame["_bin"] >= 0]
     grouped = frame.groupby([*GROUP, "_bin"], sort=True)["success"].agg(n="size", successes="sum").reset_index()
@@ -121,8 +123,8 @@ def success_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_am
             raise ValueError(f"success_map: no column {column!r}; known: {', '.join(rows.columns)}")
     x_edges = np.asarray(x_edges, dtype=float)
     y_edges = np.asarray(y_edges, dtype=float)
-    frame = rows.assign(_x=_bins(rows[x].to_numpy(dtype=float), x_edges),
-                        _y=_bins(rows[y].to_numpy(dtype=float), y_edges))
+    frame = rows.assign(_x=bin_index(rows[x].to_numpy(dtype=float), x_edges),
+                        _y=bin_index(rows[y].to_numpy(dtype=float), y_edges))
     frame = frame[(frame["_x"] >= 0) & (frame["_y"] >= 0)]
     grouped = frame.groupby([*GROUP, "_x", "_y"], sort=True)["success"].agg(n="size", successes="sum").reset_index()
     grouped = grouped.assign(x_low=x_edges[grouped["_x"]], x_high=x_edges[grouped["_x"] + 1],
