@@ -184,6 +184,19 @@ def reference_rows(tmp_path_factory):
     return _rows(results)
 
 
+def test_every_row_column_is_documented(reference_rows):
+    import re
+
+    import lt.robust.batch as batch
+
+    table = batch.__doc__.split("A row's columns:")[1].split("\n\n")[1]
+    names = set()
+    for line in table.splitlines()[1:-1]:
+        names.update(re.findall(r"``(\w+|p_<parameter>)``", line.split("  ")[0]))
+    names = (names - {"p_<parameter>"}) | {f"p_{n}" for n in PARAMETERS}
+    assert names == set(reference_rows.columns) | set(TIMING)
+
+
 @pytest.mark.parametrize("batch_size", [1, 7], ids=["batch1", "batch7"])
 def test_rows_do_not_depend_on_the_batch_size(tmp_path, reference_rows, batch_size):
     run_job(_cfg(tmp_path, "robot=6pus", "ctrl=fsmc", "robustness.draws=9", f"robustness.batch_size={batch_size}"))

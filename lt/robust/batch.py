@@ -8,15 +8,32 @@ after another, and writes
 
     ``<results_dir>/robustness/<robot>_<ctrl>/batch_<k>.parquet``
 
-atomically (``lt.io``): one row per draw, with the draw's parameters, its status and
-metrics (SCHEMAS.md, ``robustness``); the file's metadata holds the resolved config, the
-git commit and the package versions. A batch counts as done when its file reads, was
+atomically (``lt.io``): one row per draw (the columns below); the file's metadata holds
+the resolved config, the git commit and the package versions. A batch counts as done when its file reads, was
 written by the same study (a hash of the config in the file's metadata) and holds
 exactly the batch's draws; anything else (missing, truncated, another study's) is
 redone, so a killed or cancelled job costs only its own batch.
 
 Draw i's numbers depend only on (seed, i) (``lt.robust.draws``), and the controller is
 reset before every run, so a row does not depend on the batch size or on the worker.
+
+A row's columns:
+
+================================  ===============================================================
+``robot``, ``ctrl``, ``task``     the cell (``ctrl``: the preset's name)
+``draw``, ``seed``                the draw's index (not its batch's) and the study's seed
+``status``                        ``ok``, ``diverged``, ``fk_failed``, ``singular``, ``limit``
+``success``                       ``ok`` and ``lock_fraction >= lock_fraction_required``
+``lock_fraction``                 the share of samples after the transient in lock
+``lock_radius_mm``                the criterion (``robustness.success``)
+``lock_fraction_required``        the criterion (``robustness.success``)
+``rmse_after_angles_mrad``        RMS of the angle errors after the transient
+``max_error_after_angles_mrad``   the largest angle error after the transient
+``rmse_after_positions_mm``       the same for positions (NaN for the wrist)
+``miss_rms_mm``, ``miss_max_mm``  the beam miss after the transient, at ``metrics.beam_range_m``
+``level``, ``p_<parameter>``      the uncertainty level and the drawn parameters (``PARAMETERS``)
+``stop_time_s``, ``wall_time_s``  where the run stopped (s) and the loop's wall time
+================================  ===============================================================
 
 ``LT_ROBUST_KILL_AFTER_DRAWS=k`` makes the process SIGKILL itself after simulating k
 draws, before it writes the batch it is in (with ``LT_ROBUST_KILL_BATCH=b``, only while
@@ -172,7 +189,7 @@ def check_study(exp) -> None:
 
 
 def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
-    """Simulate draw ``index`` of the nominal experiment ``exp``; its row (SCHEMAS.md)."""
+    """Simulate draw ``index`` of the nominal experiment ``exp``; its row (the module docstring's columns)."""
     from lt.sim.experiment import miss_distance
 
     d = draw(settings.uncertainty, settings.seed, index)

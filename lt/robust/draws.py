@@ -174,7 +174,7 @@ class Draw:
     geometry_signs: tuple
 
     def columns(self) -> dict:
-        """The row columns of SCHEMAS.md (``p_<parameter>``) plus ``level``."""
+        """The draw's columns of a robustness row (``lt.robust.batch``): ``level`` and ``p_<parameter>``."""
         return {"level": self.level, **{f"p_{name}": getattr(self, name) for name in PARAMETERS}}
 
 

@@ -1,8 +1,8 @@
 """Statistics of a robustness study: success rates with exact intervals, percentiles,
 degradation curves and a 2-D success map.
 
-Every function takes the rows of ``lt.robust.batch.load_rows`` (one per draw, SCHEMAS.md
-``robustness``) and returns a tidy DataFrame, one row per robot x controller (x bin).
+Every function takes the rows of ``lt.robust.batch.load_rows`` (one per draw, with the
+columns ``lt.robust.batch`` lists) and returns a tidy DataFrame, one row per robot x controller (x bin).
 """
 
 from __future__ import annotations
