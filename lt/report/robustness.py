@@ -104,7 +104,8 @@ def robustness_blocks(data: ReportData, rendered: dict) -> list:
 
 def degradation_figure(data: ReportData):
     """Against the uncertainty level, per robot (columns) and controller (lines): the share
-    of draws that finished (top) and that held lock (bottom)."""
+    of draws that finished, the share that held lock, and the median time in lock of the
+    draws that finished (rows)."""
     rows = data.robustness
     if rows is None or rows.empty:
         return None
