@@ -15,7 +15,7 @@ from numba.core.errors import TypingError
 from numba.extending import overload
 
 from lt.robots import kernels
-from lt.rotations import all_finite, mtv_sub, solve_small
+from lt.rotations import all_finite, mtv_sub, solve_in_place
 
 __all__ = ["DisturbanceRecord", "BaseMotionRecord", "INJECT_POSE", "INJECT_ACTUATORS", "NO_DISTURBANCE", "rk4",
            "simulate_free"]
@@ -96,24 +96,42 @@ def _acceleration(plant, x, xd, tau, t, dist):
     force = mtv_sub(J, tau, h)
     if dist.amplitude != 0.0:
         add_disturbance_force(force, plant, x, J, t, dist)
-    return solve_small(M, force)[0]
+    # M and force are this stage's own (kernels.dynamics returns new arrays).
+    solve_in_place(M, force)
+    return force
+
+
+@njit(cache=True)
+def _stage(x, v, h, out):
+    """out = x + h v, element by element (the expression ``x + h * v`` without its temporary)."""
+    for i in range(x.shape[0]):
+        out[i] = x[i] + h * v[i]
+    return out
 
 
 @njit(cache=True)
 def rk4(plant, x, xd, tau, t, dt, dist):
     """One classical RK4 step from (x, xd) at t (s) over dt (s), actuator forces tau held.
 
-    Returns (x, xd) at t + dt and the acceleration at t (the first stage).
+    Returns (x, xd) at t + dt and the acceleration at t (the first stage). The stage
+    states are written element by element, each with the rounding of the vector
+    expression it replaces, so that a step allocates only what the stages return.
     """
+    n = x.shape[0]
+    half = 0.5 * dt
     a1 = _acceleration(plant, x, xd, tau, t, dist)
-    x2, v2 = x + 0.5 * dt * xd, xd + 0.5 * dt * a1
-    a2 = _acceleration(plant, x2, v2, tau, t + 0.5 * dt, dist)
-    x3, v3 = x + 0.5 * dt * v2, xd + 0.5 * dt * a2
-    a3 = _acceleration(plant, x3, v3, tau, t + 0.5 * dt, dist)
-    x4, v4 = x + dt * v3, xd + dt * a3
+    x2, v2 = _stage(x, xd, half, np.empty(n)), _stage(xd, a1, half, np.empty(n))
+    a2 = _acceleration(plant, x2, v2, tau, t + half, dist)
+    x3, v3 = _stage(x, v2, half, np.empty(n)), _stage(xd, a2, half, np.empty(n))
+    a3 = _acceleration(plant, x3, v3, tau, t + half, dist)
+    x4, v4 = _stage(x, v3, dt, x2), _stage(xd, a3, dt, x3)
     a4 = _acceleration(plant, x4, v4, tau, t + dt, dist)
-    x_new = x + dt / 6.0 * (xd + 2.0 * v2 + 2.0 * v3 + v4)
-    xd_new = xd + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    sixth = dt / 6.0
+    x_new = np.empty(n)
+    xd_new = np.empty(n)
+    for i in range(n):
+        x_new[i] = x[i] + sixth * (xd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+        xd_new[i] = xd[i] + sixth * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
     return x_new, xd_new, a1
 
 

@@ -38,6 +38,7 @@ __all__ = [
     "rows_mv3",
     "scale3",
     "skew",
+    "solve_in_place",
     "solve_small",
     "condition_number",
     "sub3",
@@ -375,9 +376,16 @@ def solve_small(A, b):
     exactly singular A (x is then NaN). LAPACK's call overhead dominates at 3x3 and 6x6,
     and numba's ``np.linalg.solve`` raises on a singular matrix inside compiled code.
     """
-    n = A.shape[0]
-    a = A.copy()
     x = b.copy()
+    return x, solve_in_place(A.copy(), x)
+
+
+@njit(cache=True)
+def solve_in_place(a, x):
+    """``solve_small`` on arrays the caller gives up: a (n, n) is overwritten by its
+    elimination and x (n,) by the solution (NaN for an exactly singular a); returns
+    the pivot ratio. For a matrix and a vector just computed, it saves their copies."""
+    n = a.shape[0]
     p_min, p_max = np.inf, 0.0
     for k in range(n):
         piv = k
@@ -392,7 +400,8 @@ def solve_small(A, b):
         p_min = min(p_min, best)
         p_max = max(p_max, best)
         if best == 0.0:
-            return np.full(n, np.nan), 0.0
+            x[:] = np.nan
+            return 0.0
         for i in range(k + 1, n):
             f = a[i, k] / a[k, k]
             if f != 0.0:
@@ -404,7 +413,7 @@ def solve_small(A, b):
         for j in range(k + 1, n):
             acc -= a[k, j] * x[j]
         x[k] = acc / a[k, k]
-    return x, p_min / p_max if p_max > 0 else 0.0
+    return p_min / p_max if p_max > 0 else 0.0
 
 
 @njit(cache=True)
@@ -479,7 +488,10 @@ def symmetric_eigenvalues(A):
                 d[:] = np.nan
                 return d
             g = (d[l + 1] - d[l]) / (2.0 * e[l])
-            r = np.hypot(g, 1.0)
+            # sqrt(a^2 + b^2) where LAPACK would call a hypot: libm's hypot, which guards
+            # against overflow at |a| ~ 1e154 that J^T J of a mechanism cannot reach, was a
+            # third of this function's time.
+            r = abs(g) if abs(g) > 1e150 else np.sqrt(g * g + 1.0)
             g = d[m] - d[l] + e[l] / (g + (r if g >= 0.0 else -r))
             s = 1.0
             c = 1.0
@@ -489,7 +501,7 @@ def symmetric_eigenvalues(A):
             while i >= l:
                 f = s * e[i]
                 b = c * e[i]
-                r = np.hypot(f, g)
+                r = np.sqrt(f * f + g * g)
                 e[i + 1] = r
                 if r == 0.0:
                     d[i + 1] -= p

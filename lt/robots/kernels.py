@@ -42,7 +42,7 @@ from numba import njit
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from lt.rotations import all_finite, mv, put_row, rot_derivatives_one, solve_small
+from lt.rotations import all_finite, mv, put_row, rot_derivatives_one, solve_in_place, solve_small
 
 __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
@@ -170,10 +170,12 @@ def newton_one(model, q, x0, tol, max_iter):
         if it == max_iter:
             break
         # A step through a (nearly) singular Jacobian is not a Newton step: stop honestly.
-        step, pivots = solve_small(jac, r)
+        # The step through (a copy of) jac: the caller gets the Jacobian at the returned x.
+        pivots = solve_in_place(jac.copy(), r)
         if not pivots > 1e-12:
             return x, it, res, SINGULAR, jac
-        x = x - step
+        for i in range(x.shape[0]):
+            x[i] -= r[i]
         r, jac = system(model, x, q)
     return x, max_iter, res, MAX_ITER, jac
 
