@@ -92,6 +92,15 @@ def test_bad_ranges_name_the_key(entry, message):
 def test_bad_batch_index_names_the_key(tmp_path):
     with pytest.raises(ValueError, match=r"robustness.batch must be in 0..1"):
         run_job(_cfg(tmp_path, "robustness.draws=4", "robustness.batch_size=2", "robustness.batch=2"))
+    # In a sweep, the batches after the first of a cell take its composed config with their
+    # own index (hydra_plugins/lt_sweeper), and the one past the end still fails the check.
+    proc = _lt_run(["experiment=robustness", "robot=3sps,6pus", "ctrl=pid", "task.duration=0.6",
+                    "metrics.transient_s=0.3", "robustness.draws=4", "robustness.batch_size=2",
+                    "robustness.batch=range(0,3)", f"results_dir={tmp_path}/sweep"])
+    assert proc.returncode != 0
+    assert proc.stderr.strip().splitlines()[-1] == ("lt-run: error: robustness.batch must be in 0..1 "
+                                                    "(4 draws in batches of 2), got 2")
+    assert not (tmp_path / "sweep").exists()
 
 
 def test_a_transient_past_the_task_end_names_both_keys(tmp_path):
@@ -213,6 +222,29 @@ def test_rows_do_not_depend_on_the_workers(tmp_path, reference_rows):
                     "hydra.launcher.n_jobs=2", f"results_dir={tmp_path}"])
     assert proc.returncode == 0, proc.stderr[-3000:]
     pd.testing.assert_frame_equal(_rows(tmp_path), reference_rows)
+
+
+def test_a_workers_later_batches_reuse_the_cell_and_match_a_fresh_build(tmp_path):
+    """A process builds a cell's experiment once: its second batch gets the first batch's
+    reference, its own config, and the rows a fresh build gives."""
+    import json
+
+    import lt.robust.batch as batch
+
+    cell = ["robot=3sps", "ctrl=pid_tuned", "robustness.draws=6", "robustness.batch_size=3"]
+    batch._CELLS.clear()
+    run_job(_cfg(tmp_path / "reused", *cell, "robustness.batch=0"))
+    first = next(iter(batch._CELLS.values()))
+    run_job(_cfg(tmp_path / "reused", *cell, "robustness.batch=1"))
+    assert len(batch._CELLS) == 1 and next(iter(batch._CELLS.values())) is first
+    batch._CELLS.clear()
+    run_job(_cfg(tmp_path / "fresh", *cell, "robustness.batch=1"))
+    assert next(iter(batch._CELLS.values())) is not first
+    reused = pq.read_table(batch_path(tmp_path / "reused", "3sps_pid_tuned", 1))
+    fresh = pq.read_table(batch_path(tmp_path / "fresh", "3sps_pid_tuned", 1))
+    pd.testing.assert_frame_equal(reused.to_pandas().drop(columns=TIMING), fresh.to_pandas().drop(columns=TIMING))
+    stored = json.loads(reused.schema.metadata[b"lt_robustness_config"])
+    assert stored["robustness"]["batch"] == 1
 
 
 def test_resume_after_kill_redoes_only_the_unfinished_batches(tmp_path):

@@ -8,7 +8,10 @@ anything is written:
 
 1. composes one job for every value of every swept key (every override string appears
    in at least one checked job) and builds its experiment, so a bad value or key fails
-   with one line naming it (``lt.stages.run.prepare``);
+   with one line naming it (``lt.stages.run.prepare``); a job that differs from a
+   composed one only in a ``SUBSTITUTED_KEYS`` value takes that job's config with its
+   own value, so a robustness study's batches cost one composition per robot x
+   controller, not one each (about 0.3 s a composition);
 2. compiles, in the launcher's workers, the kernels of each distinct robot x controller
    (x disturbance and sim settings, which can change a kernel's types) of the sweep, one
    job each, so that the jobs then load them from the cache instead
@@ -17,6 +20,8 @@ anything is written:
 
 Then the launcher composes and runs every job in its workers as usual.
 """
+
+import json
 
 # No ``from __future__ import annotations``: Hydra loads plugin modules without
 # registering them in sys.modules, and dataclasses then cannot resolve string annotations.
@@ -43,6 +48,13 @@ ConfigStore.instance().store(group="hydra/sweeper", name="covering", node=Coveri
 KERNEL_GROUPS = ("robot", "ctrl", "sim", "disturbance")
 #: Of those, the groups whose choices mostly share their kernels: compiled in one worker.
 SHARED_GROUPS = ("disturbance",)
+#: Swept keys that nothing else in a config depends on (no interpolation reads them): a
+#: job's config is a composed job's with that value replaced.
+SUBSTITUTED_KEYS = ("robustness.batch",)
+
+
+def _override_key(override: str) -> str:
+    return override.split("=", 1)[0].lstrip("+~")
 
 
 def covering_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
@@ -81,13 +93,28 @@ class CoveringSweeper(BasicSweeper):
                  params: Optional[Dict[str, str]] = None):
         super().__init__(max_batch_size=max_batch_size, params=params)
         self.precompile = precompile
+        self._composed: Dict[tuple, str] = {}
 
     def _compose(self, overrides: Sequence[str]) -> dict:
+        """The job's config (``job_config``), a new copy on every call: the config of a job
+        that differs from one composed before only in ``SUBSTITUTED_KEYS`` is that
+        job's with its own values."""
         from lt.stages.run import job_config
 
-        loaded = self.hydra_context.config_loader.load_sweep_config(master_config=self.config,
-                                                                     sweep_overrides=list(overrides))
-        return job_config(loaded)
+        own = tuple(o for o in overrides if _override_key(o) not in SUBSTITUTED_KEYS)
+        if own not in self._composed:
+            loaded = self.hydra_context.config_loader.load_sweep_config(master_config=self.config,
+                                                                         sweep_overrides=list(overrides))
+            self._composed[own] = json.dumps(job_config(loaded))
+        config = json.loads(self._composed[own])
+        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
+        for override in parser.parse_overrides([o for o in overrides if _override_key(o) in SUBSTITUTED_KEYS]):
+            *path, last = override.key_or_group.split(".")
+            node = config
+            for part in path:
+                node = node[part]
+            node[last] = override.value()
+        return config
 
     def sweep(self, arguments: List[str]) -> Any:
         from lt.stages.run import fail, precompile, prepare, start_progress

@@ -42,6 +42,7 @@ it simulates batch b): the deterministic fault that the resume tests use.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import os
@@ -64,8 +65,8 @@ from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant
 from lt.sim.simulate import simulate
 from lt.tracker.lock import lock_metrics
 
-__all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "check_study", "simulate_draw",
-           "run_batch", "run_job", "load_rows", "KILL_AFTER_ENV", "KILL_BATCH_ENV", "STATUSES"]
+__all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "check_study", "build_cell",
+           "simulate_draw", "run_batch", "run_job", "load_rows", "KILL_AFTER_ENV", "KILL_BATCH_ENV", "STATUSES"]
 
 log = logging.getLogger("lt.robust")
 
@@ -76,6 +77,9 @@ STATUSES = ("ok", "diverged", "fk_failed", "singular", "limit")
 _SECTION_KEYS = {"draws", "batch_size", "batch", "success", "parameters", "level"}
 _SUCCESS_KEYS = ("lock_radius_mm", "lock_fraction")
 _draws_simulated = 0
+#: Nominal experiments built by this process, by config without ``robustness.batch`` (``build_cell``).
+_CELLS: dict[str, object] = {}
+_CELLS_KEPT = 2
 
 
 @dataclass(frozen=True)
@@ -188,6 +192,29 @@ def check_study(exp) -> None:
                          f"must end before the task ({end:g} s, task.duration): lock is counted after it")
 
 
+def build_cell(config: dict):
+    """The nominal experiment of a robustness job's (resolved) config.
+
+    The jobs of one robot x controller differ only in ``robustness.batch``, and a worker
+    runs them one after another, so the experiment is built once per cell and process
+    (the lock task's reference alone takes about 0.25 s) and handed out with the job's
+    own config. The last ``_CELLS_KEPT`` cells are kept. A draw changes nothing in the
+    experiment: the plant, sensor and disturbance are copies, and the controller is
+    reset before every run.
+    """
+    from lt.sim.experiment import build
+
+    section = dict(config["robustness"])
+    key = json.dumps({**config, "robustness": {**section, "batch": None}}, sort_keys=True, default=str)
+    exp = _CELLS.pop(key, None)
+    if exp is None:
+        exp = build(json.loads(key))
+    _CELLS[key] = exp
+    while len(_CELLS) > _CELLS_KEPT:
+        _CELLS.pop(next(iter(_CELLS)))
+    return dataclasses.replace(exp, config={**exp.config, "robustness": section})
+
+
 def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
     """Simulate draw ``index`` of the nominal experiment ``exp``; its row (the module docstring's columns)."""
     from lt.sim.experiment import miss_distance
@@ -267,11 +294,9 @@ def run_batch(exp, settings: RobustnessSettings, k: int, results_dir, *, overwri
 
 def run_job(cfg) -> dict:
     """One ``lt-run`` robustness job: a batch (or all batches) of one robot x controller."""
-    from lt.sim.experiment import build
-
     config = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
     settings = RobustnessSettings.from_config(config["robustness"], int(config.get("seed", 0)))
-    exp = build(cfg)
+    exp = build_cell(config)
     check_study(exp)
     batches = range(settings.n_batches) if settings.batch is None else [settings.batch]
     overwrite = bool((config.get("store") or {}).get("overwrite", False))

@@ -82,11 +82,11 @@ def prepare(config: dict):
     check_results_dir(config.get("results_dir", "results"))
     study = config.get("robustness") is not None
     if study:
-        from lt.robust.batch import RobustnessSettings, check_study
+        from lt.robust.batch import RobustnessSettings, build_cell, check_study
 
         RobustnessSettings.from_config(config["robustness"], int(config.get("seed", 0)))
     try:
-        exp = build(config)
+        exp = build_cell(config) if study else build(config)
     except SkippedExperiment:
         return None
     if study:
