@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["axis_metrics", "run_metrics", "settling_time", "overshoot", "step_like", "rmse", "iae"]
+__all__ = ["axis_metrics", "run_metrics", "after_transient", "settling_time", "overshoot", "step_like", "rmse", "iae"]
 
 _EPS = 1e-9
 
@@ -130,7 +130,6 @@ def axis_metrics(t, x, x_d, transient: float, finished: bool) -> dict[str, np.nd
     return {
         "rmse": rmse(e),
         "rmse_after": rmse(e[after]),
-        "max_error_after": np.max(np.abs(e[after]), axis=0) if after.any() else np.full(x.shape[1], np.nan),
         "mean_error_after": np.mean(e[after], axis=0) if after.any() else np.full(x.shape[1], np.nan),
         "iae": iae(t, e),
         "settling_time": settle,
@@ -150,16 +149,10 @@ def run_metrics(result, transient: float, miss_m: np.ndarray | None = None) -> d
     for metric, values in axis_metrics(t, x, x_d, transient, result.status == "ok").items():
         for name, value in zip(result.pose_names, values):
             out[f"{metric}_{name}"] = float(value)
-    angles = [i for i, n in enumerate(result.pose_names) if n in ("omega", "phi", "psi")]
-    positions = [i for i, n in enumerate(result.pose_names) if n in ("x", "y", "z")]
     e = x_d - x
-    after = t >= transient
-    if angles:
-        out["rmse_angles"] = float(np.sqrt(np.mean(e[:, angles] ** 2)))
-        out["rmse_angles_after"] = float(np.sqrt(np.mean(e[after][:, angles] ** 2))) if after.any() else np.nan
-    if positions:
-        out["rmse_positions"] = float(np.sqrt(np.mean(e[:, positions] ** 2)))
-        out["rmse_positions_after"] = float(np.sqrt(np.mean(e[after][:, positions] ** 2))) if after.any() else np.nan
+    for group, axes in _groups(result.pose_names).items():
+        out[f"rmse_{group}"] = float(np.sqrt(np.mean(e[:, axes] ** 2)))
+    out.update(after_transient(result, transient, miss_m))
     tau = result.tau[v][:-1] if v.sum() > 1 else result.tau[v]
     tau = tau[np.all(np.isfinite(tau), axis=1)]
     out["tau_rms"] = float(np.sqrt(np.mean(tau**2))) if tau.size else np.nan
@@ -168,14 +161,36 @@ def run_metrics(result, transient: float, miss_m: np.ndarray | None = None) -> d
     q = q[np.all(np.isfinite(q), axis=1)]
     out["stroke_used"] = float(np.max(q.max(axis=0) - q.min(axis=0))) if q.size else np.nan
     out["clipped_fraction"] = float(np.mean(result.clipped[v]))
-    if miss_m is not None:
-        m = np.asarray(miss_m)[v][after]
-        m = m[np.isfinite(m)]
-        out["miss_rms_mm"] = float(1e3 * np.sqrt(np.mean(m**2))) if m.size else np.nan
-        out["miss_max_mm"] = float(1e3 * np.max(m)) if m.size else np.nan
-    else:
-        out["miss_rms_mm"] = out["miss_max_mm"] = np.nan
     out["wall_time_s"] = float(result.wall_time_s)
     out["rtf"] = float(result.real_time_factor)
     out["stop_time"] = float(result.stop_time)
+    return out
+
+
+def _groups(names) -> dict[str, list[int]]:
+    """The indices of the angle axes and of the position axes, for the groups the pose has."""
+    groups = {"angles": [i for i, n in enumerate(names) if n in ("omega", "phi", "psi")],
+              "positions": [i for i, n in enumerate(names) if n in ("x", "y", "z")]}
+    return {group: axes for group, axes in groups.items() if axes}
+
+
+def after_transient(result, transient: float, miss_m: np.ndarray | None = None) -> dict[str, float]:
+    """The errors after the transient, the part of ``run_metrics`` a robustness draw keeps.
+
+    ``max_error_after_<name>`` per axis, ``rmse_angles_after`` and ``rmse_positions_after``
+    (for the groups the pose has) and ``miss_rms_mm``, ``miss_max_mm`` (NaN without
+    ``miss_m``); NaN when no valid sample is past the transient.
+    """
+    v = result.valid
+    after = result.t[v] >= transient
+    e = (result.x_d[v] - result.x[v])[after]
+    out: dict[str, float] = {}
+    for i, name in enumerate(result.pose_names):
+        out[f"max_error_after_{name}"] = float(np.max(np.abs(e[:, i]))) if e.shape[0] else np.nan
+    for group, axes in _groups(result.pose_names).items():
+        out[f"rmse_{group}_after"] = float(np.sqrt(np.mean(e[:, axes] ** 2))) if e.shape[0] else np.nan
+    m = np.asarray(miss_m)[v][after] if miss_m is not None else np.zeros(0)
+    m = m[np.isfinite(m)]
+    out["miss_rms_mm"] = float(1e3 * np.sqrt(np.mean(m**2))) if m.size else np.nan
+    out["miss_max_mm"] = float(1e3 * np.max(m)) if m.size else np.nan
     return out

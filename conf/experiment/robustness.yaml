@@ -2,7 +2,7 @@
 # Monte Carlo robustness study: both robots x the five controllers with the gains lt-tune
 # found for each (conf/ctrl/<scheme>_tuned.yaml, as the tracker verdict uses) on 10 s of
 # the lock task (the beam following the SMR on the welding arm) under the floor
-# vibration, 1000 uncertain worlds each (conf/robustness/default.yaml), in batches of 50:
+# vibration, 1000 uncertain worlds each (conf/robustness/default.yaml), in batches of 100:
 # one job per batch, one Parquet file per batch under
 # results/robustness/robustness/<robot>_<ctrl>/. A restarted study redoes only the
 # batches that are missing or unreadable.
@@ -22,7 +22,7 @@ hydra:
     params:
       robot: 3sps,6pus
       ctrl: pid_tuned,smc_tuned,fpd_tuned,fsmc_tuned,ctc_tuned
-      robustness.batch: range(0,20)
+      robustness.batch: range(0,10)
 results_dir: results/robustness
 task:
   duration: 10.0

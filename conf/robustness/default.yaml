@@ -5,7 +5,7 @@
 # (u uniform in [-1, 1]; one-sided when nominal is an end), with the draw's level uniform
 # in [level.low, level.high]. level.low = level.high = 1 draws over the whole box.
 draws: 1000              # per robot x controller
-batch_size: 50           # draws per batch: one Parquet file, one job
+batch_size: 100          # draws per batch: one Parquet file, one job (about 0.5 s of each job is Hydra's)
 batch: null              # the batch this job runs (swept by experiment=robustness); null: all, in this process
 # A draw succeeds when the tracker keeps measuring: the run ends ok and, after the
 # transient, the beam misses its target by at most the lock radius (at metrics.beam_range_m

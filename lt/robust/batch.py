@@ -59,7 +59,7 @@ from omegaconf import DictConfig, OmegaConf
 from lt import store
 from lt.config import reject_unknown
 from lt.io import atomic_open
-from lt.metrics import run_metrics
+from lt.metrics import after_transient
 from lt.robust.draws import UncertaintySpec, draw
 from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant, perturbed_sensor
 from lt.sim.simulate import simulate
@@ -225,7 +225,7 @@ def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
     result = simulate(plant, exp.controller, exp.reference, perturbed_disturbance(exp.disturbance, d),
                       exp.settings, x0=initial_pose(plant, d), sensor=sensor, rng=rng, gravity=exp.gravity)
     miss = miss_distance(exp, result)
-    metrics = run_metrics(result, exp.transient, miss)
+    metrics = after_transient(result, exp.transient, miss)
     locked = lock_metrics(result.t, miss, 1e-3 * settings.lock_radius_mm, t_from=exp.transient).lock_fraction
     names = result.pose_names
     angle_errors = [metrics[f"max_error_after_{n}"] for n in ("omega", "phi", "psi")]
