@@ -42,7 +42,7 @@ from lt.robots import kernels
 from lt.rotations import mv, solve_small
 from lt.sim.experiment import build
 from lt.sim.simulate import disturbance_record
-from common import machine
+from common import machine, parallel_ceiling
 
 CONTROLLERS = ("pid", "smc", "fpd", "fsmc", "ctc")
 
@@ -338,10 +338,13 @@ def throughput_table(draws_per_cell: int) -> None:
             total_wall += time.perf_counter() - started
             total_draws += draws_per_cell
     rate = total_draws / total_wall
+    ceilings = [parallel_ceiling() for _ in range(3)]
+    measured = statistics.median(one / two for one, two in ceilings)
     print(f"draws: {total_draws}, wall {total_wall:.1f} s, {rate:.2f} draws/s per core "
-          f"({1 / rate:.2f} s per draw; set-up {setup / 10:.2f} s per cell, paid once per batch job)")
-    for speedup in (2.0, 1.74):
-        print(f"10,000 draws on 2 cores at a {speedup:g}x 2-worker speed-up: {10000 / (rate * speedup) / 60:.0f} min")
+          f"({1 / rate:.3f} s per draw; set-up {setup / 10:.2f} s per cell, paid once per cell and worker)")
+    for speedup, what in ((2.0, "two free cores"), (measured, "this machine's 2-process ceiling, measured now")):
+        print(f"10,000 draws on 2 cores at a {speedup:.2f}x 2-worker speed-up ({what}): "
+              f"{10000 / (rate * speedup) / 60:.1f} min")
 
 
 def main() -> None:

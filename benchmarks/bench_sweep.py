@@ -36,7 +36,7 @@ from lt.config import load_group_yaml
 from lt.sim import simulate
 from lt.sim.sensing import sensor_from_config
 from lt.tasks.references import make_reference
-from common import machine
+from common import machine, parallel_ceiling
 
 REPO = Path(__file__).resolve().parent.parent
 TASKS = {"3sps": "regulation_scaled", "6pus": "circle"}
@@ -150,28 +150,6 @@ def main() -> None:
     if not args.skip_sweep:
         print()
         print_sweep(args.sweep_repeats or args.repeats)
-
-
-def _spin(n: int) -> int:
-    total = 0
-    for k in range(n):
-        total += k * k
-    return total
-
-
-def parallel_ceiling(n: int = 20_000_000) -> tuple[float, float]:
-    """(1-process, 2-process) wall seconds of two independent pure-Python loops."""
-    import multiprocessing
-
-    started = time.perf_counter()
-    _spin(n)
-    _spin(n)
-    one = time.perf_counter() - started
-    with multiprocessing.Pool(2) as pool:  # both workers start here, before the clock
-        started = time.perf_counter()
-        pool.map(_spin, [n, n], chunksize=1)
-        two = time.perf_counter() - started
-    return one, two
 
 
 def print_sweep(repeats: int) -> None:

@@ -36,3 +36,26 @@ def median_time(fn, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
+
+
+def _spin(n: int) -> int:
+    total = 0
+    for k in range(n):
+        total += k * k
+    return total
+
+
+def parallel_ceiling(n: int = 20_000_000) -> tuple[float, float]:
+    """(1-process, 2-process) wall seconds of two independent pure-Python loops: the
+    speed-up that two processes sharing nothing get on this machine."""
+    import multiprocessing
+
+    started = time.perf_counter()
+    _spin(n)
+    _spin(n)
+    one = time.perf_counter() - started
+    with multiprocessing.Pool(2) as pool:  # both workers start here, before the clock
+        started = time.perf_counter()
+        pool.map(_spin, [n, n], chunksize=1)
+        two = time.perf_counter() - started
+    return one, two
