@@ -219,6 +219,20 @@ def test_system_is_the_ik_residual_and_its_jacobian(robot, seed):
     assert _relative(J, _actuator_jacobian(robot, x)) < 1e-10
 
 
+def test_system_and_dynamics_return_arrays_the_caller_may_overwrite(robot):
+    """The RK4 stage solves in M and Newton-Raphson steps in the residual: neither may
+    be an array of the record, and a second call must not hand out the first one's."""
+    x, xd = _state(robot, 1)
+    q = robot.inverse_kinematics(x)
+    record = [a for a in robot.model if isinstance(a, np.ndarray)]
+    first = (*kernels.system_one(robot.model, x, q), *kernels.dynamics_one(robot.model, x, xd))
+    again = (*kernels.system_one(robot.model, x, q), *kernels.dynamics_one(robot.model, x, xd))
+    for out, other in zip(first, again):
+        assert not any(np.shares_memory(out, a) for a in record)
+        assert not np.shares_memory(out, other)
+        np.testing.assert_array_equal(out, other)
+
+
 @pytest.mark.parametrize("n", [1, 2, 3, 6])
 def test_symmetric_eigenvalues_match_lapack(n):
     from lt.rotations import symmetric_eigenvalues

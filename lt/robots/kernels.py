@@ -31,6 +31,9 @@ Operations (``model`` first; one pose x (n_dof,) unless the name ends in ``_batc
 
 ``measure`` defaults to Newton-Raphson on ``system`` (``newton_one``). A mechanism
 without physical limits uses ``NO_LIMITS``, whose ``physical`` passes every pose.
+Every operation returns new arrays, never arrays of the record, so that a caller may
+overwrite them: the plant's RK4 stage solves in its M and Newton-Raphson steps in its
+residual (``lt.rotations.solve_in_place``).
 """
 
 from __future__ import annotations
