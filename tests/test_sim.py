@@ -192,6 +192,24 @@ def test_same_config_twice_gives_identical_metrics():
         assert value == b.metrics[key] or (np.isnan(value) and np.isnan(b.metrics[key])), key
 
 
+def test_the_beam_miss_follows_each_results_reference():
+    """miss_distance keeps an experiment's beam targets for its next result: a result
+    with another reference still gets its own targets."""
+    import dataclasses
+
+    import lt.sim.experiment as experiment
+
+    exp = build(compose(["task=tracker_lock", "task.duration=0.5"]))
+    result = run_experiment(compose(["task=tracker_lock", "task.duration=0.5"]), feasibility=False).result
+    moved = dataclasses.replace(result, x_d=result.x_d + 1e-3)
+    first = experiment.miss_distance(exp, result)
+    on_moved = experiment.miss_distance(exp, moved)
+    experiment._BEAM_TARGETS.clear()
+    np.testing.assert_array_equal(on_moved, experiment.miss_distance(exp, moved))
+    np.testing.assert_array_equal(first, experiment.miss_distance(exp, result))
+    assert not np.allclose(first, on_moved)
+
+
 def test_position_task_on_the_wrist_is_skipped():
     with pytest.raises(SkippedExperiment, match="no position axes"):
         build(compose_cfg("robot=3sps", "task=circle", "results_dir=unused"))

@@ -12,6 +12,7 @@ import dataclasses
 import json
 import logging
 import time
+import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -164,20 +165,30 @@ def miss_distance(exp: Experiment, result: SimResult) -> np.ndarray:
     """
     names = result.pose_names
     offset = home_offset(exp.robot)
-    ref = result.x_d - offset
     pos = [names.index(n) for n in ("x", "y", "z") if n in names]
     ang = [names.index(n) for n in ("omega", "phi", "psi")]
-    origin0 = np.zeros(3)
 
     def origin(pose):
-        return origin0 + (pose[:, pos] if pos else 0.0)
+        return np.zeros(3) + (pose[:, pos] if pos else 0.0)
 
-    target = origin(ref) + exp.beam_range * pointing.beam_direction(ref[:, ang], exp.beam_axis)
+    # Every draw of a robustness study has the experiment's reference: its targets are
+    # computed once per experiment (and again for any other reference).
+    cached = _BEAM_TARGETS.get(exp)
+    if cached is not None and np.array_equal(cached[0], result.x_d):
+        target = cached[1]
+    else:
+        ref = result.x_d - offset
+        target = origin(ref) + exp.beam_range * pointing.beam_direction(ref[:, ang], exp.beam_axis)
+        _BEAM_TARGETS[exp] = (result.x_d.copy(), target)
     actual = result.x - offset
     out = np.full(len(result.t), np.nan)
     ok = np.all(np.isfinite(actual), axis=1)
     out[ok] = pointing.miss_distance(actual[ok][:, ang], origin(actual[ok]), target[ok], exp.beam_axis)
     return out
+
+
+#: The last reference (x_d) of each experiment and its beam targets (``miss_distance``).
+_BEAM_TARGETS: "weakref.WeakKeyDictionary[Experiment, tuple]" = weakref.WeakKeyDictionary()
 
 
 def feasibility_record(exp: Experiment) -> dict:
