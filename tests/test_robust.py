@@ -225,8 +225,8 @@ def test_rows_do_not_depend_on_the_workers(tmp_path, reference_rows):
 
 
 def test_a_workers_later_batches_reuse_the_cell_and_match_a_fresh_build(tmp_path):
-    """A process builds a cell's experiment once: its second batch gets the first batch's
-    reference, its own config, and the rows a fresh build gives."""
+    """A process builds a cell's experiment once: its second batch runs on the experiment
+    built for the first, with its own config, and gives the rows a fresh build gives."""
     import json
 
     import lt.robust.batch as batch
