@@ -114,8 +114,8 @@ def rk4(plant, x, xd, tau, t, dt, dist):
     """One classical RK4 step from (x, xd) at t (s) over dt (s), actuator forces tau held.
 
     Returns (x, xd) at t + dt and the acceleration at t (the first stage). The stage
-    states are written element by element, each with the rounding of the vector
-    expression it replaces, so that a step allocates only what the stages return.
+    states are written element by element into four buffers (x4 and v4 reuse those of
+    x2 and x3), each with the rounding of the vector expression x + h v it replaces.
     """
     n = x.shape[0]
     half = 0.5 * dt
