@@ -200,7 +200,8 @@ def test_the_beam_miss_follows_each_results_reference():
     import lt.sim.experiment as experiment
 
     exp = build(compose(["task=tracker_lock", "task.duration=0.5"]))
-    result = run_experiment(compose(["task=tracker_lock", "task.duration=0.5"]), feasibility=False).result
+    result = experiment.run_built(exp, feasibility=False).result
+    experiment._BEAM_TARGETS.clear()
     moved = dataclasses.replace(result, x_d=result.x_d + 1e-3)
     first = experiment.miss_distance(exp, result)
     on_moved = experiment.miss_distance(exp, moved)

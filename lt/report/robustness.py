@@ -27,8 +27,7 @@ __all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_fi
 #: The bins of the uncertainty level in the degradation figure.
 LEVEL_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 #: The cells of the maps: the mass and the vibration amplitude, x nominal (the default ranges).
-MASS_EDGES = (0.7, 0.85, 1.0, 1.15, 1.3)
-AMPLITUDE_EDGES = (0.0, 0.5, 1.0, 1.5, 2.0)
+MASS_EDGES, AMPLITUDE_EDGES = stats.MASS_EDGES, stats.AMPLITUDE_EDGES
 
 #: The section's figures: (builder, caption, name).
 FIGURES = (
@@ -157,18 +156,6 @@ def _degradation_row(axes, curve: pd.DataFrame, robots: list, order: list, label
     axes[0].set_ylabel(label)
 
 
-def _lock_map(rows: pd.DataFrame, x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES) -> pd.DataFrame:
-    """Per robot x controller and cell of the map, over the draws that finished: the median
-    time in lock as ``rate`` (a fraction) and the number of those draws ``n``."""
-    ok = rows[rows["status"] == "ok"]
-    frame = ok.assign(_x=stats.bin_index(ok["p_mass_scale"].to_numpy(dtype=float), x_edges),
-                      _y=stats.bin_index(ok["p_dist_amp_scale"].to_numpy(dtype=float), y_edges))
-    frame = frame[(frame["_x"] >= 0) & (frame["_y"] >= 0)]
-    out = frame.groupby(["robot", "ctrl", "_x", "_y"])["lock_fraction"].agg(rate="median", n="size").reset_index()
-    return out.assign(x_low=np.asarray(x_edges)[out["_x"]], y_low=np.asarray(y_edges)[out["_y"]],
-                      x_high=np.asarray(x_edges)[out["_x"] + 1], y_high=np.asarray(y_edges)[out["_y"] + 1])
-
-
 def map_figure(data: ReportData, value: str = "success"):
     """Over mass mismatch x disturbance amplitude, one heat map per robot x controller: the
     success rate (``value`` "success") or the median time in lock of the draws that
@@ -176,8 +163,7 @@ def map_figure(data: ReportData, value: str = "success"):
     rows = data.robustness
     if rows is None or rows.empty or (value == "lock" and "lock_fraction" not in rows.columns):
         return None
-    table = (stats.success_map(rows, x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES) if value == "success"
-             else _lock_map(rows))
+    table = stats.success_map(rows) if value == "success" else stats.lock_map(rows)
     cells = _cells(rows)
     cols = min(len(cells), 5)
     n_rows = -(-len(cells) // cols)

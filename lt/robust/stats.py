@@ -13,7 +13,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-__all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map", "bin_index"]
+__all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map", "lock_map",
+           "bin_index", "MASS_EDGES", "AMPLITUDE_EDGES"]
 
 GROUP = ["robot", "ctrl"]
 
@@ -112,22 +113,46 @@ def degradation_curve(rows: pd.DataFrame, column: str = "level", edges=(0.0, 0.2
     return _rate_columns(grouped.drop(columns="_bin"), confidence)
 
 
-def success_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_scale",
-                x_edges=(0.7, 0.85, 1.0, 1.15, 1.3), y_edges=(0.0, 0.5, 1.0, 1.5, 2.0),
-                confidence: float = 0.95) -> pd.DataFrame:
-    """Success rate on a 2-D grid of two drawn parameters (default: mass mismatch x
-    disturbance amplitude), per robot x controller; columns ``x_low, x_high, y_low,
-    y_high, n, successes, rate, ci_low, ci_high``. Empty cells are left out."""
+#: The default cells of the maps: the platform's mass and the vibration amplitude, x nominal.
+MASS_EDGES = (0.7, 0.85, 1.0, 1.15, 1.3)
+AMPLITUDE_EDGES = (0.0, 0.5, 1.0, 1.5, 2.0)
+
+
+def _map_groups(rows: pd.DataFrame, x: str, y: str, x_edges, y_edges, caller: str):
+    """The rows grouped by robot x controller and 2-D cell, and a function that turns the
+    aggregated groups into the map's table (cell edges in place of the cell indices)."""
     for column in (x, y):
         if column not in rows:
-            raise ValueError(f"success_map: no column {column!r}; known: {', '.join(rows.columns)}")
+            raise ValueError(f"{caller}: no column {column!r}; known: {', '.join(rows.columns)}")
     x_edges = np.asarray(x_edges, dtype=float)
     y_edges = np.asarray(y_edges, dtype=float)
     frame = rows.assign(_x=bin_index(rows[x].to_numpy(dtype=float), x_edges),
                         _y=bin_index(rows[y].to_numpy(dtype=float), y_edges))
     frame = frame[(frame["_x"] >= 0) & (frame["_y"] >= 0)]
-    grouped = frame.groupby([*GROUP, "_x", "_y"], sort=True)["success"].agg(n="size", successes="sum").reset_index()
-    grouped = grouped.assign(x_low=x_edges[grouped["_x"]], x_high=x_edges[grouped["_x"] + 1],
-                             y_low=y_edges[grouped["_y"]], y_high=y_edges[grouped["_y"] + 1])
-    grouped = grouped[[*GROUP, "x_low", "x_high", "y_low", "y_high", "n", "successes"]]
-    return _rate_columns(grouped, confidence)
+
+    def table(grouped: pd.DataFrame) -> pd.DataFrame:
+        grouped = grouped.reset_index()
+        edges = grouped.assign(x_low=x_edges[grouped["_x"]], x_high=x_edges[grouped["_x"] + 1],
+                               y_low=y_edges[grouped["_y"]], y_high=y_edges[grouped["_y"] + 1])
+        values = [c for c in grouped.columns if c not in (*GROUP, "_x", "_y")]
+        return edges[[*GROUP, "x_low", "x_high", "y_low", "y_high", *values]]
+
+    return frame.groupby([*GROUP, "_x", "_y"], sort=True), table
+
+
+def success_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_scale",
+                x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES, confidence: float = 0.95) -> pd.DataFrame:
+    """Success rate on a 2-D grid of two drawn parameters (default: mass mismatch x
+    disturbance amplitude), per robot x controller; columns ``x_low, x_high, y_low,
+    y_high, n, successes, rate, ci_low, ci_high``. Empty cells are left out."""
+    groups, table = _map_groups(rows, x, y, x_edges, y_edges, "success_map")
+    return _rate_columns(table(groups["success"].agg(n="size", successes="sum")), confidence)
+
+
+def lock_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_scale",
+             x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES) -> pd.DataFrame:
+    """The median time in lock (``lock_fraction``) of the draws that finished, on the grid
+    of ``success_map``; columns ``x_low, x_high, y_low, y_high, rate, n`` (``rate`` the
+    median, a fraction; ``n`` the draws that finished). Empty cells are left out."""
+    groups, table = _map_groups(rows[rows["status"] == "ok"], x, y, x_edges, y_edges, "lock_map")
+    return table(groups["lock_fraction"].agg(rate="median", n="size"))
