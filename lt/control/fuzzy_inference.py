@@ -168,18 +168,21 @@ def _centroid(rb, cuts):
         return 0.0
     insertion_sort(knots, n_knots)
 
-    # The aggregated set on the grid, one output set at a time: min and max are exact, so
-    # the order changes no bit, and the loop over a row view (indices from 0, no
-    # negative-index wraparound) compiles to branch-free code.
+    # The aggregated set on the grid, one output set at a time and over its support
+    # only (it is 0 elsewhere, and the aggregate is never below 0): min and max are
+    # exact, so neither the order nor the skipped zeros change a bit, and the loop over
+    # views (indices from 0, no negative-index wraparound) compiles to branch-free code.
     y = np.zeros(hi + 1 - lo)
     for q in range(n_active):
         t = active[q]
         cut = cuts[t]
-        row = samples[t, lo:hi + 1]
+        first, last = rb.output_support[t, 0], rb.output_support[t, 1]
+        row = samples[t, first:last + 1]
+        part = y[first - lo:last + 1 - lo]
         for i in range(row.shape[0]):
             v = row[i]
             v = v if v < cut else cut
-            y[i] = y[i] if y[i] > v else v
+            part[i] = part[i] if part[i] > v else v
     grid = u[lo:hi + 1]
     m = grid.shape[0]
     x1 = grid[0]
