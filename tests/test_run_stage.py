@@ -388,3 +388,17 @@ def test_waiting_for_a_forked_compile_counts_as_compiling():
     with jit_cache.compile_timer() as waited:
         ahead.reap(pid)
     assert waited.seconds >= 0.45, waited.seconds
+
+
+def test_the_sweep_marker_names_the_kernel_choices_only(monkeypatch):
+    from lt.stages.run import sweep_marker
+
+    groups = [[["robot=3sps", "ctrl=pid", "results_dir=a", "hydra.sweep.dir=x", "task=circle"]]]
+    marker = sweep_marker(groups)
+    # Where results go, the sweep folder and the task change no kernel: the same marker.
+    assert sweep_marker([[["robot=3sps", "ctrl=pid", "results_dir=b", "hydra.sweep.dir=y", "task=letter_m"]]]) == marker
+    assert sweep_marker([[["robot=3sps", "ctrl=fpd", "results_dir=a", "hydra.sweep.dir=x", "task=circle"]]]) != marker
+    assert sweep_marker([[["robot=3sps", "ctrl=pid"], ["robot=6pus", "ctrl=pid"]]]) != marker
+    # An edit of any source or config file asks for the kernel jobs' configs again.
+    monkeypatch.setattr(store, "source_hash", lambda: "0.0+edited")
+    assert sweep_marker(groups) != marker

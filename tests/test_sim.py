@@ -330,7 +330,23 @@ def test_sweeper_compiles_each_kernel_choice_once_grouped_by_robot_and_controlle
         assert len({tuple(j[:2]) for j in group}) == 1
         assert sorted(j[2] for j in group) == ["disturbance=floor_5hz", "disturbance=none"]
     covering = covering_jobs(jobs)
-    assert set().union(*map(set, covering)) == set().union(*map(set, jobs)) and len(covering) < len(jobs)
+    assert set().union(*map(set, covering)) == set().union(*map(set, jobs))
+    assert len(covering) == 3, "as many composed jobs as the largest swept key has values"
+
+
+def test_covering_jobs_compose_each_choice_once_and_take_the_batches_from_them():
+    import itertools
+
+    from hydra_plugins.lt_sweeper.covering_sweeper import covering_jobs
+
+    jobs = [[f"robot={r}", f"ctrl={c}", f"robustness.batch={b}"]
+            for r, c, b in itertools.product(["3sps", "6pus"], ["pid", "smc", "fpd", "fsmc", "ctc"], range(10))]
+    covering = covering_jobs(jobs)
+    assert set().union(*map(set, covering)) == set().union(*map(set, jobs))
+    # The batch index is substituted into a composed config: 5 compositions cover the
+    # 2 robots and 5 controllers, and every batch index comes from one of them.
+    assert len({tuple(job[:2]) for job in covering}) == 5
+    assert sorted({job[2] for job in covering}) == sorted({job[2] for job in jobs})
 
 
 def test_an_unregistered_robot_record_runs_no_other_robots_code(wrist):

@@ -15,7 +15,9 @@ anything is written:
 2. compiles, in the launcher's workers, the kernels of each distinct robot x controller
    (x disturbance and sim settings, which can change a kernel's types) of the sweep, one
    job each, so that the jobs then load them from the cache instead
-   of every worker compiling the same kernels (``lt.stages.run.precompile``);
+   of every worker compiling the same kernels (``lt.stages.run.precompile``); once a
+   sweep's kernels are all compiled, a marker (``lt.stages.run.sweep_marker``) lets the
+   same sweep skip composing its kernel jobs again (about 8 s of the paper grid's start);
 3. starts the progress record with the number of jobs.
 
 Then the launcher composes and runs every job in its workers as usual.
@@ -58,13 +60,34 @@ def _override_key(override: str) -> str:
 
 
 def covering_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
-    """Jobs of ``batch`` such that every override string of the batch is in one of them."""
+    """Jobs of ``batch`` such that every override string of the batch is in one of them,
+    composing few configs.
+
+    A composition is needed for each distinct choice of the overrides other than the
+    ``SUBSTITUTED_KEYS``. So those overrides are covered first, greedily (each time the
+    job that adds the most of them that are still missing, the first such in sweep
+    order): on a product grid that takes as many compositions as the largest swept key
+    has values. Each substituted value still missing is then taken from a job with a
+    choice already composed, where one exists.
+    """
+    def own(overrides):
+        return tuple(o for o in overrides if _override_key(o) not in SUBSTITUTED_KEYS)
+
     chosen: List[Sequence[str]] = []
-    seen: set = set()
-    for overrides in batch:
-        if not set(overrides) <= seen:
-            chosen.append(overrides)
-            seen.update(overrides)
+    composed: set = set()
+    missing = set().union(*map(set, map(own, batch))) if batch else set()
+    while missing:
+        best = max(batch, key=lambda job: len(missing.intersection(own(job))))
+        chosen.append(best)
+        composed.add(own(best))
+        missing -= set(best)
+    seen = set().union(*map(set, chosen)) if chosen else set()
+    for cheap_first in (True, False):
+        for overrides in batch:
+            if not set(overrides) <= seen and (own(overrides) in composed or not cheap_first):
+                chosen.append(overrides)
+                composed.add(own(overrides))
+                seen.update(overrides)
     return chosen
 
 
@@ -117,7 +140,8 @@ class CoveringSweeper(BasicSweeper):
         return config
 
     def sweep(self, arguments: List[str]) -> Any:
-        from lt.stages.run import fail, precompile, prepare, start_progress
+        from lt.io import write_bytes_atomic
+        from lt.stages.run import fail, precompile, prepare, start_progress, sweep_marker
 
         params = self._parse_config()
         params.extend(arguments)
@@ -129,8 +153,12 @@ class CoveringSweeper(BasicSweeper):
         except ValueError as why:
             fail(str(why))
         if self.precompile:
-            groups = [[self._compose(o) for o in group] for group in kernel_jobs(jobs)]
-            precompile(groups, n_jobs=self.config.hydra.launcher.get("n_jobs"))
+            kernel_groups = kernel_jobs(jobs)
+            marker = sweep_marker(kernel_groups)
+            if not marker.is_file():
+                groups = [[self._compose(o) for o in group] for group in kernel_groups]
+                precompile(groups, n_jobs=self.config.hydra.launcher.get("n_jobs"))
+                write_bytes_atomic(marker, b"")
         start_progress(self.config.hydra.sweep.dir, len(jobs))
         return super().sweep(arguments)
 

@@ -30,7 +30,7 @@ from lt.config import conf_dir
 from lt.io import write_bytes_atomic
 from lt.schema import register_schemas
 
-__all__ = ["run", "main", "prepare", "summary_line", "check_results_dir", "ConfigCheck", "start_progress", "job_config", "precompile",
+__all__ = ["run", "main", "prepare", "summary_line", "check_results_dir", "ConfigCheck", "start_progress", "job_config", "precompile", "sweep_marker",
            "progress_line"]
 
 log = logging.getLogger("lt.run")
@@ -125,6 +125,27 @@ def _marker(config: dict) -> Path:
     kept = {k: v for k, v in config.items() if k not in _NOT_KERNEL_KEYS}
     digest = hashlib.sha256(json.dumps(kept, sort_keys=True, default=str).encode()).hexdigest()[:16]
     return kernel_cache_dir() / "precompiled" / digest
+
+
+def sweep_marker(override_groups) -> Path:
+    """The file that says every kernel of a sweep's jobs is compiled for these sources.
+
+    ``override_groups`` are the jobs' override lists (``kernel_jobs``); their overrides of
+    the sections that cannot change a kernel (``_NOT_KERNEL_KEYS``, such as
+    ``results_dir``) are left out. The digest also covers the sources and every config
+    file (``store.source_hash``), so any edit that could change a composed config or a
+    kernel asks for the configs again. With this file present, a sweep need not compose
+    its kernel jobs only to find each one's marker (``_marker``) present.
+    """
+    from lt.jit_cache import kernel_cache_dir
+
+    def kernel_relevant(override: str) -> bool:
+        key = override.split("=", 1)[0].lstrip("+~")
+        return key.split(".", 1)[0] not in _NOT_KERNEL_KEYS
+
+    kept = [[sorted(o for o in job if kernel_relevant(o)) for job in group] for group in override_groups]
+    digest = hashlib.sha256(json.dumps([store.source_hash(), kept]).encode()).hexdigest()[:16]
+    return kernel_cache_dir() / "precompiled" / f"sweep-{digest}"
 
 
 def _compile_group(configs: list[dict], samples: int) -> list[float]:
