@@ -351,6 +351,26 @@ def test_miss_distance_is_vectorised():
     assert d[3] == pytest.approx(pt.miss_distance(angles[3], ORIGIN, targets[3]))
 
 
+@pytest.mark.parametrize("axis", [pt.E_X, (0.3, -0.2, 0.9)], ids=["e_x", "oblique"])
+def test_miss_distance_equals_the_matrix_formula_on_broadcast_batches(axis):
+    rng = np.random.default_rng(11)
+    angles = rng.normal(0.0, 0.8, (50, 4, 3))
+    origin = rng.normal(0.0, 0.1, (4, 3))
+    targets = rng.normal(0.0, 2.0, (50, 4, 3))
+    angles[2, 1] = np.nan
+    a = np.asarray(axis) / np.linalg.norm(axis)
+    b = rotation_matrix(angles) @ a
+    d = targets - origin
+    s = np.sum(d * b, -1)
+    expected = np.where(s >= 0, np.linalg.norm(d - s[..., None] * b, axis=-1), np.linalg.norm(d, axis=-1))
+    got = pt.miss_distance(angles, origin, targets, axis)
+    assert got.shape == (50, 4)
+    assert np.mean(s < 0) > 0.2, "the batch must include targets behind the beam"
+    np.testing.assert_allclose(got, expected, rtol=1e-14, atol=1e-15)
+    # A NaN pose has no beam: the ray's rule then measures from the origin, as numpy's where does.
+    assert got[2, 1] == np.linalg.norm(d[2, 1])
+
+
 @pytest.mark.parametrize(
     "axis, moves",
     [((1.0, 0.0, 0.0), True), ((0.0, 0.0, 1.0), False)],

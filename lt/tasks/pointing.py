@@ -27,7 +27,9 @@ import math
 
 import numpy as np
 
-from lt.rotations import rotation_matrix
+from numba import njit
+
+from lt.rotations import rot_rows_one, rotation_matrix
 
 __all__ = [
     "E_X",
@@ -360,11 +362,33 @@ def miss_distance(angles, origin, target, beam_axis=E_X) -> np.ndarray:
         Perpendicular distance to the ray; when the target is behind the beam (negative
         projection), the distance to the origin, since a ray has no backward half.
     """
-    b = beam_direction(angles, beam_axis)
-    d = _vec3(target, "target") - _vec3(origin, "origin")
-    s = np.sum(d * b, -1)
-    perp = np.linalg.norm(d - s[..., None] * b, axis=-1)
-    return np.where(s >= 0, perp, np.linalg.norm(d, axis=-1))
+    angles, origin, target = np.broadcast_arrays(
+        _vec3(angles, "angles"), _vec3(origin, "origin"), _vec3(target, "target"))
+    shape = angles.shape[:-1]
+    flat = [np.ascontiguousarray(v.reshape(-1, 3)) for v in (angles, origin, target)]
+    return _miss_batch(*flat, _axis(beam_axis)).reshape(shape)
+
+
+@njit(cache=True)
+def _miss_batch(angles, origin, target, a):
+    """``miss_distance`` of (n, 3) rows: the beam R(angles) a, its projection and the
+    perpendicular, each sum in the order numpy's row sums take it."""
+    out = np.empty(angles.shape[0])
+    for n in range(angles.shape[0]):
+        R = rot_rows_one(angles[n])
+        b0 = R[0][0] * a[0] + R[0][1] * a[1] + R[0][2] * a[2]
+        b1 = R[1][0] * a[0] + R[1][1] * a[1] + R[1][2] * a[2]
+        b2 = R[2][0] * a[0] + R[2][1] * a[1] + R[2][2] * a[2]
+        d0 = target[n, 0] - origin[n, 0]
+        d1 = target[n, 1] - origin[n, 1]
+        d2 = target[n, 2] - origin[n, 2]
+        s = d0 * b0 + d1 * b1 + d2 * b2
+        if s >= 0:
+            p0, p1, p2 = d0 - s * b0, d1 - s * b1, d2 - s * b2
+            out[n] = np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        else:
+            out[n] = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    return out
 
 
 def miss_distance_pose(pose, tracker_base, target, beam_axis=E_X) -> np.ndarray:
