@@ -367,7 +367,7 @@ def test_miss_distance_equals_the_matrix_formula_on_broadcast_batches(axis):
     assert got.shape == (50, 4)
     assert np.mean(s < 0) > 0.2, "the batch must include targets behind the beam"
     np.testing.assert_allclose(got, expected, rtol=1e-14, atol=1e-15)
-    # A NaN pose has no beam: the ray's rule then measures from the origin, as numpy's where does.
+    # A NaN pose projects nowhere: its miss is the distance to the origin, as for a target behind the beam.
     assert got[2, 1] == np.linalg.norm(d[2, 1])
 
 

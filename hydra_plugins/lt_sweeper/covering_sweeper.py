@@ -17,7 +17,7 @@ anything is written:
    job each, so that the jobs then load them from the cache instead
    of every worker compiling the same kernels (``lt.stages.run.precompile``); once a
    sweep's kernels are all compiled, a marker (``lt.stages.run.sweep_marker``) lets the
-   same sweep skip composing its kernel jobs again (about 8 s of the paper grid's start);
+   same sweep skip composing its kernel jobs again (about 5 s of the paper grid's start);
 3. starts the progress record with the number of jobs.
 
 Then the launcher composes and runs every job in its workers as usual.
