@@ -133,9 +133,11 @@ def sweep_marker(override_groups) -> Path:
     ``override_groups`` are the jobs' override lists (``kernel_jobs``); their overrides of
     the sections that cannot change a kernel (``_NOT_KERNEL_KEYS``, such as
     ``results_dir``) are left out. The digest also covers the sources and every config
-    file (``store.source_hash``), so any edit that could change a composed config or a
-    kernel asks for the configs again. With this file present, a sweep need not compose
-    its kernel jobs only to find each one's marker (``_marker``) present.
+    file under ``conf/`` (``store.source_hash``), so an edit there or to a kernel asks for
+    the configs again. With this file present, a sweep need not compose its kernel jobs
+    only to find each one's marker (``_marker``) present. A marker that is wrong (a
+    config outside ``conf/`` edited, say) costs time only: a job compiles any kernel it
+    does not find in the cache.
     """
     from lt.jit_cache import kernel_cache_dir
 
