@@ -87,7 +87,7 @@ def _is_ours(name: str) -> bool:
 
 
 def _view_without_lt(site: Path, view: Path) -> None:
-    """``view``: links to everything in ``site`` except lt itself (and its sweeper plugin)."""
+    """``view``: links to everything in ``site`` except lt itself (and its sweeper and launcher plugins)."""
     view.mkdir()
     for entry in site.iterdir():
         if _is_ours(entry.name):
@@ -96,7 +96,7 @@ def _view_without_lt(site: Path, view: Path) -> None:
             plugins = view / entry.name
             plugins.mkdir()
             for plugin in entry.iterdir():
-                if plugin.name != "lt_sweeper":
+                if plugin.name not in ("lt_sweeper", "lt_launcher"):
                     (plugins / plugin.name).symlink_to(plugin)
             continue
         (view / entry.name).symlink_to(entry)

@@ -1,0 +1,1 @@
+"""lt's Hydra launcher plugin: Hydra's joblib launcher, the sweep's context pickled once."""

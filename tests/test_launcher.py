@@ -1,0 +1,81 @@
+"""lt's joblib launcher (``hydra_plugins/lt_launcher``): Hydra's launcher, the context pickled once."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+APP = textwrap.dedent("""
+    import json, os
+    from pathlib import Path
+
+    import hydra
+    from hydra.core.hydra_config import HydraConfig
+
+    @hydra.main(version_base="1.3", config_path=".", config_name="app")
+    def main(cfg):
+        if cfg.x == cfg.fail:
+            raise RuntimeError(f"job with x = {cfg.x} fails on purpose")
+        job = HydraConfig.get().job
+        record = {"x": cfg.x, "twice": cfg.twice, "num": job.num, "overrides": job.override_dirname,
+                  "launcher": HydraConfig.get().launcher._target_, "pid": os.getpid(),
+                  "main_pid": int(os.environ["APP_MAIN_PID"])}
+        Path(cfg.out, f"{cfg.x}.json").write_text(json.dumps(record))
+
+    if __name__ == "__main__":
+        os.environ["APP_MAIN_PID"] = str(os.getpid())
+        main()
+""")
+
+CONFIG = textwrap.dedent("""
+    defaults:
+      - override hydra/launcher: joblib
+      - _self_
+    x: 0
+    twice: ${x}${x}
+    fail: -1
+    out: .
+    hydra:
+      launcher:
+        _target_: hydra_plugins.lt_launcher.joblib_launcher.LtJoblibLauncher
+        n_jobs: 2
+      sweep:
+        dir: ${out}/multirun
+""")
+
+
+def _sweep(tmp_path, *overrides):
+    app, out = tmp_path / "app", tmp_path / "records"
+    app.mkdir()
+    out.mkdir()
+    (app / "app.py").write_text(APP)
+    (app / "app.yaml").write_text(CONFIG)
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run([sys.executable, str(app / "app.py"), "-m", "x=3,1,4,2", f"out={out}", *overrides],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    records = {int(p.stem): json.loads(p.read_text()) for p in out.glob("*.json")}
+    return proc, records
+
+
+def test_every_job_runs_once_in_a_worker_with_its_own_config(tmp_path):
+    proc, records = _sweep(tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert sorted(records) == [1, 2, 3, 4]
+    for num, x in enumerate([3, 1, 4, 2]):
+        record = records[x]
+        assert record["num"] == num
+        assert record["twice"] == f"{x}{x}"
+        assert f"x={x}" in record["overrides"].split(",")
+        assert record["launcher"] == "hydra_plugins.lt_launcher.joblib_launcher.LtJoblibLauncher"
+        assert record["pid"] != record["main_pid"]
+
+
+def test_a_failing_job_fails_the_sweep_with_its_error_and_the_others_still_run(tmp_path):
+    proc, records = _sweep(tmp_path, "fail=4")
+    assert proc.returncode != 0
+    assert "job with x = 4 fails on purpose" in proc.stderr
+    assert sorted(records) == [1, 2, 3]
