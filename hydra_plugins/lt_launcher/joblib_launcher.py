@@ -15,8 +15,10 @@ loky workers, reused across launches, its logs and its sweep folder).
 """
 
 import logging
+from pathlib import Path
 from typing import Sequence
 
+import cloudpickle
 from hydra.core.singleton import Singleton
 from hydra.core.utils import JobReturn, configure_log, filter_overrides, setup_globals
 from hydra_plugins.hydra_joblib_launcher.joblib_launcher import JoblibLauncher
@@ -28,7 +30,6 @@ def execute_job(idx: int, overrides: Sequence[str], context: bytes) -> JobReturn
     """Job ``idx`` in a worker: Hydra's ``execute_job`` on this job's own copy of the
     launch's context; its ``JobReturn`` without the configs."""
     from hydra_plugins.hydra_joblib_launcher._core import execute_job as hydra_execute_job
-    import cloudpickle
 
     hydra_context, config, task_function, singleton_state = cloudpickle.loads(context)
     ret = hydra_execute_job(idx, overrides, hydra_context, config, task_function, singleton_state)
@@ -40,11 +41,10 @@ class LtJoblibLauncher(JoblibLauncher):
     """``JoblibLauncher`` that pickles the launch's context once (the module docstring)."""
 
     def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
-        from pathlib import Path
-
+        # joblib is imported when a sweep launches, as in Hydra's launcher: Hydra imports
+        # every plugin module whenever any Hydra app starts.
         from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
         from joblib import Parallel, delayed
-        import cloudpickle
 
         setup_globals()
         assert self.config is not None and self.task_function is not None and self.hydra_context is not None
