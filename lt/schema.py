@@ -73,14 +73,15 @@ class LTConfig:
     robustness: Any = None
 
 
-def expose_sweeper_plugin() -> None:
-    """Make Hydra's plugin scan see ``hydra_plugins.lt_sweeper`` under every install.
+def expose_plugins() -> None:
+    """Make Hydra's plugin scan see lt's plugins (``hydra_plugins.lt_sweeper`` and
+    ``hydra_plugins.lt_launcher``, one folder) under every install.
 
     Hydra lists the modules on ``hydra_plugins.__path__``. setuptools' editable install
     (PEP 660) imports lt's modules through a finder of its own and leaves only a
-    placeholder on that path, so the scan misses the sweeper that ``conf/config.yaml``
-    names (Hydra issues 2359 and 3252). Adding the folder the import system really
-    resolves fixes the scan and changes nothing for a regular install.
+    placeholder on that path, so the scan misses the sweeper and the launcher that
+    ``conf/config.yaml`` names (Hydra issues 2359 and 3252). Adding the folder the import
+    system really resolves fixes the scan and changes nothing for a regular install.
     """
     spec = importlib.util.find_spec("hydra_plugins.lt_sweeper")
     if spec is None or not spec.submodule_search_locations:
@@ -93,8 +94,8 @@ def expose_sweeper_plugin() -> None:
 
 
 def register_schemas() -> None:
-    """Put the schemas in Hydra's ConfigStore and expose lt's sweeper (idempotent)."""
-    expose_sweeper_plugin()
+    """Put the schemas in Hydra's ConfigStore and expose lt's plugins (idempotent)."""
+    expose_plugins()
     store = ConfigStore.instance()
     store.store(name="lt_schema", node=LTConfig)
     store.store(group="sim", name="default", node=SimConfig)
