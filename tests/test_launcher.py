@@ -7,6 +7,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parent.parent
 
 APP = textwrap.dedent("""
@@ -61,8 +63,11 @@ def _sweep(tmp_path, *overrides):
     return proc, records
 
 
-def test_every_job_runs_once_in_a_worker_with_its_own_config(tmp_path):
-    proc, records = _sweep(tmp_path)
+@pytest.mark.parametrize("n_jobs", [2, 1])
+def test_every_job_runs_once_with_its_own_config(tmp_path, n_jobs):
+    """On 2 workers every job runs in a worker; on 1, joblib runs them in the main process
+    and the launcher is Hydra's own."""
+    proc, records = _sweep(tmp_path, f"hydra.launcher.n_jobs={n_jobs}")
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert sorted(records) == [1, 2, 3, 4]
     for num, x in enumerate([3, 1, 4, 2]):
@@ -71,7 +76,7 @@ def test_every_job_runs_once_in_a_worker_with_its_own_config(tmp_path):
         assert record["twice"] == f"{x}{x}"
         assert f"x={x}" in record["overrides"].split(",")
         assert record["launcher"] == "hydra_plugins.lt_launcher.joblib_launcher.LtJoblibLauncher"
-        assert record["pid"] != record["main_pid"]
+        assert (record["pid"] != record["main_pid"]) == (n_jobs == 2)
 
 
 def test_a_failing_job_fails_the_sweep_with_its_error_and_the_others_still_run(tmp_path):
