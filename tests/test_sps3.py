@@ -12,7 +12,7 @@ import lt.config
 import lt.robots
 from lt.integrate import simulate_free
 from lt.robots import fk as fkmod
-from lt.robots.workspace import segment_distance
+from lt.robots.workspace import BOUND_MARGIN, segment_distance, segment_distance3, segments_farther_than
 from lt.rotations import euler_rate_matrix, rotation_matrix, skew
 
 
@@ -232,6 +232,32 @@ def test_segment_distance_against_brute_force(c):
     d = segment_distance(p0, p1, q0, q1)
     assert d <= brute + 1e-12
     assert d >= brute - 2.5e-3 * (np.linalg.norm(p1 - p0) + np.linalg.norm(q1 - q0))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(-1, 1), min_size=12, max_size=12), st.floats(0.0, 2.0), st.floats(-1e-6, 1e-6))
+def test_segments_farther_than_answers_as_the_closed_form(c, gap, offset):
+    """The collision checks' test: the bound decides only where the closed form agrees,
+    also for a gap within rounding of the distance and for degenerate segments."""
+    p0, p1, q0, q1 = (tuple(map(float, v)) for v in np.array(c).reshape(4, 3))
+    d = segment_distance3(p0, p1, q0, q1)
+    for g in (gap, d + offset, d - 0.5 * BOUND_MARGIN, d, d + 0.5 * BOUND_MARGIN):
+        assert segments_farther_than(p0, p1, q0, q1, g) == (d > g)
+    assert segments_farther_than(p0, p0, q0, q0, gap) == (segment_distance3(p0, p0, q0, q0) > gap)
+
+
+def test_segments_farther_than_on_known_layouts():
+    # Parallel rods 0.05 m apart: cleared at 0.016 m, not at 0.06 m.
+    a, b = (0.0, 0.0, 0.0), (0.0, 0.0, 0.26)
+    c, d = (0.05, 0.0, 0.0), (0.05, 0.0, 0.26)
+    assert segments_farther_than(a, b, c, d, 0.016)
+    assert not segments_farther_than(a, b, c, d, 0.06)
+    # Collinear segments 1 m apart end to end, and crossing segments (distance 0).
+    assert segments_farther_than((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (2.0, 0.0, 0.0), (3.0, 0.0, 0.0), 0.999)
+    assert not segments_farther_than((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (2.0, 0.0, 0.0), (3.0, 0.0, 0.0), 1.0)
+    assert not segments_farther_than((-1.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 1.0, 0.0), 0.0)
+    nan = (np.nan, 0.0, 0.0)
+    assert not segments_farther_than(nan, b, c, d, 0.016)
 
 
 def test_default_singular_locus_is_phi_psi_zero_for_every_omega(robot):

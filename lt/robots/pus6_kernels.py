@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from lt.robots import kernels
-from lt.robots.workspace import segment_distance3
+from lt.robots.workspace import segments_farther_than
 
 from lt.rotations import (
     add3,
@@ -397,9 +397,9 @@ def _physical(limits, x):
     clear = True
     for i in range(6):
         for j in range(i + 1, 6):
-            gap = segment_distance3((joints[i, 0], joints[i, 1], joints[i, 2]), (tips[i, 0], tips[i, 1], tips[i, 2]),
-                                    (joints[j, 0], joints[j, 1], joints[j, 2]), (tips[j, 0], tips[j, 1], tips[j, 2]))
-            clear = clear and gap > limits.rod_diameter
+            clear = clear and segments_farther_than(
+                (joints[i, 0], joints[i, 1], joints[i, 2]), (tips[i, 0], tips[i, 1], tips[i, 2]),
+                (joints[j, 0], joints[j, 1], joints[j, 2]), (tips[j, 0], tips[j, 1], tips[j, 2]), limits.rod_diameter)
     out[0], out[1], out[2] = cones, clear, stroke
     return out
 

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from lt.robots import kernels
-from lt.robots.workspace import segment_distance3
+from lt.robots.workspace import segments_farther_than
 
 from lt.rotations import (
     add3,
@@ -292,9 +292,9 @@ def _physical(limits, x):
         a_i = (A[i, 0], A[i, 1], A[i, 2])
         b_i = (tips[i, 0], tips[i, 1], tips[i, 2])
         j = (i + 1) % 3
-        pair = segment_distance3(a_i, b_i, (A[j, 0], A[j, 1], A[j, 2]), (tips[j, 0], tips[j, 1], tips[j, 2]))
-        post_gap = segment_distance3(a_i, b_i, origin, post)
-        collisions = collisions and pair > limits.leg_diameter and post_gap > limits.central_clearance
+        a_j, b_j = (A[j, 0], A[j, 1], A[j, 2]), (tips[j, 0], tips[j, 1], tips[j, 2])
+        collisions = (collisions and segments_farther_than(a_i, b_i, a_j, b_j, limits.leg_diameter)
+                      and segments_farther_than(a_i, b_i, origin, post, limits.central_clearance))
     out = np.empty(3, dtype=np.bool_)
     out[0], out[1], out[2] = cones, collisions, lengths
     return out

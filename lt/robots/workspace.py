@@ -15,7 +15,8 @@ from numba import njit
 
 from lt.rotations import add3, dot3, scale3, sub3
 
-__all__ = ["WorkspaceResult", "scan", "segment_distance", "segment_distance3", "grid", "cos_deg"]
+__all__ = ["WorkspaceResult", "scan", "segment_distance", "segment_distance3", "segments_farther_than", "grid",
+           "cos_deg"]
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,37 @@ def segment_distance3(p0, p1, q0, q1):
         t_c = 0.0 if e <= eps else _clamp01(f / max(e, eps))
     diff = sub3(add3(p0, scale3(s, d1)), add3(q0, scale3(t_c, d2)))
     return np.sqrt(dot3(diff, diff))
+
+
+#: How far beyond ``gap`` the midpoint bound must place two segments for
+#: ``segments_farther_than`` to answer without the closed form, m: far above the rounding
+#: of either computation for points within a kilometre of the origin (about 1e-13 m), far
+#: below any clearance a mechanism is built to.
+BOUND_MARGIN = 1e-9
+
+
+@njit(cache=True)
+def segments_farther_than(p0, p1, q0, q1, gap):
+    """``segment_distance3(p0, p1, q0, q1) > gap``, points as 3-tuples (m), decided by a
+    bound where the bound suffices.
+
+    Each segment is its midpoint plus s times its direction vector, |s| <= 1/2, so along
+    the unit vector n from one midpoint to the other (D the difference of the midpoints)
+    no two points are closer than |D| - (|d1.n| + |d2.n|) / 2: the segments are farther
+    apart than that. When it exceeds gap by ``BOUND_MARGIN`` the answer is True, and the
+    closed form would say so too; otherwise the closed form decides. The answer is the
+    closed form's in every case; a robot's rods or legs that stand well apart are
+    cleared at the cost of a few products.
+    """
+    m = (0.5 * (p0[0] + p1[0] - q0[0] - q1[0]), 0.5 * (p0[1] + p1[1] - q0[1] - q1[1]),
+         0.5 * (p0[2] + p1[2] - q0[2] - q1[2]))
+    dd = dot3(m, m)
+    reach = 0.5 * (abs(dot3(sub3(p1, p0), m)) + abs(dot3(sub3(q1, q0), m)))
+    # |D| - reach / |D| > gap + margin, multiplied by |D| and squared (both sides >= 0).
+    lower = dd - reach
+    if lower > 0.0 and lower * lower > (gap + BOUND_MARGIN) ** 2 * dd:
+        return True
+    return segment_distance3(p0, p1, q0, q1) > gap
 
 
 @njit(cache=True)
