@@ -10,6 +10,11 @@ sources gives a new folder, and the same sources, wherever installed, find their
 use numba and the lt modules they import (``kernel_sources``), so an edit to the report
 or a stage keeps the compiled kernels.
 
+A kernel outside lt that calls lt's kernels (a benchmark's timed part, a user's robot)
+holds their machine code too, and numba's own cache, keyed by its file alone, would keep
+running the old lt after lt changed. ``CallerLocator`` keys such kernels, those of any
+module that imports lt, by their file's stamp and lt's hash together.
+
 ``install()`` must run before the first kernel is decorated, so ``lt/__init__.py``
 calls it; it only registers the locator with numba and reads no source until numba
 asks for a kernel's cache.
@@ -30,8 +35,8 @@ from pathlib import Path
 
 from numba.core import bytecode, caching, event
 
-__all__ = ["install", "cache_root", "sources_hash", "kernel_cache_dir", "SourceTreeLocator", "CompileTime",
-           "compile_timer"]
+__all__ = ["install", "cache_root", "sources_hash", "kernel_cache_dir", "SourceTreeLocator", "CallerLocator",
+           "CompileTime", "compile_timer"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -137,13 +142,59 @@ class SourceTreeLocator(caching._CacheLocator):
         try:
             Path(py_file).resolve().relative_to(PACKAGE_DIR)
         except (ValueError, OSError):
-            return None  # not one of lt's kernels: numba's own locators decide
-        self = cls(py_func, py_file)
-        try:
-            self.ensure_cache_path()
-        except OSError:
-            return None  # an unwritable cache: numba falls back on its own locators
-        return self
+            return None  # not one of lt's kernels: CallerLocator or numba's own locators decide
+        return _ensured(cls(py_func, py_file))
+
+
+class CallerLocator(caching._CacheLocator):
+    """A numba cache locator for the kernels of a module outside lt that imports lt.
+
+    Their cache lives under ``kernel_cache_dir()/callers/``, in a folder per source
+    folder, and is stamped with the file's modification time and size, as numba stamps
+    it: an edit to the file or to lt's kernels compiles them again.
+    """
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        folder = str(Path(py_file).resolve().parent)
+        self._cache_path = str(kernel_cache_dir() / "callers" / hashlib.sha256(folder.encode()).hexdigest()[:16])
+
+    def get_cache_path(self):
+        return self._cache_path
+
+    def get_source_stamp(self):
+        st = os.stat(self._py_file)
+        return sources_hash(), st.st_mtime, st.st_size
+
+    def get_disambiguator(self):
+        return str(self._lineno)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if not _imports_lt(str(py_file)):
+            return None  # no lt kernel in its machine code: numba's own locators decide
+        return _ensured(cls(py_func, py_file))
+
+
+@lru_cache(maxsize=256)
+def _imports_lt(py_file: str) -> bool:
+    """Whether the source file imports lt (False for a file that cannot be read)."""
+    try:
+        path = Path(py_file).resolve()
+        return path.is_file() and any(n == "lt" or n.startswith("lt.") for n in _imports(path))
+    except OSError:
+        return False
+
+
+def _ensured(locator):
+    """The locator, or None when its cache folder cannot be written (numba then falls
+    back on its own locators)."""
+    try:
+        locator.ensure_cache_path()
+    except OSError:
+        return None
+    return locator
 
 
 _load_index = caching.IndexDataCacheFile._load_index
@@ -225,14 +276,15 @@ class _RandomIds:
 
 
 def install() -> None:
-    """Put ``SourceTreeLocator`` first among numba's cache locators (idempotent); read
-    caches whose index names a type this process cannot import as empty; save under a
-    lock, so that processes compiling at once cannot mix up their kernels; and give
-    compiled functions random ids, so that kernels compiled in different processes
-    never share a symbol name (``_RandomIds``)."""
+    """Put ``SourceTreeLocator`` and ``CallerLocator`` first among numba's cache locators
+    (idempotent); read caches whose index names a type this process cannot import as
+    empty; save under a lock, so that processes compiling at once cannot mix up their
+    kernels; and give compiled functions random ids, so that kernels compiled in
+    different processes never share a symbol name (``_RandomIds``)."""
     locators = caching.CacheImpl._locator_classes
-    if SourceTreeLocator not in locators:
-        locators.insert(0, SourceTreeLocator)
+    for position, locator in enumerate((SourceTreeLocator, CallerLocator)):
+        if locator not in locators:
+            locators.insert(position, locator)
     caching.IndexDataCacheFile._load_index = _tolerant_load_index
     caching.IndexDataCacheFile.save = _locked_save
     if not isinstance(bytecode.FunctionIdentity._unique_ids, _RandomIds):

@@ -118,6 +118,42 @@ def test_lt_kernels_are_cached_under_the_cache_dir_by_source_hash():
     assert jit_cache.kernel_cache_dir().parent == jit_cache.cache_root() / "numba"
 
 
+_CALLER = """
+import numpy as np
+from numba import njit
+{imports}
+
+
+@njit(cache=True)
+def angle_sum(x):
+    return x.sum(){call}
+
+
+if __name__ == "__main__":
+    print(angle_sum(np.array([0.1, 0.2, 0.3])), angle_sum.stats.cache_hits.total(), angle_sum._cache._cache_path)
+"""
+
+
+@pytest.mark.parametrize("imports_lt", [True, False])
+def test_kernels_outside_lt_that_import_it_are_cached_by_lt_sources_hash(tmp_path, imports_lt):
+    """A benchmark's kernel that calls lt's kernels must not keep old lt machine code: its
+    cache sits under lt's source-hash folder; a module without lt keeps numba's cache."""
+    imports, call = ("from lt.rotations import rot_rows_one", " + rot_rows_one(x)[0][0]") if imports_lt else ("", "")
+    (tmp_path / "caller.py").write_text(_CALLER.format(imports=imports, call=call))
+    env = {**os.environ, "LT_CACHE_DIR": str(tmp_path / "cache")}
+    # lt is imported first in both cases, so that its locators are installed and decide.
+    command = [sys.executable, "-c", "import lt, runpy; runpy.run_path('caller.py', run_name='__main__')"]
+    runs = [subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout.split()
+            for _ in range(2)]
+    assert [r[1] for r in runs] == ["0", "1"]  # compiled, then loaded from the cache
+    assert float(runs[1][0]) == pytest.approx(0.6 + (np.cos(0.2) * np.cos(0.3) if imports_lt else 0.0))
+    folder = Path(runs[1][2])
+    if imports_lt:
+        assert folder.parent == tmp_path / "cache" / "numba" / jit_cache.sources_hash() / "callers"
+    else:
+        assert not folder.is_relative_to(tmp_path / "cache")
+
+
 def test_source_hash_follows_kernel_sources_only(tmp_path):
     import shutil
 
