@@ -13,7 +13,7 @@ or a stage keeps the compiled kernels.
 A kernel outside lt that calls lt's kernels (a benchmark's timed part, a user's robot)
 holds their machine code too, and numba's own cache, keyed by its file alone, would keep
 running the old lt after lt changed. ``CallerLocator`` keys such kernels, those of any
-module that imports lt, by their file's stamp and lt's hash together.
+module that imports lt, by lt's hash as well as by their own file.
 
 ``install()`` must run before the first kernel is decorated, so ``lt/__init__.py``
 calls it; it only registers the locator with numba and reads no source until numba
@@ -151,7 +151,8 @@ class CallerLocator(caching._CacheLocator):
 
     Their cache lives under ``kernel_cache_dir()/callers/``, in a folder per source
     folder, and is stamped with the file's modification time and size, as numba stamps
-    it: an edit to the file or to lt's kernels compiles them again.
+    it: an edit to the file, or to lt's kernels (a new ``kernel_cache_dir``), compiles
+    them again.
     """
 
     def __init__(self, py_func, py_file):
@@ -165,7 +166,7 @@ class CallerLocator(caching._CacheLocator):
 
     def get_source_stamp(self):
         st = os.stat(self._py_file)
-        return sources_hash(), st.st_mtime, st.st_size
+        return st.st_mtime, st.st_size
 
     def get_disambiguator(self):
         return str(self._lineno)
