@@ -143,16 +143,21 @@ class SourceTreeLocator(caching._CacheLocator):
             Path(py_file).resolve().relative_to(PACKAGE_DIR)
         except (ValueError, OSError):
             return None  # not one of lt's kernels: CallerLocator or numba's own locators decide
-        return _ensured(cls(py_func, py_file))
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None  # an unwritable cache: numba falls back on its own locators
+        return self
 
 
-class CallerLocator(caching._CacheLocator):
+class CallerLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
     """A numba cache locator for the kernels of a module outside lt that imports lt.
 
     Their cache lives under ``kernel_cache_dir()/callers/``, in a folder per source
-    folder, and is stamped with the file's modification time and size, as numba stamps
-    it: an edit to the file, or to lt's kernels (a new ``kernel_cache_dir``), compiles
-    them again.
+    folder; numba's mixin stamps it with the file's modification time and size, as numba
+    stamps any source file: an edit to the file, or to lt's kernels (a new
+    ``kernel_cache_dir``), compiles them again.
     """
 
     def __init__(self, py_func, py_file):
@@ -164,18 +169,11 @@ class CallerLocator(caching._CacheLocator):
     def get_cache_path(self):
         return self._cache_path
 
-    def get_source_stamp(self):
-        st = os.stat(self._py_file)
-        return st.st_mtime, st.st_size
-
-    def get_disambiguator(self):
-        return str(self._lineno)
-
     @classmethod
     def from_function(cls, py_func, py_file):
         if not _imports_lt(str(py_file)):
             return None  # no lt kernel in its machine code: numba's own locators decide
-        return _ensured(cls(py_func, py_file))
+        return super().from_function(py_func, py_file)
 
 
 @lru_cache(maxsize=256)
@@ -186,16 +184,6 @@ def _imports_lt(py_file: str) -> bool:
         return path.is_file() and any(n == "lt" or n.startswith("lt.") for n in _imports(path))
     except OSError:
         return False
-
-
-def _ensured(locator):
-    """The locator, or None when its cache folder cannot be written (numba then falls
-    back on its own locators)."""
-    try:
-        locator.ensure_cache_path()
-    except OSError:
-        return None
-    return locator
 
 
 _load_index = caching.IndexDataCacheFile._load_index
