@@ -1,5 +1,6 @@
 """The report's robustness section: its table and figures against the rows they are drawn from."""
 
+import io
 from types import SimpleNamespace
 
 import numpy as np
@@ -140,3 +141,46 @@ def test_the_report_reads_a_studys_batches_and_not_its_summary(tmp_path):
     assert len(loaded) == len(rows) == 200
     pd.testing.assert_frame_equal(loaded.sort_values(["robot", "ctrl", "draw"], ignore_index=True),
                                   rows.sort_values(["robot", "ctrl", "draw"], ignore_index=True))
+
+
+def _write_study(results_dir, rows) -> None:
+    from lt.robust.batch import batch_path
+
+    for (robot, ctrl), cell in rows.groupby(["robot", "ctrl"]):
+        path = batch_path(results_dir, f"{robot}_{ctrl}", 0)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        cell.to_parquet(path)
+
+
+def test_a_results_directory_with_only_a_study_gets_the_studys_report(tmp_path, capsys):
+    # lt-run experiment=robustness writes to results/robustness: lt-report on that folder.
+    from lt.report.build import write_report
+    from lt.report.data import NoRunsError, load_report_data
+    from lt.stages import check, report
+
+    results = tmp_path / "robustness"
+    _write_study(results, _rows())
+    with pytest.raises(NoRunsError, match="no complete runs"):
+        load_report_data(results)  # lt-check's reading: it checks runs
+    assert check.main([str(results)]) == 2
+    capsys.readouterr()
+    assert report.main([str(results), "--out", str(tmp_path / "out"), "--jobs", "1"]) == 0
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "200 draws in 4 robot x controller cells" in html
+    assert "Robustness: success over uncertain worlds" in html and "no runs of the comparison grid" in html
+    assert "Paper versus measured" not in html and "Not drawn" not in html
+    assert (tmp_path / "out" / "report.pdf").stat().st_size > 0
+    out = write_report(results, tmp_path / "out2", n_jobs=1, progress_stream=io.StringIO())
+    assert [name for name, _ in out.figures] == [name for _, _, name in robustness.FIGURES]
+    assert out.not_drawn == () and out.missing == ()
+    with pytest.raises(NoRunsError, match="robustness study only"):
+        write_report(results, tmp_path / "out3", baseline_dir=results, n_jobs=1, progress_stream=io.StringIO())
+    assert not (tmp_path / "out3" / "report.html").exists()
+
+
+def test_a_directory_with_neither_runs_nor_a_study_is_refused(tmp_path, capsys):
+    from lt.stages import report
+
+    assert report.main([str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "no complete runs" in err and "no robustness study" in err

@@ -19,7 +19,7 @@ from lt.io import atomic_open
 from lt.report import answer, baseline, gravity, robustness, setup, tables
 from lt.report import claims as claims_mod
 from lt.report.animation import animate
-from lt.report.data import COMBO, ReportData, combo_label, load_report_data
+from lt.report.data import COMBO, NoRunsError, ReportData, combo_label, load_report_data
 from lt.report.definitions import definitions_blocks
 from lt.report.document import (
     Animation,
@@ -407,6 +407,8 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     comparison against a baseline result set; ``n_jobs`` renders the figures in that
     many processes.
     """
+    if data.runs.empty:
+        return _study_document(data, n_jobs, progress)
     scored = tables.with_scores(data.runs, data.configs)
     miss_res_mm = _miss_resolution_mm(data, scored)
     not_drawn: list[str] = []
@@ -488,6 +490,38 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     return Document(TITLE, subtitle, tuple(sections)), {"claims": counts, "not_drawn": tuple(not_drawn)}
 
 
+def _study_document(data: ReportData, n_jobs: int, progress: Progress | None) -> tuple[Document, dict]:
+    """The report of a results directory that holds a robustness study and no runs: the
+    study's section, what the directory lacks, and the definitions."""
+    rows = data.robustness
+    jobs = [_job(builder, (), caption, name, module="lt.report.robustness")
+            for builder, caption, name in robustness.FIGURES]
+    if progress:
+        progress.total += len(jobs)
+        progress.step("read the robustness study")
+    rendered = dict(zip([j.name for j in jobs], start_rendering(jobs, data.results_dir, data, n_jobs, progress)))
+    not_drawn = tuple(j.name for j in jobs if rendered.get(j.name) is None)
+    cells = rows.groupby(["robot", "ctrl"]).size()
+    coverage = [Paragraph(f"{data.results_dir} holds a robustness study ({len(rows)} draws in {len(cells)} robot x "
+                          f"controller cells, from {data.results_dir}/robustness/) and no runs of the comparison "
+                          "grid, so this report has the study's section only. The comparison, the paper's claims "
+                          "and the answer come from lt-run's grid: run it into a results directory, put the study "
+                          "under that directory's robustness/ folder (lt-run experiment=robustness "
+                          "results_dir=<results_dir>/robustness) and build the report of that directory.",
+                          kind="note")]
+    if not_drawn:
+        coverage.append(Paragraph("Figures that could not be drawn: " + "; ".join(not_drawn) + ".", kind="warn"))
+    sections = (
+        Section("Robustness: success over uncertain worlds", "robustness",
+                tuple(robustness.robustness_blocks(data, rendered))),
+        Section("Coverage: what the data holds and lacks", "coverage", tuple(coverage)),
+        Section("Appendix: metric definitions", "definitions", tuple(definitions_blocks())),
+    )
+    subtitle = (f"Robustness study {data.experiment}: {len(rows)} draws in {len(cells)} robot x controller cells "
+                f"from {data.results_dir}; no comparison runs.")
+    return Document(TITLE, subtitle, sections), {"claims": {}, "not_drawn": not_drawn}
+
+
 def _miss_resolution_mm(data: ReportData, scored) -> float:
     """The sensor resolution as a beam miss at the beam range (mm); 0 without a sensor model."""
     res = [float(r) for r, k in zip(scored["tie_abs"], scored["task_kind"]) if k == "euler" and r > 0]
@@ -512,10 +546,14 @@ def write_report(results_dir, out_dir=None, baseline_dir=None, n_jobs: int | Non
     the CPU count, at most 4) renders the figures in parallel; progress goes to
     ``progress_stream`` (default stderr).
 
+    A results directory with no runs but a robustness study gets the report of that
+    study alone.
+
     Raises
     ------
     lt.report.data.NoRunsError
-        When a directory does not exist or holds no runs.
+        When a directory does not exist or holds no runs (``results_dir``: and no
+        robustness study), or when a study-only ``results_dir`` is given a baseline.
     """
     import os
 
@@ -523,7 +561,10 @@ def write_report(results_dir, out_dir=None, baseline_dir=None, n_jobs: int | Non
     from lt.report.pdf import render_pdf
 
     started = time.perf_counter()
-    data = load_report_data(results_dir)
+    data = load_report_data(results_dir, allow_study_only=True)
+    if data.runs.empty and baseline_dir is not None:
+        raise NoRunsError(f"--baseline compares runs, and results directory {str(results_dir)!r} holds a "
+                          "robustness study only")
     base = load_report_data(baseline_dir) if baseline_dir is not None else None
     out = Path(out_dir) if out_dir is not None else Path("reports") / data.experiment
     out.mkdir(parents=True, exist_ok=True)

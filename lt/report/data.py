@@ -181,20 +181,31 @@ def _pose_names(row: pd.Series) -> tuple[str, ...]:
     return tuple(names)
 
 
-def load_report_data(results_dir) -> ReportData:
+def load_report_data(results_dir, *, allow_study_only: bool = False) -> ReportData:
     """Read a results directory for a report.
+
+    With ``allow_study_only``, a directory that holds no runs but a robustness study
+    (``lt-run experiment=robustness`` writes to ``results/robustness``) gives data with
+    no runs and the study's rows, for the report of that study alone.
 
     Raises
     ------
     NoRunsError
-        When the directory does not exist or holds no complete run.
+        When the directory does not exist, or holds no complete run (and, with
+        ``allow_study_only``, no robustness study either).
     """
     path = Path(results_dir)
     if not path.is_dir():
         raise NoRunsError(f"results directory {str(path)!r} does not exist")
     runs = store.load_runs(path)
     if runs.empty:
-        raise NoRunsError(f"results directory {str(path)!r} holds no complete runs (no {store.RUNS}/*.parquet)")
+        study = load_shared_table(path, "robustness") if allow_study_only else None
+        if study is not None:
+            return ReportData(path, path.resolve().name, runs, {}, verdict=load_shared_table(path, "verdict"),
+                              robustness=study)
+        also = " and no robustness study (no robustness/*/batch_*.parquet)" if allow_study_only else ""
+        raise NoRunsError(f"results directory {str(path)!r} holds no complete runs (no {store.RUNS}/*.parquet)"
+                          + also)
     configs = {}
     for rid, text in zip(runs["run_id"], runs["config_json"]):
         try:

@@ -112,7 +112,7 @@ def _data(results_dir: str):
         from lt.report.data import load_report_data
 
         _WORKER_DATA.clear()
-        _WORKER_DATA[results_dir] = load_report_data(results_dir)
+        _WORKER_DATA[results_dir] = load_report_data(results_dir, allow_study_only=True)
     return _WORKER_DATA[results_dir]
 
 

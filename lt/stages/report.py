@@ -20,7 +20,8 @@ __all__ = ["main", "parser"]
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="lt-report", description="Build the HTML and PDF report of an lt-run results "
                                                               "directory.")
-    p.add_argument("results_dir", help="a results directory written by lt-run (holds runs/ and timeseries/)")
+    p.add_argument("results_dir", help="a results directory written by lt-run (holds runs/ and timeseries/, "
+                                       "or only a robustness study under robustness/)")
     p.add_argument("--out", default=None, help="output directory (default: reports/<name of RESULTS_DIR>)")
     p.add_argument("--baseline", default=None, metavar="DIR",
                    help="another results directory to compare with, e.g. before a gain change")
