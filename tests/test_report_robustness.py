@@ -184,3 +184,20 @@ def test_a_directory_with_neither_runs_nor_a_study_is_refused(tmp_path, capsys):
     assert report.main([str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "no complete runs" in err and "no robustness study" in err
+
+
+def test_the_section_states_what_the_study_found():
+    rows = _rows()
+    text = robustness.robustness_blocks(_data(rows), {})[1].text
+    # Ties at 100 % go to the first cell by name; 50 of 50 has the interval [0.929, 1].
+    assert "The highest success rate is 3sps a's: 100 % (92.9-100.0 %, 50 of 50 draws)" in text
+    # Level below 0.2 is draws 0-9: "a" always in lock, "b" in lock 1 - level of the time (median 0.9).
+    assert "median time in lock of the draws that finished is 90-100 % across the cells" in text
+    assert "against the 99 % that success needs" in text
+    # The amplitude 2 level[49 - i] is below 0.5 for draws 38-49: "a"'s 12 per robot; "b" succeeds only on 0-19.
+    assert "24 of the 140 successes had the floor vibration below half its nominal amplitude" in text
+    nothing = robustness.robustness_blocks(_data(rows.assign(success=False)), {})[1].text
+    hi = binomtest(0, 50).proportion_ci(method="exact").high
+    assert nothing.startswith(f"No draw of any cell succeeded; the cells' 95 % intervals reach up to "
+                              f"{100 * hi:.3g} %.")
+    assert "successes had" not in nothing

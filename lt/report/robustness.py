@@ -65,6 +65,36 @@ def _study_sentence(rows: pd.DataFrame) -> str:
     return text + " (the appendix defines success)."
 
 
+def _findings(rows: pd.DataFrame) -> str:
+    """What the study found, in words: the best cell, whether the worlds nearest nominal
+    hold lock, and where the successes are in the floor vibration's amplitude."""
+    rates = stats.success_rates(rows).sort_values(["rate", "robot", "ctrl"], ascending=[False, True, True])
+    best = rates.iloc[0]
+    if best["successes"] == 0:
+        text = (f"No draw of any cell succeeded; the cells' 95 % intervals reach up to "
+                f"{fmt(100 * rates['ci_high'].max())} %.")
+    else:
+        text = (f"The highest success rate is {best['robot']} {best['ctrl']}'s: {fmt(100 * best['rate'])} % "
+                f"({100 * best['ci_low']:.1f}-{100 * best['ci_high']:.1f} %, {int(best['successes'])} of "
+                f"{int(best['n'])} draws).")
+    if "lock_fraction" in rows.columns:
+        near = rows[(rows["level"] < LEVEL_EDGES[1]) & (rows["status"] == "ok")]
+        medians = near.groupby(["robot", "ctrl"])["lock_fraction"].median()
+        if len(medians):
+            required = rows["lock_fraction_required"].iloc[0] if "lock_fraction_required" in rows.columns else None
+            text += (f" In the worlds nearest nominal (uncertainty level below {fmt(LEVEL_EDGES[1])}), the median "
+                     f"time in lock of the draws that finished is {fmt(100 * medians.min())}-"
+                     f"{fmt(100 * medians.max())} % across the cells (highest: {' '.join(medians.idxmax())})"
+                     + (f", against the {fmt(100 * required)} % that success needs." if required is not None
+                        else "."))
+    won = rows[rows["success"].astype(bool)]
+    if len(won) and "p_dist_amp_scale" in rows.columns:
+        calm = int((won["p_dist_amp_scale"] < 0.5).sum())
+        text += (f" {calm} of the {len(won)} successes had the floor vibration below half its nominal amplitude, "
+                 f"as had {fmt(100 * (rows['p_dist_amp_scale'] < 0.5).mean())} % of all draws.")
+    return text
+
+
 def _success_table(rows: pd.DataFrame) -> Table:
     columns = [c for c in PERCENTILE_COLUMNS if c in rows.columns]
     rates = stats.success_rates(rows).merge(stats.percentiles(rows, columns, q=(5, 50, 95, 99)),
@@ -94,7 +124,7 @@ def robustness_blocks(data: ReportData, rendered: dict) -> list:
         return [Paragraph(f"No robustness study under {data.results_dir}/robustness/. Run lt-run "
                           f"experiment=robustness results_dir={data.results_dir}/robustness (conf/experiment/"
                           "robustness.yaml), then build the report again.", kind="note")]
-    blocks = [Paragraph(_study_sentence(rows)), _success_table(rows)]
+    blocks = [Paragraph(_study_sentence(rows)), Paragraph(_findings(rows)), _success_table(rows)]
     for _, _, name in FIGURES:
         plot = rendered.get(name)
         blocks.append(plot if plot is not None else Paragraph(f"Not drawn: {name}.", kind="warn"))
