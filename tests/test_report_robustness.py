@@ -195,7 +195,7 @@ def test_the_section_states_what_the_study_found():
     assert "median time in lock of the draws that finished is 90-100 % across the cells" in text
     assert "against the 99 % that success needs" in text
     # The amplitude 2 level[49 - i] is below 0.5 for draws 38-49: "a"'s 12 per robot; "b" succeeds only on 0-19.
-    assert "24 of the 140 successes had the floor vibration below half its nominal amplitude" in text
+    assert "24 of the 140 successes had the floor vibration below 0.5 x its nominal amplitude" in text
     nothing = robustness.robustness_blocks(_data(rows.assign(success=False)), {})[1].text
     hi = binomtest(0, 50).proportion_ci(method="exact").high
     assert nothing.startswith(f"No draw of any cell succeeded; the cells' 95 % intervals reach up to "

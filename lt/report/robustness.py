@@ -26,6 +26,8 @@ __all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_fi
 
 #: The bins of the uncertainty level in the degradation figure.
 LEVEL_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+#: A floor vibration below this fraction of its nominal amplitude counts as calm in the section's findings.
+CALM_AMPLITUDE = 0.5
 #: The cells of the maps: the mass and the vibration amplitude, x nominal (the default ranges).
 MASS_EDGES, AMPLITUDE_EDGES = stats.MASS_EDGES, stats.AMPLITUDE_EDGES
 
@@ -77,11 +79,12 @@ def _findings(rows: pd.DataFrame) -> str:
         text = (f"The highest success rate is {best['robot']} {best['ctrl']}'s: {fmt(100 * best['rate'])} % "
                 f"({100 * best['ci_low']:.1f}-{100 * best['ci_high']:.1f} %, {int(best['successes'])} of "
                 f"{int(best['n'])} draws).")
-    if "lock_fraction" in rows.columns:
+    if {"lock_fraction", "level"} <= set(rows.columns):
         near = rows[(rows["level"] < LEVEL_EDGES[1]) & (rows["status"] == "ok")]
         medians = near.groupby(["robot", "ctrl"])["lock_fraction"].median()
         if len(medians):
-            required = rows["lock_fraction_required"].iloc[0] if "lock_fraction_required" in rows.columns else None
+            criteria = rows["lock_fraction_required"].unique() if "lock_fraction_required" in rows.columns else ()
+            required = criteria[0] if len(criteria) == 1 else None
             text += (f" In the worlds nearest nominal (uncertainty level below {fmt(LEVEL_EDGES[1])}), the median "
                      f"time in lock of the draws that finished is {fmt(100 * medians.min())}-"
                      f"{fmt(100 * medians.max())} % across the cells (highest: {' '.join(medians.idxmax())})"
@@ -89,9 +92,10 @@ def _findings(rows: pd.DataFrame) -> str:
                         else "."))
     won = rows[rows["success"].astype(bool)]
     if len(won) and "p_dist_amp_scale" in rows.columns:
-        calm = int((won["p_dist_amp_scale"] < 0.5).sum())
-        text += (f" {calm} of the {len(won)} successes had the floor vibration below half its nominal amplitude, "
-                 f"as had {fmt(100 * (rows['p_dist_amp_scale'] < 0.5).mean())} % of all draws.")
+        calm = int((won["p_dist_amp_scale"] < CALM_AMPLITUDE).sum())
+        text += (f" {calm} of the {len(won)} successes had the floor vibration below {fmt(CALM_AMPLITUDE)} x its "
+                 f"nominal amplitude, as had {fmt(100 * (rows['p_dist_amp_scale'] < CALM_AMPLITUDE).mean())} % of "
+                 "all draws.")
     return text
 
 
