@@ -501,6 +501,9 @@ def _study_document(data: ReportData, n_jobs: int, progress: Progress | None) ->
         progress.step("read the robustness study")
     rendered = dict(zip([j.name for j in jobs], start_rendering(jobs, data.results_dir, data, n_jobs, progress)))
     not_drawn = tuple(j.name for j in jobs if rendered.get(j.name) is None)
+    blocks = tuple(robustness.robustness_blocks(data, rendered))
+    if progress:
+        progress.step("the study's table")
     cells = rows.groupby(["robot", "ctrl"]).size()
     coverage = [Paragraph(f"{data.results_dir} holds a robustness study ({len(rows)} draws in {len(cells)} robot x "
                           f"controller cells, from {data.results_dir}/robustness/) and no runs of the comparison "
@@ -512,8 +515,7 @@ def _study_document(data: ReportData, n_jobs: int, progress: Progress | None) ->
     if not_drawn:
         coverage.append(Paragraph("Figures that could not be drawn: " + "; ".join(not_drawn) + ".", kind="warn"))
     sections = (
-        Section("Robustness: success over uncertain worlds", "robustness",
-                tuple(robustness.robustness_blocks(data, rendered))),
+        Section("Robustness: success over uncertain worlds", "robustness", blocks),
         Section("Coverage: what the data holds and lacks", "coverage", tuple(coverage)),
         Section("Appendix: metric definitions", "definitions", tuple(definitions_blocks())),
     )
