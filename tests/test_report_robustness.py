@@ -201,3 +201,19 @@ def test_the_section_states_what_the_study_found():
     assert nothing.startswith(f"No draw of any cell succeeded; the cells' 95 % intervals reach up to "
                               f"{100 * hi:.3g} %.")
     assert "successes had" not in nothing
+
+
+def test_the_answer_gives_each_cells_interval_to_a_tenth_of_a_percent():
+    from lt.report.answer import _question_robust
+
+    rows = pd.DataFrame({"robot": "6pus", "ctrl": np.repeat(["ctc", "pid"], 1000), "status": "ok",
+                         "success": np.r_[np.arange(1000) < 3, np.zeros(1000, bool)], "miss_rms_mm": 1.0})
+    data = SimpleNamespace(robustness=rows, results_dir="results")
+    ranked = pd.DataFrame({"robot": ["6pus"], "ctrl": ["ctc"]})
+    text = _question_robust(data, None, {"ranked": ranked})[0].text
+    three = binomtest(3, 1000).proportion_ci(method="exact")
+    none = binomtest(0, 1000).proportion_ci(method="exact")
+    assert (f"6pus/ctc (the choice above) holds lock in 3 of 1000 draws (0.3 %, 95 % interval "
+            f"{100 * three.low:.1f}-{100 * three.high:.1f} %" in text)
+    assert f"6pus/pid holds lock in 0 of 1000 draws (0 %, 95 % interval 0.0-{100 * none.high:.1f} %" in text
+    assert "0.0-0.4 %" in text and text.index("6pus/ctc") < text.index("6pus/pid")

@@ -273,8 +273,9 @@ def _question_robust(data: ReportData, scored: pd.DataFrame, choice: dict) -> li
         chosen = (ranked.iloc[0]["robot"], ranked.iloc[0]["ctrl"]) if len(ranked) else None
         for p, robot, ctrl, k, n, lo, hi, p95 in stats:
             mark = " (the choice above)" if chosen == (robot, ctrl) else ""
-            parts.append(f"{robot}/{ctrl}{mark} holds lock in {k} of {n} draws ({100 * p:.0f} %, 95 % interval "
-                         f"{100 * lo:.0f}-{100 * hi:.0f} %; 95th-percentile miss {fmt(p95)} mm)")
+            # One decimal: in a study of 1000 draws a whole percent would print 0 of them as "0-0 %".
+            parts.append(f"{robot}/{ctrl}{mark} holds lock in {k} of {n} draws ({fmt(100 * p, 2)} %, 95 % interval "
+                         f"{100 * lo:.1f}-{100 * hi:.1f} %; 95th-percentile miss {fmt(p95)} mm)")
         text = ("How robust: under the robustness experiment's draws of model, noise and disturbance uncertainty "
                 "(the robustness section has the curves), " + "; ".join(parts) + ".")
         if chosen is not None and chosen not in {(s[1], s[2]) for s in stats}:
