@@ -53,7 +53,9 @@ def test_the_table_gives_every_cells_rate_and_its_exact_interval():
         assert interval == f"{100 * ci.low:.1f}-{100 * ci.high:.1f}"
     # The figures were not rendered: the section says so instead of dropping them.
     assert [b.text for b in blocks if isinstance(b, Paragraph) and b.kind == "warn"] == \
-        ["Not drawn: robustness-degradation.", "Not drawn: robustness-map.", "Not drawn: robustness-lock-map."]
+        [f"Not drawn: {name}." for _, _, name in robustness.FIGURES]
+    assert [name for _, _, name in robustness.FIGURES] == ["robustness-degradation", "robustness-map",
+                                                          "robustness-lock-map", "robustness-sensitivity"]
 
 
 def test_the_degradation_figure_plots_the_binned_rates():
@@ -159,14 +161,14 @@ def test_a_results_directory_with_only_a_study_gets_the_studys_report(tmp_path, 
     from lt.stages import check, report
 
     results = tmp_path / "robustness"
-    _write_study(results, _rows())
+    _write_study(results, _independent_rows())
     with pytest.raises(NoRunsError, match="no complete runs"):
         load_report_data(results)  # lt-check's reading: it checks runs
     assert check.main([str(results)]) == 2
     capsys.readouterr()
     assert report.main([str(results), "--out", str(tmp_path / "out"), "--jobs", "1"]) == 0
     html = (tmp_path / "out" / "report.html").read_text()
-    assert "200 draws in 4 robot x controller cells" in html
+    assert "800 draws in 4 robot x controller cells" in html
     assert "Robustness: success over uncertain worlds" in html and "no runs of the comparison grid" in html
     assert "Paper versus measured" not in html and "Not drawn" not in html
     assert (tmp_path / "out" / "report.pdf").stat().st_size > 0
@@ -217,3 +219,46 @@ def test_the_answer_gives_each_cells_interval_to_a_tenth_of_a_percent():
             f"{100 * three.low:.1f}-{100 * three.high:.1f} %" in text)
     assert f"6pus/pid holds lock in 0 of 1000 draws (0 %, 95 % interval 0.0-{100 * none.high:.1f} %" in text
     assert "0.0-0.4 %" in text and text.index("6pus/ctc") < text.index("6pus/pid")
+
+
+def _independent_rows() -> pd.DataFrame:
+    """2 robots x 2 controllers x 200 draws of independent parameters; the wrist's time in
+    lock falls with the link-length error, the 6-PUS's with the vibration amplitude."""
+    rng = np.random.default_rng(11)
+    frames = []
+    for robot, driver in (("3sps", "p_geometry_mm"), ("6pus", "p_dist_amp_scale")):
+        for ctrl in ("a", "b"):
+            n = 200
+            p = {"p_geometry_mm": rng.uniform(0, 0.05, n), "p_dist_amp_scale": rng.uniform(0, 2, n),
+                 "p_mass_scale": rng.uniform(0.7, 1.3, n)}
+            lock = np.clip(1.0 - p[driver] / p[driver].max() + 0.05 * rng.normal(size=n), 0, 1)
+            frames.append(pd.DataFrame({"robot": robot, "ctrl": ctrl, "task": "tracking", "draw": np.arange(n),
+                                        "level": rng.uniform(0, 1, n), "status": "ok", "success": lock > 0.99,
+                                        "lock_fraction": lock, "lock_fraction_required": 0.99, **p}))
+    return pd.concat(frames, ignore_index=True)
+
+
+def test_the_sensitivity_figure_shows_every_cells_partial_rank_correlation():
+    from lt.robust import stats
+
+    rows = _independent_rows()
+    fig = robustness.sensitivity_figure(_data(rows))
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["platform mass", "link-length error",
+                                                            "vibration amplitude"]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["3sps a", "3sps b", "6pus a", "6pus b"]
+    table = stats.sensitivity(rows).set_index(["robot", "ctrl", "parameter"])["prcc"]
+    shown = {(round(t.get_position()[1]), round(t.get_position()[0])): t.get_text() for t in ax.texts}
+    cells = [("3sps", "a"), ("3sps", "b"), ("6pus", "a"), ("6pus", "b")]
+    for i, cell in enumerate(cells):
+        for j, parameter in enumerate(("mass_scale", "geometry_mm", "dist_amp_scale")):
+            assert shown[(i, j)] == f"{table[(*cell, parameter)]:.2f}"
+    assert robustness.sensitivity_figure(_data(rows.drop(columns="lock_fraction"))) is None
+    # _rows' parameters are functions of the level, so no partial correlation is defined there.
+    assert robustness.sensitivity_figure(_data(_rows())) is None
+
+
+def test_the_findings_name_the_parameter_each_robot_depends_on():
+    text = robustness.robustness_blocks(_data(_independent_rows()), {})[1].text
+    assert "for the 3sps, the link-length error (geometry_mm) in 2 of its 2 cells" in text
+    assert "for the 6pus, the vibration amplitude (dist_amp_scale) in 2 of its 2 cells" in text

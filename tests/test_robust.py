@@ -158,6 +158,80 @@ def test_degradation_curve_counts_per_bin():
     assert b.ci_high.iloc[1] == pytest.approx(binomtest(0, 20).proportion_ci(method="exact").high)
 
 
+def _prcc_by_residuals(X, y):
+    """PRCC as defined: the correlation of the residuals of rank(x_j) and rank(y), each
+    regressed (least squares, with an intercept) on the ranks of the other inputs."""
+    from scipy.stats import rankdata
+
+    R = np.column_stack([rankdata(c) for c in X.T])
+    ry = rankdata(y)
+    out = []
+    for j in range(X.shape[1]):
+        A = np.column_stack([np.ones(len(y)), np.delete(R, j, axis=1)])
+        res_x = R[:, j] - A @ np.linalg.lstsq(A, R[:, j], rcond=None)[0]
+        res_y = ry - A @ np.linalg.lstsq(A, ry, rcond=None)[0]
+        out.append(np.corrcoef(res_x, res_y)[0, 1])
+    return np.array(out)
+
+
+def test_partial_rank_correlation_matches_its_definition_and_removes_a_confounder():
+    from scipy.stats import spearmanr
+
+    rng = np.random.default_rng(4)
+    n = 2000
+    level = rng.uniform(0, 1, n)
+    # Every input grows with a shared level, as the study's one-sided parameters do;
+    # the output depends on x0 (monotonically, not linearly) and on x2, not on x1.
+    X = np.column_stack([level * rng.uniform(0, 1, n), level * rng.uniform(0, 1, n), rng.uniform(-1, 1, n)])
+    y = -np.exp(3 * X[:, 0]) + 0.5 * X[:, 2] + 0.05 * rng.normal(size=n)
+    r = stats.partial_rank_correlation(X, y)
+    np.testing.assert_allclose(r, _prcc_by_residuals(X, y), rtol=0, atol=1e-12)
+    assert r[0] < -0.9 and r[2] > 0.5 and abs(r[1]) < 0.1
+    # A plain rank correlation credits x1 with x0's effect through the shared level.
+    assert spearmanr(X[:, 1], y).statistic < -0.3
+    # Ranks only: a monotone change of an input changes nothing.
+    np.testing.assert_allclose(stats.partial_rank_correlation(np.column_stack([np.exp(X[:, 0]), X[:, 1:]]), y), r,
+                               rtol=0, atol=1e-12)
+
+
+def test_partial_rank_correlation_rejects_what_it_cannot_define():
+    X = np.random.default_rng(0).uniform(size=(40, 3))
+    assert np.all(np.isnan(stats.partial_rank_correlation(X, np.ones(40))))        # constant output
+    assert np.all(np.isnan(stats.partial_rank_correlation(X, 2 * X[:, 1] + 1)))    # output is an input
+    with pytest.raises(ValueError, match="constant"):
+        stats.partial_rank_correlation(np.column_stack([X, np.ones(40)]), X[:, 0])
+    with pytest.raises(ValueError, match="at least 6 samples"):
+        stats.partial_rank_correlation(X[:5], X[:5, 0])
+    with pytest.raises(ValueError, match="finite"):
+        stats.partial_rank_correlation(np.where(X > 0.99, np.nan, X), X[:, 0])
+    with pytest.raises(ValueError, match="shape|need inputs"):
+        stats.partial_rank_correlation(X, X[:30, 0])
+
+
+def test_sensitivity_names_what_each_cells_time_in_lock_depends_on():
+    rng = np.random.default_rng(7)
+    frames = []
+    for ctrl, driver in (("a", "p_geometry_mm"), ("b", "p_dist_amp_scale")):
+        n = 300
+        p = {"p_geometry_mm": rng.uniform(0, 0.05, n), "p_dist_amp_scale": rng.uniform(0, 2, n),
+             "p_mass_scale": rng.uniform(0.7, 1.3, n), "p_noise_scale": np.ones(n)}
+        lock = 1.0 - p[driver] / p[driver].max() + 0.05 * rng.uniform(size=n)
+        status = np.where(np.arange(n) < 20, "diverged", "ok")
+        # The diverged draws would reverse the dependence if they counted.
+        lock = np.where(status == "ok", lock, 1.0 + p[driver])
+        frames.append(pd.DataFrame({"robot": "6pus", "ctrl": ctrl, "status": status, "lock_fraction": lock, **p}))
+    frames.append(frames[0].iloc[:25].assign(ctrl="few"))
+    table = stats.sensitivity(pd.concat(frames, ignore_index=True))
+    assert set(table["ctrl"]) == {"a", "b"}                      # "few" has 5 finished draws
+    assert set(table["parameter"]) == {"geometry_mm", "dist_amp_scale", "mass_scale"}  # noise_scale is constant
+    assert (table["n"] == 280).all()
+    for ctrl, driver in (("a", "geometry_mm"), ("b", "dist_amp_scale")):
+        cell = table[table["ctrl"] == ctrl].set_index("parameter")["prcc"]
+        assert cell[driver] < -0.9 and cell.drop(driver).abs().max() < 0.2
+    with pytest.raises(ValueError, match="no column 'miss'"):
+        stats.sensitivity(frames[0], output="miss")
+
+
 def test_success_map_cells_partition_the_draws():
     grid = stats.success_map(_synthetic())
     assert grid.groupby("ctrl").n.sum().tolist() == [40, 40]

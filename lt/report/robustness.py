@@ -4,9 +4,10 @@ The rows are the study's batches found under the results directory (``ReportData
 one row per draw, ``lt.robust.batch``). The section holds the success rate of every robot
 x controller with its Clopper-Pearson 95 % interval and the percentiles of the time in
 lock, the error and the beam miss over the draws that finished (``lt.robust.stats``),
-then three figures: finished, held lock and the time in lock against the draw's
-uncertainty level, and two maps over mass mismatch x disturbance amplitude, of the
-success rate and of the median time in lock.
+a paragraph of what the study found, then four figures: finished, held lock and the time
+in lock against the draw's uncertainty level; two maps over mass mismatch x disturbance
+amplitude, of the success rate and of the median time in lock; and the partial rank
+correlation of the time in lock with every drawn parameter.
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ from lt.report.figures import new_figure
 from lt.robust import stats
 from lt.robust.summary import PERCENTILE_COLUMNS
 
-__all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_figure", "FIGURES", "LEVEL_EDGES",
-           "MASS_EDGES", "AMPLITUDE_EDGES"]
+__all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_figure", "sensitivity_figure",
+           "FIGURES", "LEVEL_EDGES", "MASS_EDGES", "AMPLITUDE_EDGES", "PARAMETER_LABELS"]
 
 #: The bins of the uncertainty level in the degradation figure.
 LEVEL_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
@@ -43,7 +44,20 @@ FIGURES = (
                    "draws.", "robustness-map"),
     ("lock_map_figure", "The median time in lock after the transient over the same cells, of the draws that "
                         "finished; each cell gives the median (%) and its number of draws.", "robustness-lock-map"),
+    ("sensitivity_figure", "Which uncertainty the time in lock depends on: the partial rank correlation of the "
+                           "time in lock after the transient with each drawn parameter, over the draws that "
+                           "finished, per robot x controller (negative: more of the parameter, less time in lock). "
+                           "Partial, because every parameter moves further from nominal with the draw's "
+                           "uncertainty level: a plain correlation would credit each one with the others' effect.", "robustness-sensitivity"),
 )
+
+#: What each drawn parameter is, for the figures and the findings.
+PARAMETER_LABELS = {
+    "mass_scale": "platform mass", "inertia_scale": "platform inertia", "com_offset_mm": "centre-of-mass offset",
+    "leg_inertia_scale": "leg inertia", "geometry_mm": "link-length error", "noise_scale": "encoder noise",
+    "dist_amp_scale": "vibration amplitude", "dist_freq_hz": "vibration frequency",
+    "x0_error_mrad": "initial pose error",
+}
 
 
 def _cells(rows: pd.DataFrame) -> list[tuple[str, str]]:
@@ -90,6 +104,8 @@ def _findings(rows: pd.DataFrame) -> str:
                      f"{fmt(100 * medians.max())} % across the cells (highest: {' '.join(medians.idxmax())})"
                      + (f", against the {fmt(100 * required)} % that success needs." if required is not None
                         else "."))
+    if "lock_fraction" in rows.columns:
+        text += _limiting_parameters(stats.sensitivity(rows))
     won = rows[rows["success"].astype(bool)]
     if len(won) and "p_dist_amp_scale" in rows.columns:
         calm = int((won["p_dist_amp_scale"] < CALM_AMPLITUDE).sum())
@@ -97,6 +113,25 @@ def _findings(rows: pd.DataFrame) -> str:
                  f"nominal amplitude, as had {fmt(100 * (rows['p_dist_amp_scale'] < CALM_AMPLITUDE).mean())} % of "
                  "all draws.")
     return text
+
+
+def _limiting_parameters(table: pd.DataFrame) -> str:
+    """Per robot, the drawn parameter that the time in lock depends on most in the most
+    cells (largest |partial rank correlation|), with its range over those cells."""
+    table = table.dropna(subset=["prcc"])
+    if table.empty:
+        return ""
+    top = table.loc[table.assign(_abs=table["prcc"].abs()).groupby(["robot", "ctrl"])["_abs"].idxmax()]
+    parts = []
+    for robot, cells in top.groupby("robot", sort=True):
+        counts = cells["parameter"].value_counts()
+        name = counts.index[0]
+        chosen = cells[cells["parameter"] == name]["prcc"]
+        label = PARAMETER_LABELS.get(name, name)
+        span = fmt(chosen.iloc[0], 2) if len(chosen) == 1 else f"{fmt(chosen.min(), 2)} to {fmt(chosen.max(), 2)}"
+        parts.append(f"for the {robot}, the {label} ({name}) in {counts.iloc[0]} of its {len(cells)} cells "
+                     f"(partial rank correlation {span})")
+    return " The time in lock depends most on: " + "; ".join(parts) + "."
 
 
 def _success_table(rows: pd.DataFrame) -> Table:
@@ -228,3 +263,31 @@ def map_figure(data: ReportData, value: str = "success"):
 def lock_map_figure(data: ReportData):
     """``map_figure`` of the median time in lock."""
     return map_figure(data, "lock")
+
+
+def sensitivity_figure(data: ReportData):
+    """The partial rank correlation of the time in lock with each drawn parameter, one row
+    per robot x controller, one column per parameter, the value in every cell."""
+    rows = data.robustness
+    if rows is None or rows.empty or "lock_fraction" not in rows.columns:
+        return None
+    table = stats.sensitivity(rows).dropna(subset=["prcc"])
+    if table.empty:
+        return None
+    grid = table.pivot_table(index=["robot", "ctrl"], columns="parameter", values="prcc", sort=True)
+    order = [p for p in PARAMETER_LABELS if p in grid.columns] + sorted(set(grid.columns) - set(PARAMETER_LABELS))
+    grid = grid[order]
+    fig = new_figure(1.0 * len(order) + 3.0, 0.38 * len(grid) + 1.8)
+    ax = fig.subplots()
+    image = ax.imshow(grid.to_numpy(), vmin=-1.0, vmax=1.0, cmap="RdBu", aspect="auto")
+    for (i, j), value in np.ndenumerate(grid.to_numpy()):
+        if np.isfinite(value):
+            ax.text(j, i, f"{value:.2f}", ha="center", va="center", fontsize=7,
+                    color="white" if abs(value) > 0.6 else "black")
+    ax.set_xticks(range(len(order)), [PARAMETER_LABELS.get(p, p) for p in order], rotation=35, ha="right",
+                  fontsize=7)
+    ax.set_yticks(range(len(grid)), [f"{robot} {ctrl}" for robot, ctrl in grid.index], fontsize=7)
+    ax.set_xlabel("drawn parameter")
+    ax.set_ylabel("robot, controller")
+    fig.colorbar(image, ax=ax, label="partial rank correlation with the time in lock", shrink=0.9)
+    return fig

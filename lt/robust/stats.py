@@ -1,5 +1,5 @@
 """Statistics of a robustness study: success rates with exact intervals, percentiles,
-degradation curves and a 2-D success map.
+degradation curves, a 2-D success map and which drawn parameters the outcome depends on.
 
 Every function takes the rows of ``lt.robust.batch.load_rows`` (one per draw, with the
 columns ``lt.robust.batch`` lists) and returns a tidy DataFrame, one row per robot x controller (x bin).
@@ -14,7 +14,7 @@ import pandas as pd
 from scipy import stats
 
 __all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map", "lock_map",
-           "bin_index", "MASS_EDGES", "AMPLITUDE_EDGES"]
+           "bin_index", "partial_rank_correlation", "sensitivity", "MASS_EDGES", "AMPLITUDE_EDGES"]
 
 GROUP = ["robot", "ctrl"]
 
@@ -156,3 +156,97 @@ def lock_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_s
     median, a fraction; ``n`` the draws that finished). Empty cells are left out."""
     groups, table = _map_groups(rows[rows["status"] == "ok"], x, y, x_edges, y_edges, "lock_map")
     return table(groups["lock_fraction"].agg(rate="median", n="size"))
+
+
+def partial_rank_correlation(inputs: np.ndarray, output: np.ndarray) -> np.ndarray:
+    """The partial rank correlation coefficient (PRCC) of the output with each input.
+
+    The correlation of the ranks of input j and of the output once the ranks of every
+    other input are accounted for linearly: the standard measure of which uncertain
+    parameters a Monte Carlo outcome depends on when the parameters are not independent
+    (here they all move further from nominal with the draw's uncertainty level, so a plain
+    rank correlation credits every one-sided parameter with the effect of the others). Computed from the
+    inverse P of the rank correlation matrix: -P[j, y] / sqrt(P[j, j] P[y, y]).
+
+    Parameters
+    ----------
+    inputs : array-like of shape (n, k)
+        One column per parameter, each with at least two distinct values.
+    output : array-like of shape (n,)
+
+    Returns
+    -------
+    ndarray of shape (k,)
+        Coefficients in [-1, 1]; NaN for all when the output is constant or when the ranks
+        of the inputs and the output are linearly dependent.
+
+    Raises
+    ------
+    ValueError
+        For shapes that do not match, non-finite values, a constant input, or fewer than
+        k + 3 samples.
+    """
+    X = np.asarray(inputs, dtype=float)
+    y = np.asarray(output, dtype=float)
+    if X.ndim != 2 or y.shape != (X.shape[0],):
+        raise ValueError(f"need inputs (n, k) and output (n,), got {X.shape} and {y.shape}")
+    n, k = X.shape
+    if n < k + 3:
+        raise ValueError(f"partial rank correlation of {k} inputs needs at least {k + 3} samples, got {n}")
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(y))):
+        raise ValueError("partial rank correlation needs finite inputs and output")
+    constant = [j for j in range(k) if np.ptp(X[:, j]) == 0]
+    if constant:
+        raise ValueError(f"partial rank correlation: input column(s) {constant} are constant")
+    if np.ptp(y) == 0:
+        return np.full(k, np.nan)
+    ranks = np.column_stack([stats.rankdata(X[:, j]) for j in range(k)] + [stats.rankdata(y)])
+    C = np.corrcoef(ranks, rowvar=False)
+    if np.linalg.cond(C) > 1e12:
+        # One rank column is a linear combination of the others (an input that is a
+        # function of the others, or an output that is one of the inputs'): no partial
+        # correlation is defined.
+        return np.full(k, np.nan)
+    P = np.linalg.inv(C)
+    return np.clip(-P[:k, k] / np.sqrt(np.diag(P)[:k] * P[k, k]), -1.0, 1.0)
+
+
+def sensitivity(rows: pd.DataFrame, output: str = "lock_fraction", parameters: Sequence[str] | None = None,
+                min_draws: int = 30) -> pd.DataFrame:
+    """Which drawn parameters ``output`` depends on, per robot x controller: the partial
+    rank correlation over the draws that finished.
+
+    Parameters
+    ----------
+    rows : the study's rows
+    output : str
+        A metric column, by default the time in lock.
+    parameters : sequence of str, optional
+        The ``p_<parameter>`` columns; by default every one that varies in the study.
+    min_draws : int
+        A cell with fewer finished draws is left out.
+
+    Returns
+    -------
+    DataFrame
+        ``robot, ctrl, parameter`` (without its ``p_``), ``n`` (finished draws) and
+        ``prcc``, one row per cell and parameter.
+    """
+    if output not in rows:
+        raise ValueError(f"sensitivity: no column {output!r}; known: {', '.join(rows.columns)}")
+    if parameters is None:
+        parameters = [c for c in rows.columns if c.startswith("p_") and rows[c].nunique() > 1]
+    missing = [c for c in parameters if c not in rows]
+    if missing:
+        raise ValueError(f"sensitivity: no column(s) {missing}; known: {', '.join(rows.columns)}")
+    out = []
+    for (robot, ctrl), cell in rows[rows["status"] == "ok"].groupby(GROUP, sort=True):
+        cell = cell[np.isfinite(cell[output].to_numpy(dtype=float))]
+        varying = [c for c in parameters if cell[c].nunique() > 1]
+        if len(cell) < max(min_draws, len(varying) + 3):
+            continue
+        coefficients = partial_rank_correlation(cell[varying].to_numpy(dtype=float),
+                                                cell[output].to_numpy(dtype=float))
+        out += [{"robot": robot, "ctrl": ctrl, "parameter": c.removeprefix("p_"), "n": len(cell), "prcc": float(r)}
+                for c, r in zip(varying, coefficients)]
+    return pd.DataFrame(out, columns=[*GROUP, "parameter", "n", "prcc"])

@@ -4,7 +4,8 @@
 ``<results_dir>/robustness_summary/<table>.parquet`` atomically, one file per table of
 ``summary_tables``: ``success`` (rate and Clopper-Pearson 95 % interval), ``percentiles``
 (50/95/99th of the time in lock, the error and the beam miss), ``degradation`` (success
-against the uncertainty level) and ``map`` (mass mismatch x disturbance amplitude).
+against the uncertainty level), ``map`` (mass mismatch x disturbance amplitude) and
+``sensitivity`` (the partial rank correlation of the time in lock with each drawn parameter).
 """
 
 from __future__ import annotations
@@ -26,13 +27,16 @@ PERCENTILE_COLUMNS = ("lock_fraction", "rmse_after_angles_mrad", "miss_rms_mm")
 
 
 def summary_tables(rows: pd.DataFrame) -> dict[str, pd.DataFrame]:
-    """The four summary tables of the rows of one study."""
-    return {
+    """The summary tables of the rows of one study (``sensitivity`` where the rows have the time in lock)."""
+    tables = {
         "success": stats.success_rates(rows),
         "percentiles": stats.percentiles(rows, [c for c in PERCENTILE_COLUMNS if c in rows.columns]),
         "degradation": stats.degradation_curve(rows, "level"),
         "map": stats.success_map(rows),
     }
+    if "lock_fraction" in rows.columns:
+        tables["sensitivity"] = stats.sensitivity(rows)
+    return tables
 
 
 def write_summary(results_dir) -> dict[str, pd.DataFrame]:
