@@ -48,7 +48,8 @@ FIGURES = (
                            "time in lock after the transient with each drawn parameter, over the draws that "
                            "finished, per robot x controller (negative: more of the parameter, less time in lock). "
                            "Partial, because every parameter moves further from nominal with the draw's "
-                           "uncertainty level: a plain correlation would credit each one with the others' effect.", "robustness-sensitivity"),
+                           "uncertainty level: a plain correlation would credit each one with the others' effect.",
+     "robustness-sensitivity"),
 )
 
 #: What each drawn parameter is, for the figures and the findings.
@@ -83,7 +84,8 @@ def _study_sentence(rows: pd.DataFrame) -> str:
 
 def _findings(rows: pd.DataFrame) -> str:
     """What the study found, in words: the best cell, whether the worlds nearest nominal
-    hold lock, and where the successes are in the floor vibration's amplitude."""
+    hold lock, which drawn parameter the time in lock depends on most, and how many
+    successes had a calm floor."""
     rates = stats.success_rates(rows).sort_values(["rate", "robot", "ctrl"], ascending=[False, True, True])
     best = rates.iloc[0]
     if best["successes"] == 0:

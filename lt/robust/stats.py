@@ -163,10 +163,10 @@ def partial_rank_correlation(inputs: np.ndarray, output: np.ndarray) -> np.ndarr
 
     The correlation of the ranks of input j and of the output once the ranks of every
     other input are accounted for linearly: the standard measure of which uncertain
-    parameters a Monte Carlo outcome depends on when the parameters are not independent
-    (here they all move further from nominal with the draw's uncertainty level, so a plain
-    rank correlation credits every one-sided parameter with the effect of the others). Computed from the
-    inverse P of the rank correlation matrix: -P[j, y] / sqrt(P[j, j] P[y, y]).
+    parameters a Monte Carlo outcome depends on when the parameters are not independent.
+    Here they all move further from nominal with the draw's uncertainty level, so a plain
+    rank correlation credits every one-sided parameter with the effect of the others.
+    Computed from the inverse P of the rank correlation matrix: -P[j, y] / sqrt(P[j, j] P[y, y]).
 
     Parameters
     ----------
