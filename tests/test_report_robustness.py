@@ -262,3 +262,13 @@ def test_the_findings_name_the_parameter_each_robot_depends_on():
     text = robustness.robustness_blocks(_data(_independent_rows()), {})[1].text
     assert "for the 3sps, the link-length error (geometry_mm) in 2 of its 2 cells" in text
     assert "for the 6pus, the vibration amplitude (dist_amp_scale) in 2 of its 2 cells" in text
+
+
+def test_the_answer_says_what_the_time_in_lock_depends_on():
+    from lt.report.answer import _question_robust
+
+    rows = _independent_rows()
+    text = _question_robust(_data(rows), None, {"ranked": pd.DataFrame({"robot": [], "ctrl": []})})[0].text
+    assert "The time in lock depends most on: for the 3sps, the link-length error (geometry_mm) in 2 of its 2 " \
+           "cells" in text
+    assert "for the 6pus, the vibration amplitude (dist_amp_scale) in 2 of its 2 cells" in text

@@ -31,7 +31,8 @@ import pandas as pd
 from lt.report.data import ReportData
 from lt.report.document import Paragraph, fmt
 from lt.report.resolution import RELATIVE, tie_resolution, ties
-from lt.robust.stats import clopper_pearson
+from lt.report.robustness import limiting_parameters
+from lt.robust.stats import clopper_pearson, sensitivity
 
 __all__ = ["answer_blocks", "in_workspace", "robot_vs_robot", "tracker_choice"]
 
@@ -278,6 +279,8 @@ def _question_robust(data: ReportData, scored: pd.DataFrame, choice: dict) -> li
                          f"{100 * lo:.1f}-{100 * hi:.1f} %; 95th-percentile miss {fmt(p95)} mm)")
         text = ("How robust: under the robustness experiment's draws of model, noise and disturbance uncertainty "
                 "(the robustness section has the curves), " + "; ".join(parts) + ".")
+        if "lock_fraction" in rob.columns:
+            text += limiting_parameters(sensitivity(rob))
         if chosen is not None and chosen not in {(s[1], s[2]) for s in stats}:
             text += f" The choice above ({chosen[0]}/{chosen[1]}) was not in the robustness experiment."
         return [Paragraph(text)]

@@ -23,7 +23,7 @@ from lt.robust import stats
 from lt.robust.summary import PERCENTILE_COLUMNS
 
 __all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_figure", "sensitivity_figure",
-           "FIGURES", "LEVEL_EDGES", "MASS_EDGES", "AMPLITUDE_EDGES", "PARAMETER_LABELS"]
+           "limiting_parameters", "FIGURES", "LEVEL_EDGES", "MASS_EDGES", "AMPLITUDE_EDGES", "PARAMETER_LABELS"]
 
 #: The bins of the uncertainty level in the degradation figure.
 LEVEL_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
@@ -107,7 +107,7 @@ def _findings(rows: pd.DataFrame) -> str:
                      + (f", against the {fmt(100 * required)} % that success needs." if required is not None
                         else "."))
     if "lock_fraction" in rows.columns:
-        text += _limiting_parameters(stats.sensitivity(rows))
+        text += limiting_parameters(stats.sensitivity(rows))
     won = rows[rows["success"].astype(bool)]
     if len(won) and "p_dist_amp_scale" in rows.columns:
         calm = int((won["p_dist_amp_scale"] < CALM_AMPLITUDE).sum())
@@ -117,9 +117,10 @@ def _findings(rows: pd.DataFrame) -> str:
     return text
 
 
-def _limiting_parameters(table: pd.DataFrame) -> str:
-    """Per robot, the drawn parameter that the time in lock depends on most in the most
-    cells (largest |partial rank correlation|), with its range over those cells."""
+def limiting_parameters(table: pd.DataFrame) -> str:
+    """A sentence: per robot, the drawn parameter that the time in lock depends on most in
+    the most cells (largest |partial rank correlation| of ``stats.sensitivity``'s table),
+    with its range over those cells; "" when the table has none."""
     table = table.dropna(subset=["prcc"])
     if table.empty:
         return ""
