@@ -217,7 +217,7 @@ def test_sensitivity_names_what_each_cells_time_in_lock_depends_on():
              "p_mass_scale": rng.uniform(0.7, 1.3, n), "p_noise_scale": np.ones(n)}
         lock = 1.0 - p[driver] / p[driver].max() + 0.05 * rng.uniform(size=n)
         status = np.where(np.arange(n) < 20, "diverged", "ok")
-        # The diverged draws would reverse the dependence if they counted.
+        # Counted, the diverged draws would weaken the driver's PRCC to about -0.85 (and make n 300).
         lock = np.where(status == "ok", lock, 1.0 + p[driver])
         frames.append(pd.DataFrame({"robot": "6pus", "ctrl": ctrl, "status": status, "lock_fraction": lock, **p}))
     frames.append(frames[0].iloc[:25].assign(ctrl="few"))

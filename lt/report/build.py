@@ -414,9 +414,7 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     not_drawn: list[str] = []
     specs = _figure_jobs(data, scored, miss_res_mm)
     jobs = [job for _, job in specs if job is not None]
-    if data.robustness is not None and not data.robustness.empty:
-        jobs += [_job(builder, (), caption, name, module="lt.report.robustness")
-                 for builder, caption, name in robustness.FIGURES]
+    jobs += _robustness_jobs(data)
     robots = data.values("robot")
     if out_dir is not None:
         chosen = {robot: animation_run(data, scored, robot) for robot in robots}
@@ -490,12 +488,19 @@ def build_document(data: ReportData, out_dir=None, base: ReportData | None = Non
     return Document(TITLE, subtitle, tuple(sections)), {"claims": counts, "not_drawn": tuple(not_drawn)}
 
 
+def _robustness_jobs(data: ReportData) -> list:
+    """The robustness section's figures, none without a study."""
+    if data.robustness is None or data.robustness.empty:
+        return []
+    return [_job(builder, (), caption, name, module="lt.report.robustness")
+            for builder, caption, name in robustness.FIGURES]
+
+
 def _study_document(data: ReportData, n_jobs: int, progress: Progress | None) -> tuple[Document, dict]:
     """The report of a results directory that holds a robustness study and no runs: the
     study's section, what the directory lacks, and the definitions."""
     rows = data.robustness
-    jobs = [_job(builder, (), caption, name, module="lt.report.robustness")
-            for builder, caption, name in robustness.FIGURES]
+    jobs = _robustness_jobs(data)
     if progress:
         progress.total += len(jobs)
         progress.step("read the robustness study")
