@@ -13,7 +13,8 @@
 defaults:
   - tracking
   - _self_
-name: tracking
+name: tracker_lock
+type: tracking             # the task this preset sets
 duration: 20.0
 psi_source: pointing
 phi_scale: 1.0
