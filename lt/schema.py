@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING
+from omegaconf import MISSING, OmegaConf
 
 from lt.sim.simulate import SimSettings
 
@@ -93,9 +93,25 @@ def expose_plugins() -> None:
         hydra_plugins.__path__.append(folder)
 
 
+def n_batches(draws, batch_size) -> int:
+    """``${lt.n_batches:draws,batch_size}``: the number of batches of a robustness study,
+    ceil(draws / batch_size), so that its sweep (``conf/experiment/robustness.yaml``)
+    covers every batch whatever the draws and the batch size.
+
+    Values that are not integers >= 1 give 1: the sweep then checks that batch's job,
+    whose settings (``lt.robust.batch.RobustnessSettings``) refuse them in one line that
+    names the key, before anything is written.
+    """
+    valid = all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in (draws, batch_size))
+    return -(-draws // batch_size) if valid else 1
+
+
 def register_schemas() -> None:
-    """Put the schemas in Hydra's ConfigStore and expose lt's plugins (idempotent)."""
+    """Put the schemas in Hydra's ConfigStore, register lt's config resolvers and expose
+    lt's plugins (idempotent)."""
     expose_plugins()
+    if not OmegaConf.has_resolver("lt.n_batches"):
+        OmegaConf.register_new_resolver("lt.n_batches", n_batches)
     store = ConfigStore.instance()
     store.store(name="lt_schema", node=LTConfig)
     store.store(group="sim", name="default", node=SimConfig)

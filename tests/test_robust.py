@@ -2,6 +2,7 @@
 intervals against scipy, and a degradation curve that must fall to zero."""
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -290,12 +291,45 @@ def test_rows_do_not_depend_on_the_batch_size(tmp_path, reference_rows, batch_si
 
 
 def test_rows_do_not_depend_on_the_workers(tmp_path, reference_rows):
-    """Two joblib workers through lt-run, one job per batch of 3."""
+    """Two joblib workers through lt-run, one job per batch of 3. The experiment's sweep
+    derives its batches from the draws and the batch size: 9 draws in 3s are 3 jobs."""
     proc = _lt_run(["experiment=robustness", "robot=6pus", "ctrl=fsmc", "task.duration=0.6", "metrics.transient_s=0.3",
-                    "robustness.draws=9", "robustness.batch_size=3", "robustness.batch=range(0,3)",
-                    "hydra.launcher.n_jobs=2", f"results_dir={tmp_path}"])
+                    "robustness.draws=9", "robustness.batch_size=3", "hydra.launcher.n_jobs=2", f"results_dir={tmp_path}"])
     assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "3/3 jobs" in proc.stderr
+    files = sorted(p.name for p in (tmp_path / "robustness" / "6pus_fsmc").glob("batch_*.parquet"))
+    assert files == ["batch_0.parquet", "batch_1.parquet", "batch_2.parquet"]
     pd.testing.assert_frame_equal(_rows(tmp_path), reference_rows)
+
+
+def test_the_studys_sweep_covers_every_batch_of_any_size():
+    from lt.schema import n_batches
+
+    assert [n_batches(d, b) for d, b in ((1000, 100), (1001, 100), (9, 3), (10, 3), (1, 50))] == [10, 11, 3, 4, 1]
+    # Not a study: one batch, whose job's settings then refuse the value by name.
+    assert [n_batches(d, b) for d, b in ((0, 10), (10, 0), (2.5, 1), ("10", 1), (True, 1))] == [1] * 5
+    # What the sweeper reads: its params, resolved in the composed config.
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    from lt.config import conf_dir
+    from lt.schema import register_schemas
+
+    register_schemas()
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        cfg = hydra_compose("config", overrides=["experiment=robustness", "robustness.draws=250",
+                                                 "robustness.batch_size=30"], return_hydra_config=True)
+    assert cfg.hydra.sweeper.params["robustness.batch"] == "range(0,9)"
+
+
+@pytest.mark.parametrize("override, message", [
+    ("robustness.draws=2.5", "robustness.draws must be an integer, got 2.5"),
+    ("robustness.batch_size=many", "robustness.batch_size must be an integer, got 'many'"),
+    ("robustness.batch=1.5", "robustness.batch must be an integer, got 1.5"),
+])
+def test_a_count_that_is_not_an_integer_is_refused_not_rounded(tmp_path, override, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        run_job(_cfg(tmp_path, override))
 
 
 def test_a_workers_later_batches_reuse_the_cell_and_match_a_fresh_build(tmp_path):

@@ -9,8 +9,8 @@
 #   lt-run experiment=robustness
 #   lt-run experiment=robustness hydra/launcher=submitit_slurm     (README: Running on a cluster)
 #   lt-run experiment=robustness ctrl=pid,smc,fpd,fsmc,ctc         the hand-tuned gains
-# Changing robustness.draws or batch_size changes the number of batches: set the swept
-# range to match, e.g. robustness.draws=100 robustness.batch_size=25 'robustness.batch=range(0,4)'.
+# The swept batches are all of them, ceil(draws / batch_size), for any robustness.draws
+# and robustness.batch_size; 'robustness.batch=range(0,4)' runs only those four.
 defaults:
   - /robustness: default
   - override /task: tracker_lock
@@ -22,7 +22,7 @@ hydra:
     params:
       robot: 3sps,6pus
       ctrl: pid_tuned,smc_tuned,fpd_tuned,fsmc_tuned,ctc_tuned
-      robustness.batch: range(0,10)
+      robustness.batch: range(0,${lt.n_batches:${robustness.draws},${robustness.batch_size}})
 results_dir: results/robustness
 task:
   duration: 10.0

@@ -135,6 +135,11 @@ class RobustnessSettings:
         if set(success) != set(_SUCCESS_KEYS):
             raise ValueError(f"robustness.success needs exactly {', '.join(_SUCCESS_KEYS)}, got {sorted(success)}")
         batch = section.get("batch")
+        for key in ("draws", "batch_size", "batch"):
+            value = section.get(key, 0)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                      or int(value) != value):
+                raise ValueError(f"robustness.{key} must be an integer, got {value!r}")
         return cls(draws=int(section.get("draws", 0)), batch_size=int(section.get("batch_size", 0)),
                    batch=None if batch is None else int(batch), seed=int(seed),
                    lock_radius_mm=float(success["lock_radius_mm"]), lock_fraction=float(success["lock_fraction"]),
