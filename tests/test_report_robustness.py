@@ -272,3 +272,23 @@ def test_the_answer_says_what_the_time_in_lock_depends_on():
     assert "The time in lock depends most on: for the 3sps, the link-length error (geometry_mm) in 2 of its 2 " \
            "cells" in text
     assert "for the 6pus, the vibration amplitude (dist_amp_scale) in 2 of its 2 cells" in text
+
+
+def test_an_incomplete_study_says_which_cells_lack_draws():
+    from lt.report.answer import _question_robust
+
+    rows = _rows().assign(study_draws=50)
+    complete = robustness.robustness_blocks(_data(rows), {})
+    assert not any("incomplete" in getattr(b, "text", "") for b in complete)
+    # A stopped study: 3sps b has 20 of its 50 draws, 6pus a none of the last 10.
+    short = rows[~(((rows["robot"] == "3sps") & (rows["ctrl"] == "b") & (rows["draw"] >= 20))
+                   | ((rows["robot"] == "6pus") & (rows["ctrl"] == "a") & (rows["draw"] >= 40)))]
+    blocks = robustness.robustness_blocks(_data(short), {})
+    warn = blocks[1]
+    assert warn.kind == "warn"
+    assert warn.text.startswith("The study is incomplete: 2 of its 4 cells hold fewer draws than it has "
+                                "(3sps b: 20 of 50; 6pus a: 40 of 50).")
+    answer = _question_robust(_data(short), None, {"ranked": pd.DataFrame({"robot": [], "ctrl": []})})[0].text
+    assert "3sps/b holds lock in 20 of 20 draws" in answer and "The study is incomplete" in answer
+    # Rows written before the column existed say nothing of the study's size.
+    assert robustness.incomplete(short.drop(columns="study_draws")) == ""

@@ -31,7 +31,7 @@ import pandas as pd
 from lt.report.data import ReportData
 from lt.report.document import Paragraph, fmt
 from lt.report.resolution import RELATIVE, tie_resolution, ties
-from lt.report.robustness import limiting_parameters
+from lt.report.robustness import incomplete, limiting_parameters
 from lt.robust.stats import clopper_pearson, sensitivity
 
 __all__ = ["answer_blocks", "in_workspace", "robot_vs_robot", "tracker_choice"]
@@ -281,6 +281,9 @@ def _question_robust(data: ReportData, scored: pd.DataFrame, choice: dict) -> li
                 "(the robustness section has the curves), " + "; ".join(parts) + ".")
         if "lock_fraction" in rob.columns:
             text += limiting_parameters(sensitivity(rob))
+        if incomplete(rob):
+            text += (" The study is incomplete: these counts are over the draws it has (the robustness section "
+                     "names the cells that lack some).")
         if chosen is not None and chosen not in {(s[1], s[2]) for s in stats}:
             text += f" The choice above ({chosen[0]}/{chosen[1]}) was not in the robustness experiment."
         return [Paragraph(text)]

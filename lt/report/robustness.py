@@ -23,7 +23,7 @@ from lt.robust import stats
 from lt.robust.summary import PERCENTILE_COLUMNS
 
 __all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_figure", "sensitivity_figure",
-           "limiting_parameters", "FIGURES", "LEVEL_EDGES", "MASS_EDGES", "AMPLITUDE_EDGES", "PARAMETER_LABELS"]
+           "limiting_parameters", "incomplete", "FIGURES", "LEVEL_EDGES", "MASS_EDGES", "AMPLITUDE_EDGES", "PARAMETER_LABELS"]
 
 #: The bins of the uncertainty level in the degradation figure.
 LEVEL_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
@@ -80,6 +80,22 @@ def _study_sentence(rows: pd.DataFrame) -> str:
         text += (f": the beam misses its target by at most {fmt(radius)} mm for at least {fmt(100 * fraction)} % "
                  "of the time after the transient")
     return text + " (the appendix defines success)."
+
+
+def incomplete(rows: pd.DataFrame) -> str:
+    """A warning naming the cells that hold fewer draws than their study has
+    (``study_draws``: a study stopped before its end, or a sweep over some of its
+    batches); empty when every cell is complete or the rows do not say."""
+    if "study_draws" not in rows.columns:
+        return ""
+    cells = rows.groupby(["robot", "ctrl"]).agg(have=("draw", "size"), want=("study_draws", "max"))
+    short = cells[cells["have"] < cells["want"]]
+    if short.empty:
+        return ""
+    listed = "; ".join(f"{robot} {ctrl}: {int(r.have)} of {int(r.want)}" for (robot, ctrl), r in short.iterrows())
+    return (f"The study is incomplete: {len(short)} of its {len(cells)} cells hold fewer draws than it has ({listed}). "
+            "Every number below is over the draws that exist. The study's lt-run command run again, without a "
+            "robustness.batch override, simulates only the missing batches.")
 
 
 def _findings(rows: pd.DataFrame) -> str:
@@ -166,7 +182,11 @@ def robustness_blocks(data: ReportData, rendered: dict) -> list:
         return [Paragraph(f"No robustness study under {data.results_dir}/robustness/. Run lt-run "
                           f"experiment=robustness results_dir={data.results_dir}/robustness (conf/experiment/"
                           "robustness.yaml), then build the report again.", kind="note")]
-    blocks = [Paragraph(_study_sentence(rows)), Paragraph(_findings(rows)), _success_table(rows)]
+    blocks = [Paragraph(_study_sentence(rows))]
+    missing = incomplete(rows)
+    if missing:
+        blocks.append(Paragraph(missing, kind="warn"))
+    blocks += [Paragraph(_findings(rows)), _success_table(rows)]
     for _, _, name in FIGURES:
         plot = rendered.get(name)
         blocks.append(plot if plot is not None else Paragraph(f"Not drawn: {name}.", kind="warn"))

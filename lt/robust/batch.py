@@ -22,6 +22,7 @@ A row's columns:
 ================================  ===============================================================
 ``robot``, ``ctrl``, ``task``     the cell (``ctrl``: the preset's name)
 ``draw``, ``seed``                the draw's index (not its batch's) and the study's seed
+``study_draws``                   the draws the study has per robot x controller (``robustness.draws``)
 ``status``                        ``ok``, ``diverged``, ``fk_failed``, ``singular``, ``limit``
 ``success``                       ``ok`` and ``lock_fraction >= lock_fraction_required``
 ``lock_fraction``                 the share of samples after the transient in lock
@@ -243,6 +244,7 @@ def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
         "task": exp.task.name,
         "draw": int(index),
         "seed": int(settings.seed),
+        "study_draws": int(settings.draws),
         "status": status,
         "success": bool(status == "ok" and locked >= settings.lock_fraction),
         "lock_fraction": locked,
