@@ -292,3 +292,12 @@ def test_an_incomplete_study_says_which_cells_lack_draws():
     assert "3sps/b holds lock in 20 of 20 draws" in answer and "The study is incomplete" in answer
     # Rows written before the column existed say nothing of the study's size.
     assert robustness.incomplete(short.drop(columns="study_draws")) == ""
+
+
+def test_the_study_sentence_lists_what_the_draws_vary_and_what_they_leave_out():
+    rows = _rows()
+    rows.loc[rows["robot"] == "6pus", "p_mass_scale"] = np.nan
+    text = robustness.robustness_blocks(_data(rows), {})[0].text
+    assert "Each draw is an uncertain world (platform mass and vibration amplitude); left out where it changes " \
+           "nothing: platform mass for the 6pus." in text
+    assert "The controller keeps the nominal robot it was tuned for" in text

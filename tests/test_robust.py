@@ -1,6 +1,7 @@
 """The robustness study: seeding, batching invariance, resume after kill -9, exact
 intervals against scipy, and a degradation curve that must fall to zero."""
 
+import dataclasses
 import os
 import re
 import shutil
@@ -48,10 +49,20 @@ def _rows(results) -> pd.DataFrame:
 
 # -- draws -------------------------------------------------------------------------------
 def test_draw_generator_is_the_spawned_child():
-    children = np.random.SeedSequence(7).spawn(12)
+    # Draw i: child i of the seed's fourth stream (lt.seeds.STREAMS: sensing, mismatch, search, robustness).
+    children = np.random.SeedSequence(7).spawn(4)[3].spawn(12)
     for i in (0, 5, 11):
         expected = np.random.default_rng(children[i]).random(4)
         np.testing.assert_array_equal(draw_rng(7, i).random(4), expected)
+
+
+def test_no_draw_shares_a_stream_with_the_runs_of_its_seed():
+    from lt.seeds import streams
+
+    runs = {name: rng.random(4) for name, rng in streams(7).items()}
+    for i in range(8):
+        numbers = draw_rng(7, i).random(4)
+        assert not any(np.array_equal(numbers, other) for other in runs.values()), i
 
 
 def _spec(**changes):
@@ -258,7 +269,10 @@ def _check_rows(rows, n_draws):
     assert np.isfinite(ok[["rmse_after_angles_mrad", "max_error_after_angles_mrad", "miss_rms_mm"]]).all().all()
     assert (ok.max_error_after_angles_mrad >= ok.rmse_after_angles_mrad).all()
     for name in PARAMETERS:
-        assert rows[f"p_{name}"].notna().all(), name
+        # The 6-PUS's sliders are massless (conf/robot/6pus.yaml): scaling them changes nothing.
+        ignored = (rows.robot == "6pus") if name == "leg_inertia_scale" else np.zeros(len(rows), bool)
+        column = rows[f"p_{name}"]
+        assert column[ignored].isna().all() and column[~ignored].notna().all(), name
 
 
 @pytest.fixture(scope="module")
@@ -399,7 +413,7 @@ def test_a_draw_reads_the_experiments_encoders_at_its_noise_level():
     # The sample standard deviation of 60,000 normal numbers is within 2 % of sigma (7 sigmas).
     assert np.std(noise) == pytest.approx(3.0 * nominal.noise_std, rel=0.02)
     # The noise is draw (5, 2)'s own stream, whatever the ranges the parameters came from.
-    child = np.random.SeedSequence(5, spawn_key=(2,)).spawn(1)[0]
+    child = np.random.SeedSequence(5).spawn(4)[3].spawn(3)[2].spawn(1)[0]
     expected = 3.0 * nominal.noise_std * np.random.default_rng(child).standard_normal((20000, 3))
     np.testing.assert_array_equal(noise, expected)
     other = draw(_spec(), 5, 2)
@@ -534,3 +548,95 @@ def test_one_sided_ranges_use_every_draw(low, nominal, high):
     assert np.all((values - nominal) * (other - nominal) >= 0)
     assert values.min() == pytest.approx(low) and values.max() == pytest.approx(high)
     assert np.sum(values == nominal) == 1
+
+
+def test_a_parameter_that_changes_nothing_is_recorded_as_nan():
+    from lt.robust.world import ignored_parameters, perturbed_disturbance, perturbed_plant
+    from lt.sim.experiment import build
+
+    def ignored(*overrides):
+        exp = build(compose(["experiment=robustness", *overrides]))
+        return exp, ignored_parameters(exp.robot, exp.disturbance, exp.sensor)
+
+    assert ignored("robot=3sps")[1] == ()
+    # The 6-PUS's sliders are massless: any scale on them leaves the plant as it was.
+    exp, names = ignored("robot=6pus")
+    assert names == ("leg_inertia_scale",)
+    d = draw(_spec(leg_inertia_scale={"low": 3.0, "nominal": 3.0, "high": 3.0}), 0, 4)
+    scaled, unscaled = (perturbed_plant(exp.robot, dataclasses.replace(d, leg_inertia_scale=k)).model
+                        for k in (3.0, 1.0))
+    assert all(np.array_equal(a, b) for a, b in zip(scaled, unscaled))
+    wrist = build(compose(["experiment=robustness", "robot=3sps"])).robot
+    scaled, unscaled = (perturbed_plant(wrist, dataclasses.replace(d, leg_inertia_scale=k)).model for k in (3.0, 1.0))
+    assert not all(np.array_equal(a, b) for a, b in zip(scaled, unscaled))
+    exp, names = ignored("robot=3sps", "disturbance=none", "sensing=ideal")
+    assert names == ("dist_amp_scale", "dist_freq_hz", "noise_scale")
+    assert perturbed_disturbance(exp.disturbance, d) == exp.disturbance
+    columns = d.columns(names)
+    assert all(np.isnan(columns[f"p_{n}"]) for n in names)
+    assert all(np.isfinite(columns[f"p_{n}"]) for n in PARAMETERS if n not in names)
+    with pytest.raises(ValueError, match="unknown drawn parameter"):
+        d.columns(("slider_mass",))
+
+
+def _study_of(path):
+    from lt.robust.batch import HASH_KEY
+
+    return pq.read_schema(path).metadata[HASH_KEY].decode()
+
+
+def test_a_study_with_other_sensing_mismatch_or_gravity_redoes_its_batches(tmp_path):
+    cell = ["robot=3sps", "ctrl=pid", "robustness.draws=2", "robustness.batch_size=2"]
+    path = batch_path(tmp_path, "3sps_pid", 0)
+    run_job(_cfg(tmp_path, *cell))
+    first = _study_of(path)
+    assert set(_rows(tmp_path)["study"]) == {first}
+    seen = {first}
+    for change in ("sensing=ideal", "mismatch=default", "gravity=feedforward"):
+        run_job(_cfg(tmp_path, *cell, change))
+        study = _study_of(path)
+        assert study not in seen, change
+        seen.add(study)
+        assert set(_rows(tmp_path)["study"]) == {study}
+    # The batch size is not part of the study: the same draws in other batches are the same study.
+    run_job(_cfg(tmp_path / "other", *cell[:2], "robustness.draws=2", "robustness.batch_size=1"))
+    assert _study_of(batch_path(tmp_path / "other", "3sps_pid", 1)) == first
+
+
+def test_a_smaller_study_removes_the_batches_past_its_end(tmp_path):
+    cell = ["robot=3sps", "ctrl=pid", "robustness.batch_size=1"]
+    run_job(_cfg(tmp_path, *cell, "robustness.draws=4"))
+    folder = tmp_path / "robustness" / "3sps_pid"
+    assert len(list(folder.glob("batch_*.parquet"))) == 4
+    written = {p.name: p.stat().st_mtime_ns for p in folder.glob("batch_*.parquet")}
+    # One job of the smaller study (its batch 0) is enough: batches 2 and 3 are not its own.
+    run_job(_cfg(tmp_path, *cell, "robustness.draws=2", "robustness.batch=0"))
+    assert sorted(p.name for p in folder.glob("batch_*.parquet")) == ["batch_0.parquet", "batch_1.parquet"]
+    assert list(_rows(tmp_path)["draw"]) == [0, 1]
+    # The number of draws changes no draw's row: batches 0 and 1 were kept, not redone,
+    # and a study given more draws again simulates only the new ones.
+    # Their rows, down to the loop's wall time, are kept; they now say the study's new
+    # size, so no cell reads as incomplete.
+    kept = load_rows(tmp_path).drop(columns="study_draws")
+    run_job(_cfg(tmp_path, *cell, "robustness.draws=3"))
+    rows = load_rows(tmp_path)
+    assert list(rows["draw"]) == [0, 1, 2] and set(rows["study_draws"]) == {3}
+    pd.testing.assert_frame_equal(rows.iloc[:2].drop(columns="study_draws"), kept)
+    now = {p.name: p.stat().st_mtime_ns for p in folder.glob("batch_*.parquet")}
+    assert now["batch_2.parquet"] != written["batch_2.parquet"]
+
+
+def test_a_cell_that_mixes_two_studies_is_refused_by_the_reader_and_the_report(tmp_path, capsys):
+    from lt.report.data import StudyError, load_report_data
+    from lt.stages import report
+
+    cell = ["robot=3sps", "ctrl=pid", "robustness.draws=2", "robustness.batch_size=1"]
+    run_job(_cfg(tmp_path, *cell, "robustness.batch=0"))
+    run_job(_cfg(tmp_path, *cell, "robustness.batch=1", "sensing=ideal"))
+    with pytest.raises(ValueError, match="3sps_pid holds the draws of 2 different studies"):
+        load_rows(tmp_path)
+    with pytest.raises(StudyError, match="3sps_pid holds the draws of 2 different studies"):
+        load_report_data(tmp_path, allow_study_only=True)
+    assert report.main([str(tmp_path), "--out", str(tmp_path / "out"), "--jobs", "1"]) == 2
+    assert "2 different studies" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

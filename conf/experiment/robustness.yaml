@@ -15,6 +15,10 @@ defaults:
   - /robustness: default
   - override /task: tracker_lock
   - override /disturbance: floor_5hz
+  # The draws are the model error: each plant is a drawn world, and the controller keeps
+  # the nominal robot it was tuned for. A mismatch drawn on top would give every draw, the
+  # nominal world's too, one more fixed model error that no draw records.
+  - override /mismatch: none
   - _self_
 hydra:
   mode: MULTIRUN

@@ -20,7 +20,7 @@ import pandas as pd
 from lt import store
 from lt.sim.experiment import matches_rule
 
-__all__ = ["COMBO", "SHARED_TABLES", "NoRunsError", "ReportData", "combo_label", "load_report_data",
+__all__ = ["COMBO", "SHARED_TABLES", "NoRunsError", "StudyError", "ReportData", "combo_label", "load_report_data",
            "load_shared_table", "records", "task_kind"]
 
 #: The four columns that name a run's place in the grid.
@@ -32,6 +32,10 @@ POSITION_NAMES = ("x", "y", "z")
 
 class NoRunsError(ValueError):
     """The results directory does not exist or holds no complete run."""
+
+
+class StudyError(ValueError):
+    """The results directory's robustness study cannot be reported as one study."""
 
 
 def combo_label(row) -> str:
@@ -199,7 +203,7 @@ def load_report_data(results_dir, *, allow_study_only: bool = False) -> ReportDa
         raise NoRunsError(f"results directory {str(path)!r} does not exist")
     runs = store.load_runs(path)
     if runs.empty:
-        study = load_shared_table(path, "robustness") if allow_study_only else None
+        study = _study(path) if allow_study_only else None
         if study is not None:
             return ReportData(path, path.resolve().name, runs, {}, verdict=load_shared_table(path, "verdict"),
                               robustness=study)
@@ -233,7 +237,7 @@ def load_report_data(results_dir, *, allow_study_only: bool = False) -> ReportDa
     # pandas does two to three times faster on object columns than on Arrow-backed ones.
     runs = runs.astype({c: object for c in runs.columns if isinstance(runs[c].dtype, pd.StringDtype)})
     return ReportData(path, path.resolve().name, runs, configs, missing, left_out,
-                      load_shared_table(path, "verdict"), load_shared_table(path, "robustness"), gravity_runs)
+                      load_shared_table(path, "verdict"), _study(path), gravity_runs)
 
 
 #: Tables other stages write beside the runs: name -> the columns the report needs.
@@ -243,6 +247,18 @@ SHARED_TABLES = {
 }
 #: The files of each shared table: a robustness study's batches, not its summary tables.
 _SHARED_FILES = {"verdict": "*.parquet", "robustness": "batch_*.parquet"}
+
+
+def _study(results_dir) -> pd.DataFrame | None:
+    """The robustness study's rows (``load_shared_table``); StudyError, naming the cell,
+    when a cell mixes two studies or holds a draw twice (``lt.robust.batch.check_rows``)."""
+    from lt.robust.batch import check_rows
+
+    rows = load_shared_table(results_dir, "robustness")
+    try:
+        return None if rows is None else check_rows(rows, Path(results_dir) / "robustness")
+    except ValueError as why:
+        raise StudyError(str(why)) from None
 
 
 def load_shared_table(results_dir, name: str) -> pd.DataFrame | None:

@@ -65,13 +65,35 @@ def _cells(rows: pd.DataFrame) -> list[tuple[str, str]]:
     return sorted({(str(r), str(c)) for r, c in zip(rows["robot"], rows["ctrl"])})
 
 
+def _listing(items: list[str]) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _drawn(rows: pd.DataFrame) -> str:
+    """What the draws vary (the ``p_`` columns that vary), and the parameters a robot's
+    rows leave out as NaN because they change nothing in its worlds."""
+    columns = [c for c in rows.columns if c.startswith("p_")]
+    varying = [c for c in columns if rows[c].nunique() > 1]
+    if not varying:
+        return "Each draw is an uncertain world"
+    labels = [PARAMETER_LABELS.get(c.removeprefix("p_"), c.removeprefix("p_")) for c in varying]
+    text = f"Each draw is an uncertain world ({_listing(labels)})"
+    left_out = []
+    for robot, sub in rows.groupby("robot", sort=True):
+        absent = [PARAMETER_LABELS.get(c.removeprefix("p_"), c) for c in varying if sub[c].isna().all()]
+        if absent:
+            left_out.append(f"{_listing(absent)} for the {robot}")
+    if left_out:
+        text += f"; left out where it changes nothing: {'; '.join(left_out)}"
+    return text
+
+
 def _study_sentence(rows: pd.DataFrame) -> str:
     per_cell = rows.groupby(["robot", "ctrl"]).size()
     task = ", ".join(sorted(set(rows["task"].astype(str))))
     text = (f"{len(rows)} draws in {len(per_cell)} robot x controller cells ({per_cell.min()}-{per_cell.max()} "
-            f"each) on {task}. Each draw is an uncertain world: the plant's mass, inertia, centre of mass, leg "
-            "inertia and link lengths, the encoders' noise, the floor vibration's amplitude and frequency and the "
-            "initial pose, with the controller tuned for the nominal robot; every cell meets the same worlds. A draw "
+            f"each) on {task}. {_drawn(rows)}. The controller keeps the nominal robot it was tuned for, and the "
+            "welding arm's path, so the target's, stays the nominal one; every cell meets the same worlds. A draw "
             "succeeds when it finishes and holds lock")
     criteria = rows[["lock_radius_mm", "lock_fraction_required"]].drop_duplicates() \
         if {"lock_radius_mm", "lock_fraction_required"} <= set(rows.columns) else pd.DataFrame()

@@ -12,7 +12,9 @@ atomically (``lt.io``): one row per draw (the columns below); the file's metadat
 the resolved config, the git commit and the package versions. A batch counts as done when its file reads, was
 written by the same study (a hash of the config in the file's metadata) and holds
 exactly the batch's draws; anything else (missing, truncated, another study's) is
-redone, so a killed or cancelled job costs only its own batch.
+redone, so a killed or cancelled job costs only its own batch. A job also removes the
+cell's batch files past the study's last batch (left by a study with more batches), so
+a cell's folder holds no draws of another study once its batches have run.
 
 Draw i's numbers depend only on (seed, i) (``lt.robust.draws``), and the controller is
 reset before every run, so a row does not depend on the batch size or on the worker.
@@ -22,6 +24,7 @@ A row's columns:
 ================================  ===============================================================
 ``robot``, ``ctrl``, ``task``     the cell (``ctrl``: the preset's name)
 ``draw``, ``seed``                the draw's index (not its batch's) and the study's seed
+``study``                         the study's hash (``study_hash``), added by ``run_batch``
 ``study_draws``                   the draws the study has per robot x controller (``robustness.draws``)
 ``status``                        ``ok``, ``diverged``, ``fk_failed``, ``singular``, ``limit``
 ``success``                       ``ok`` and ``lock_fraction >= lock_fraction_required``
@@ -32,7 +35,8 @@ A row's columns:
 ``max_error_after_angles_mrad``   the largest angle error after the transient
 ``rmse_after_positions_mm``       the same for positions (NaN for the wrist)
 ``miss_rms_mm``, ``miss_max_mm``  the beam miss after the transient, at ``metrics.beam_range_m``
-``level``, ``p_<parameter>``      the uncertainty level and the drawn parameters (``PARAMETERS``)
+``level``, ``p_<parameter>``      the uncertainty level and the drawn parameters (``PARAMETERS``), NaN
+                                  for one that changes nothing in the experiment's worlds
 ``stop_time_s``, ``wall_time_s``  where the run stopped (s) and the loop's wall time
 ================================  ===============================================================
 
@@ -62,12 +66,14 @@ from lt.config import reject_unknown
 from lt.io import atomic_open
 from lt.metrics import after_transient
 from lt.robust.draws import UncertaintySpec, draw
-from lt.robust.world import initial_pose, perturbed_disturbance, perturbed_plant, perturbed_sensor
+from lt.robust.world import (ignored_parameters, initial_pose, perturbed_disturbance, perturbed_plant,
+                             perturbed_sensor)
 from lt.sim.simulate import simulate
 from lt.tracker.lock import lock_metrics
 
 __all__ = ["RobustnessSettings", "batch_path", "cell_name", "study_hash", "read_batch", "check_study", "build_cell",
-           "simulate_draw", "run_batch", "run_job", "load_rows", "KILL_AFTER_ENV", "KILL_BATCH_ENV", "STATUSES"]
+           "simulate_draw", "run_batch", "run_job", "load_rows", "check_rows", "remove_stale_batches", "KILL_AFTER_ENV",
+           "KILL_BATCH_ENV", "STATUSES"]
 
 log = logging.getLogger("lt.robust")
 
@@ -168,9 +174,15 @@ def batch_path(results_dir, cell: str, k: int) -> Path:
 
 
 def study_hash(exp, settings: RobustnessSettings) -> str:
-    """Hash of everything that shapes a draw's row except how the draws are batched."""
-    section = {k: v for k, v in exp.config["robustness"].items() if k not in ("batch", "batch_size")}
-    identity = {k: exp.config.get(k) for k in ("robot", "ctrl", "task", "disturbance", "sim", "metrics", "arm", "seed")}
+    """Hash of everything that shapes a draw's row: the sections of a run's identity
+    (``lt.sim.experiment.IDENTITY_KEYS``: also the sensing, the controller's model
+    mismatch and the gravity treatment) and the robustness section, with the package
+    version (``lt.store.run_id``). Not the number of draws nor how they are batched,
+    which change no draw's row: a study given more draws keeps the batches it finished."""
+    from lt.sim.experiment import IDENTITY_KEYS
+
+    section = {k: v for k, v in exp.config["robustness"].items() if k not in ("batch", "batch_size", "draws")}
+    identity = {k: exp.config.get(k) for k in IDENTITY_KEYS}
     return store.run_id({**identity, "robustness": section})
 
 
@@ -184,7 +196,7 @@ def read_batch(path: Path, draws: range, study: str) -> pd.DataFrame | None:
     if meta.get(HASH_KEY, b"").decode() != study:
         return None
     frame = table.to_pandas()
-    if list(frame["draw"]) != list(draws):
+    if list(frame["draw"]) != list(draws) or "study_draws" not in frame.columns:
         return None
     return frame
 
@@ -255,7 +267,7 @@ def simulate_draw(exp, settings: RobustnessSettings, index: int) -> dict:
         "rmse_after_positions_mm": 1e3 * metrics["rmse_positions_after"] if positions else float("nan"),
         "miss_rms_mm": metrics["miss_rms_mm"],
         "miss_max_mm": metrics["miss_max_mm"],
-        **d.columns(),
+        **d.columns(ignored_parameters(exp.robot, exp.disturbance, exp.sensor)),
         "stop_time_s": float(result.stop_time),
         "wall_time_s": float(result.wall_time_s),
     }
@@ -273,20 +285,37 @@ def _count_draw(batch: int) -> None:
 
 
 def run_batch(exp, settings: RobustnessSettings, k: int, results_dir, *, overwrite: bool = False) -> pd.DataFrame:
-    """Simulate batch k of the cell (unless it is done) and write its file; its rows."""
+    """Simulate batch k of the cell (unless it is done) and write its file; its rows.
+
+    A batch done by this study with another number of draws (``study_draws``) is not
+    simulated again: its rows get this study's number, and the file is written again.
+    """
     path = batch_path(results_dir, cell_name(exp), k)
     draws = settings.batch_draws(k)
     study = study_hash(exp, settings)
     if not overwrite:
         done = read_batch(path, draws, study)
-        if done is not None:
+        if done is not None and (done["study_draws"] == settings.draws).all():
             log.info("done already: %s", path)
             return done
+        if done is not None:
+            _write_batch(path, done.assign(study_draws=int(settings.draws)), exp, study)
+            log.info("done already: %s (its study now has %d draws)", path, settings.draws)
+            return done.assign(study_draws=int(settings.draws))
     rows = []
     for i in draws:
         rows.append(simulate_draw(exp, settings, i))
         _count_draw(k)
     frame = pd.DataFrame(rows)
+    frame.insert(int(frame.columns.get_loc("seed")) + 1, "study", study)
+    _write_batch(path, frame, exp, study)
+    ok = frame["success"].mean()
+    log.info("%s: draws %d-%d, success %.0f %%", path, draws.start, draws.stop - 1, 100 * ok)
+    return frame
+
+
+def _write_batch(path: Path, frame: pd.DataFrame, exp, study: str) -> None:
+    """Write a batch's rows atomically, with the study's hash, config and provenance."""
     table = pa.Table.from_pandas(frame, preserve_index=False)
     table = table.replace_schema_metadata({
         **(table.schema.metadata or {}), HASH_KEY: study.encode(),
@@ -294,9 +323,19 @@ def run_batch(exp, settings: RobustnessSettings, k: int, results_dir, *, overwri
         b"lt_git_commit": store.git_commit().encode(), b"lt_package_versions": store.package_versions().encode()})
     with atomic_open(path) as fh:
         pq.write_table(table, fh)
-    ok = frame["success"].mean()
-    log.info("%s: draws %d-%d, success %.0f %%", path, draws.start, draws.stop - 1, 100 * ok)
-    return frame
+
+
+def remove_stale_batches(results_dir, cell: str, n_batches: int) -> list[Path]:
+    """Delete the cell's ``batch_<k>.parquet`` with k >= n_batches: a study with more
+    batches left them, and no job of this study writes them. The removed paths."""
+    removed = []
+    for path in sorted((Path(results_dir) / "robustness" / cell).glob("batch_*.parquet")):
+        index = path.stem.removeprefix("batch_")
+        if index.isdigit() and int(index) >= n_batches:
+            path.unlink(missing_ok=True)
+            removed.append(path)
+            log.info("removed %s: past this study's %d batches", path, n_batches)
+    return removed
 
 
 def run_job(cfg) -> dict:
@@ -305,6 +344,7 @@ def run_job(cfg) -> dict:
     settings = RobustnessSettings.from_config(config["robustness"], int(config.get("seed", 0)))
     exp = build_cell(config)
     check_study(exp)
+    remove_stale_batches(config["results_dir"], cell_name(exp), settings.n_batches)
     batches = range(settings.n_batches) if settings.batch is None else [settings.batch]
     overwrite = bool((config.get("store") or {}).get("overwrite", False))
     frames = [run_batch(exp, settings, k, config["results_dir"], overwrite=overwrite) for k in batches]
@@ -328,10 +368,22 @@ def load_rows(results_dir) -> pd.DataFrame:
             frames.append(pq.read_table(path).to_pandas())
         except (OSError, pa.ArrowException) as exc:
             raise ValueError(f"unreadable robustness batch {path}: {exc}") from exc
-    rows = pd.concat(frames, ignore_index=True)
-    dup = rows.duplicated(["robot", "ctrl", "draw"])
-    if dup.any():
-        first = rows[dup].iloc[0]
-        raise ValueError(f"{folder}: draw {first['draw']} of {first['robot']}_{first['ctrl']} appears twice "
-                         "(batches of different studies in one results_dir); remove the folder and rerun")
+    rows = check_rows(pd.concat(frames, ignore_index=True), folder)
     return rows.sort_values(["robot", "ctrl", "draw"], ignore_index=True)
+
+
+def check_rows(rows: pd.DataFrame, folder) -> pd.DataFrame:
+    """``rows`` if each robot x controller holds one study's draws, each once; else
+    ValueError naming the cell and what to do. Rows without a ``study`` column (written
+    before it existed) are checked for repeated draws only."""
+    for (robot, ctrl), cell in rows.groupby(["robot", "ctrl"], sort=True):
+        studies = cell["study"].dropna().unique() if "study" in cell.columns else ()
+        if len(studies) > 1:
+            raise ValueError(f"{folder}: {robot}_{ctrl} holds the draws of {len(studies)} different studies "
+                             "(another configuration's batches in the same results_dir); run the study again "
+                             "to redo them, or give it a results_dir of its own")
+        dup = cell["draw"].duplicated()
+        if dup.any():
+            raise ValueError(f"{folder}: draw {cell.loc[dup, 'draw'].iloc[0]} of {robot}_{ctrl} appears twice "
+                             "(batches of two studies in one results_dir); run the study again or remove the folder")
+    return rows

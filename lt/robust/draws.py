@@ -23,9 +23,11 @@ moves towards its only other end: |u| towards ``high`` when ``low == nominal``, 
 world; at lambda = 1 the draws cover the whole box. That makes "success against
 uncertainty level" a curve one can read (``lt.robust.stats.degradation_curve``).
 
-Seeding: draw ``i`` of a study with seed ``s`` uses ``SeedSequence(s, spawn_key=(i,))``,
-which is exactly ``SeedSequence(s).spawn(i + 1)[i]``: its numbers depend on the seed and
-the draw index only, never on the batch it falls in or the worker that runs it. The
+Seeding: draw ``i`` of a study with seed ``s`` uses the i-th child of the seed's
+``robustness`` stream (``lt.seeds.stream_sequence(s, "robustness", i)``), a branch of its
+own: a draw's numbers never coincide with the sensor noise or the model mismatch that
+the same seed gives a run. They depend on the seed and the draw index only, never on the
+batch the draw falls in or the worker that runs it. The
 draw's encoder noise comes from that sequence's first child (``noise_rng``), a stream of
 its own: drawing another parameter would change neither the noise nor the other
 parameters. Every robot x controller cell sees the same worlds (common random numbers),
@@ -39,6 +41,8 @@ from dataclasses import dataclass
 from typing import Literal, Mapping
 
 import numpy as np
+
+from lt.seeds import stream_sequence
 
 __all__ = ["ParameterRange", "UncertaintySpec", "Draw", "PARAMETERS", "draw", "draw_rng", "noise_rng"]
 
@@ -173,9 +177,15 @@ class Draw:
     x0_direction: tuple
     geometry_signs: tuple
 
-    def columns(self) -> dict:
-        """The draw's columns of a robustness row (``lt.robust.batch``): ``level`` and ``p_<parameter>``."""
-        return {"level": self.level, **{f"p_{name}": getattr(self, name) for name in PARAMETERS}}
+    def columns(self, ignored: tuple[str, ...] = ()) -> dict:
+        """The draw's columns of a robustness row (``lt.robust.batch``): ``level`` and
+        ``p_<parameter>``, NaN for the ``ignored`` parameters (those that change nothing
+        in the experiment's worlds, ``lt.robust.world.ignored_parameters``)."""
+        unknown = sorted(set(ignored) - set(PARAMETERS))
+        if unknown:
+            raise ValueError(f"unknown drawn parameter(s) {unknown}; known: {', '.join(PARAMETERS)}")
+        return {"level": self.level,
+                **{f"p_{name}": math.nan if name in ignored else getattr(self, name) for name in PARAMETERS}}
 
 
 def _sequence(seed: int, index: int, *child: int) -> np.random.SeedSequence:
@@ -183,16 +193,16 @@ def _sequence(seed: int, index: int, *child: int) -> np.random.SeedSequence:
         raise ValueError(f"draw index must be an integer >= 0, got {index}")
     if int(seed) != seed or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed}")
-    return np.random.SeedSequence(int(seed), spawn_key=(int(index), *child))
+    return stream_sequence(int(seed), "robustness", int(index), *child)
 
 
 def draw_rng(seed: int, index: int) -> np.random.Generator:
-    """The generator of draw ``index``: ``SeedSequence(seed).spawn(index + 1)[index]``."""
+    """The generator of draw ``index``: child ``index`` of the seed's ``robustness`` stream."""
     return np.random.default_rng(_sequence(seed, index))
 
 
 def noise_rng(seed: int, index: int) -> np.random.Generator:
-    """The generator of draw ``index``'s encoder noise: ``SeedSequence(seed, spawn_key=(index,)).spawn(1)[0]``."""
+    """The generator of draw ``index``'s encoder noise: the first child of the draw's sequence."""
     return np.random.default_rng(_sequence(seed, index, 0))
 
 

@@ -27,7 +27,8 @@ import lt.robots
 from lt.robust.draws import Draw, noise_rng
 from lt.sim.sensing import SensorModel
 
-__all__ = ["plant_overrides", "perturbed_plant", "perturbed_disturbance", "perturbed_sensor", "initial_pose"]
+__all__ = ["plant_overrides", "perturbed_plant", "perturbed_disturbance", "perturbed_sensor", "initial_pose",
+           "ignored_parameters"]
 
 ANGLE_NAMES = ("omega", "phi", "psi")
 
@@ -88,3 +89,18 @@ def initial_pose(robot, d: Draw) -> np.ndarray:
     angles = [robot.pose_names.index(n) for n in ANGLE_NAMES]
     x0[angles] += 1e-3 * d.x0_error_mrad * np.asarray(d.x0_direction)
     return x0
+
+
+def ignored_parameters(robot, disturbance, sensor: SensorModel) -> tuple[str, ...]:
+    """The drawn parameters that change nothing in this experiment's worlds: a scale on
+    a leg inertia that is zero (the 6-PUS's massless sliders), the floor vibration's
+    amplitude and frequency when there is none, and a scale on zero encoder noise. A
+    draw's row records them as NaN, so no statistic credits them with an effect."""
+    ignored = []
+    if not np.any(np.asarray(getattr(robot.params, _perturbed_fields(robot)[1])) != 0):
+        ignored.append("leg_inertia_scale")
+    if disturbance.kind == "none" or disturbance.amplitude == 0:
+        ignored += ["dist_amp_scale", "dist_freq_hz"]
+    if sensor.noise_std == 0:
+        ignored.append("noise_scale")
+    return tuple(ignored)

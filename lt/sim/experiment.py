@@ -37,12 +37,16 @@ from lt.tasks.disturbance import disturbance_from_config
 from lt.tasks.references import make_reference, task_from_config
 
 __all__ = ["Experiment", "ExperimentOutcome", "build", "run_experiment", "run_built", "SkippedExperiment",
-           "matches_rule"]
+           "matches_rule", "IDENTITY_KEYS"]
 
 log = logging.getLogger(__name__)
 
 #: The top-level keys of a composed config: the schema's, and Hydra's own section.
 TOP_LEVEL_KEYS = frozenset({f.name for f in dataclasses.fields(LTConfig)} | {"hydra"})
+#: The config sections that shape what a run simulates: a run's identity (``run_id``).
+#: The seed fixes the sensor noise and the drawn model mismatch.
+IDENTITY_KEYS = ("robot", "ctrl", "task", "disturbance", "sim", "metrics", "arm", "sensing", "mismatch", "gravity",
+                 "seed")
 
 
 class SkippedExperiment(Exception):
@@ -148,9 +152,7 @@ def build(cfg) -> Experiment:
     arm_disturbance = disturbance if disturbance.kind != "none" else None
     reference = make_reference(config["task"], robot.pose_names, arm=config.get("arm"), arm_disturbance=arm_disturbance)
     beam_axis = np.asarray(config["task"].get("beam_axis", pointing.E_X), dtype=float)
-    # The seed fixes the sensor noise and the drawn model mismatch: part of what ran.
-    identity = {k: config[k] for k in ("robot", "ctrl", "task", "disturbance", "sim", "metrics", "arm", "sensing",
-                                       "mismatch", "gravity", "seed") if k in config}
+    identity = {k: config[k] for k in IDENTITY_KEYS if k in config}
     return Experiment(config=config, robot_name=robot_name, robot=robot, controller=controller, task=task,
                       reference=reference, disturbance=disturbance, settings=settings, transient=transient,
                       beam_range=beam_range, beam_axis=beam_axis, run_id=store.run_id(identity), sensor=sensor,

@@ -37,11 +37,11 @@ def main(argv=None) -> int:
         print(f"lt-report: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
         return 2
     from lt.report.build import write_report
-    from lt.report.data import NoRunsError
+    from lt.report.data import NoRunsError, StudyError
 
     try:
         out = write_report(args.results_dir, args.out, baseline_dir=args.baseline, n_jobs=args.jobs)
-    except NoRunsError as why:
+    except (NoRunsError, StudyError) as why:
         print(f"lt-report: {why}", file=sys.stderr)
         return 2
     from lt import store
