@@ -9,7 +9,7 @@ import pytest
 from scipy.stats import binomtest
 
 from lt.report import robustness
-from lt.report.document import Paragraph, Table
+from lt.report.document import Paragraph, Table, fmt
 from lt.report.render import plot_of
 
 
@@ -191,8 +191,9 @@ def test_a_directory_with_neither_runs_nor_a_study_is_refused(tmp_path, capsys):
 def test_the_section_states_what_the_study_found():
     rows = _rows()
     text = robustness.robustness_blocks(_data(rows), {})[1].text
-    # Ties at 100 % go to the first cell by name; 50 of 50 has the interval [0.929, 1].
-    assert "The highest success rate is 3sps a's: 100 % (92.9-100.0 %, 50 of 50 draws)" in text
+    # Both "a" cells tie at 100 %, and both are named; 50 of 50 has the interval [0.929, 1].
+    assert ("The highest success rate, 100 %, is 3sps a's (92.9-100.0 %, 50 of 50 draws) and 6pus a's "
+            "(92.9-100.0 %, 50 of 50 draws).") in text
     # Level below 0.2 is draws 0-9: "a" always in lock, "b" in lock 1 - level of the time (median 0.9).
     assert "median time in lock of the draws that finished is 90-100 % across the cells" in text
     assert "against the 99 % that success needs" in text
@@ -258,20 +259,52 @@ def test_the_sensitivity_figure_shows_every_cells_partial_rank_correlation():
     assert robustness.sensitivity_figure(_data(_rows())) is None
 
 
+def _named(robot, label, name, table):
+    values = table[(table["robot"] == robot) & (table["parameter"] == name)]["prcc"]
+    low, high = fmt(values.min(), 2), fmt(values.max(), 2)
+    span = low if low == high else f"{low} to {high}"
+    return f"for the {robot}, the {label} ({name}, partial rank correlation {span}) in 2 of its 2 cells"
+
+
 def test_the_findings_name_the_parameter_each_robot_depends_on():
-    text = robustness.robustness_blocks(_data(_independent_rows()), {})[1].text
-    assert "for the 3sps, the link-length error (geometry_mm) in 2 of its 2 cells" in text
-    assert "for the 6pus, the vibration amplitude (dist_amp_scale) in 2 of its 2 cells" in text
+    from lt.robust import stats
+
+    rows = _independent_rows()
+    text = robustness.robustness_blocks(_data(rows), {})[1].text
+    table = stats.sensitivity(rows)
+    assert _named("3sps", "link-length error", "geometry_mm", table) in text
+    assert _named("6pus", "vibration amplitude", "dist_amp_scale", table) in text
+
+
+def test_a_cell_counts_only_where_its_strongest_parameter_is_significant():
+    # Three parameters per cell: the Bonferroni bound is 0.05 / 3 = 0.0167.
+    def cell(robot, ctrl, top, p_value):
+        return [{"robot": robot, "ctrl": ctrl, "parameter": name, "n": 100, "prcc": r, "p_value": p}
+                for name, r, p in ((top, -0.5, p_value), ("mass_scale", 0.1, 0.3), ("noise_scale", 0.05, 0.6))]
+
+    table = pd.DataFrame(cell("3sps", "a", "geometry_mm", 0.001) + cell("3sps", "b", "dist_amp_scale", 0.02)
+                         + cell("6pus", "a", "com_offset_mm", 0.03) + cell("6pus", "b", "com_offset_mm", 0.017))
+    text = robustness.limiting_parameters(table)
+    assert "for the 3sps, the link-length error (geometry_mm, partial rank correlation -0.5) in 1 of its 2 cells" in text
+    assert ("for the 6pus, no parameter clearly (in none of its 2 cells is the largest partial rank correlation "
+            "significant at 5 %)") in text
+    # Two parameters strongest in as many cells are both named, in order of name.
+    table = pd.DataFrame(cell("3sps", "a", "geometry_mm", 0.001) + cell("3sps", "b", "dist_amp_scale", 0.001))
+    assert ("the vibration amplitude (dist_amp_scale, partial rank correlation -0.5) and, as often, the link-length "
+            "error (geometry_mm, partial rank correlation -0.5) in 1 of its 2 cells") in \
+        robustness.limiting_parameters(table)
 
 
 def test_the_answer_says_what_the_time_in_lock_depends_on():
     from lt.report.answer import _question_robust
 
     rows = _independent_rows()
+    from lt.robust import stats
+
     text = _question_robust(_data(rows), None, {"ranked": pd.DataFrame({"robot": [], "ctrl": []})})[0].text
-    assert "The time in lock depends most on: for the 3sps, the link-length error (geometry_mm) in 2 of its 2 " \
-           "cells" in text
-    assert "for the 6pus, the vibration amplitude (dist_amp_scale) in 2 of its 2 cells" in text
+    table = stats.sensitivity(rows)
+    assert "The time in lock depends most on: " + _named("3sps", "link-length error", "geometry_mm", table) in text
+    assert _named("6pus", "vibration amplitude", "dist_amp_scale", table) in text
 
 
 def test_an_incomplete_study_says_which_cells_lack_draws():
@@ -301,3 +334,9 @@ def test_the_study_sentence_lists_what_the_draws_vary_and_what_they_leave_out():
     assert "Each draw is an uncertain world (platform mass and vibration amplitude); left out where it changes " \
            "nothing: platform mass for the 6pus." in text
     assert "The controller keeps the nominal robot it was tuned for" in text
+
+
+def test_the_maps_are_not_drawn_for_a_study_without_a_floor_vibration():
+    rows = _rows().assign(p_dist_amp_scale=np.nan)
+    assert robustness.map_figure(_data(rows)) is None
+    assert robustness.map_figure(_data(_rows())) is not None

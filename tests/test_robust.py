@@ -640,3 +640,34 @@ def test_a_cell_that_mixes_two_studies_is_refused_by_the_reader_and_the_report(t
     assert report.main([str(tmp_path), "--out", str(tmp_path / "out"), "--jobs", "1"]) == 2
     assert "2 different studies" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_prcc_p_value_is_spearmans_for_one_input_and_exact_under_the_null():
+    from scipy.stats import spearmanr
+
+    rng = np.random.default_rng(3)
+    x, y = rng.normal(size=50), rng.normal(size=50)
+    y += 0.4 * x
+    r = stats.partial_rank_correlation(x[:, None], y)[0]
+    assert stats.prcc_p_value(r, 50, 1) == pytest.approx(spearmanr(x, y).pvalue, rel=1e-10)
+    # With inputs controlled for, the test has n - 1 - k degrees of freedom: under the null
+    # its p-values are uniform, so 5 % fall below 0.05. (n - 2, ignoring the 4 controlled
+    # inputs, would reject about 7 % at n = 12.)
+    p = np.array([stats.prcc_p_value(stats.partial_rank_correlation(rng.normal(size=(12, 5)), rng.normal(size=12)),
+                                     12, 5) for _ in range(1000)]).ravel()
+    assert abs(np.mean(p < 0.05) - 0.05) < 0.01  # 5000 p-values: the standard error is 0.003
+    with pytest.raises(ValueError, match="no degree of freedom"):
+        stats.prcc_p_value(0.5, 6, 5)
+
+
+def test_map_edges_cover_a_study_drawn_over_wider_ranges():
+    assert stats.covering_edges([0.8, 1.2, np.nan], stats.MASS_EDGES) == stats.MASS_EDGES
+    edges = stats.covering_edges([0.5, 1.0, 1.6], stats.MASS_EDGES)
+    np.testing.assert_allclose(edges, [0.5, 0.775, 1.05, 1.325, 1.6])
+    rows = _synthetic()
+    rows["p_mass_scale"] = np.linspace(0.5, 1.6, len(rows))
+    rows["p_dist_amp_scale"] = np.linspace(0.0, 3.0, len(rows))
+    wide = stats.success_map(rows, x_edges=edges,
+                             y_edges=stats.covering_edges(rows["p_dist_amp_scale"], stats.AMPLITUDE_EDGES))
+    assert wide["n"].sum() == len(rows)
+    assert stats.success_map(rows)["n"].sum() < len(rows)

@@ -276,7 +276,8 @@ def _question_robust(data: ReportData, scored: pd.DataFrame, choice: dict) -> li
             mark = " (the choice above)" if chosen == (robot, ctrl) else ""
             # One decimal: in a study of 1000 draws a whole percent would print 0 of them as "0-0 %".
             parts.append(f"{robot}/{ctrl}{mark} holds lock in {k} of {n} draws ({fmt(100 * p, 2)} %, 95 % interval "
-                         f"{100 * lo:.1f}-{100 * hi:.1f} %; 95th-percentile miss {fmt(p95)} mm)")
+                         f"{100 * lo:.1f}-{100 * hi:.1f} %; its finished draws' RMS beam miss {fmt(p95)} mm or less in "
+                         "95 % of them)")
         text = ("How robust: under the robustness experiment's draws of model, noise and disturbance uncertainty "
                 "(the robustness section has the curves), " + "; ".join(parts) + ".")
         if "lock_fraction" in rob.columns:

@@ -48,7 +48,10 @@ FIGURES = (
                            "time in lock after the transient with each drawn parameter, over the draws that "
                            "finished, per robot x controller (negative: more of the parameter, less time in lock). "
                            "Partial, because every parameter moves further from nominal with the draw's "
-                           "uncertainty level: a plain correlation would credit each one with the others' effect.",
+                           "uncertainty level: a plain correlation would credit each one with the others' effect. "
+                           "It measures a monotone dependence (an effect that grows on both sides of nominal can "
+                           "show as none), and over the finished draws only, so a parameter that makes draws "
+                           "diverge is under-credited; values within about 2/sqrt(n) of 0 are noise.",
      "robustness-sensitivity"),
 )
 
@@ -130,9 +133,11 @@ def _findings(rows: pd.DataFrame) -> str:
         text = (f"No draw of any cell succeeded; the cells' 95 % intervals reach up to "
                 f"{fmt(100 * rates['ci_high'].max())} %.")
     else:
-        text = (f"The highest success rate is {best['robot']} {best['ctrl']}'s: {fmt(100 * best['rate'])} % "
-                f"({100 * best['ci_low']:.1f}-{100 * best['ci_high']:.1f} %, {int(best['successes'])} of "
-                f"{int(best['n'])} draws).")
+        tied = rates[rates["rate"] == best["rate"]].sort_values(["ci_low", "robot", "ctrl"],
+                                                                ascending=[False, True, True])
+        cells = [f"{r['robot']} {r['ctrl']}'s ({100 * r['ci_low']:.1f}-{100 * r['ci_high']:.1f} %, "
+                 f"{int(r['successes'])} of {int(r['n'])} draws)" for _, r in tied.iterrows()]
+        text = f"The highest success rate, {fmt(100 * best['rate'])} %, is {_listing(cells)}."
     if {"lock_fraction", "level"} <= set(rows.columns):
         near = rows[(rows["level"] < LEVEL_EDGES[1]) & (rows["status"] == "ok")]
         medians = near.groupby(["robot", "ctrl"])["lock_fraction"].median()
@@ -155,23 +160,41 @@ def _findings(rows: pd.DataFrame) -> str:
     return text
 
 
+#: A cell's strongest parameter counts when its partial rank correlation is significant at
+#: this level, Bonferroni-corrected over the cell's parameters.
+SIGNIFICANCE = 0.05
+
+
 def limiting_parameters(table: pd.DataFrame) -> str:
     """A sentence: per robot, the drawn parameter that the time in lock depends on most in
     the most cells (largest |partial rank correlation| of ``stats.sensitivity``'s table),
-    with its range over those cells; "" when the table has none."""
+    with its range over those cells. A cell counts only where that largest coefficient
+    is significant (p below ``SIGNIFICANCE`` over the cell's number of parameters); a
+    robot with no such cell says so. "" when the table has none."""
     table = table.dropna(subset=["prcc"])
     if table.empty:
         return ""
     top = table.loc[table.assign(_abs=table["prcc"].abs()).groupby(["robot", "ctrl"])["_abs"].idxmax()]
+    tested = table.groupby(["robot", "ctrl"]).size().rename("_k")
+    top = top.join(tested, on=["robot", "ctrl"])
+    top = top.assign(_clear=top["p_value"] < SIGNIFICANCE / top["_k"]) if "p_value" in top else top.assign(_clear=True)
     parts = []
     for robot, cells in top.groupby("robot", sort=True):
-        counts = cells["parameter"].value_counts()
-        name = counts.index[0]
-        chosen = cells[cells["parameter"] == name]["prcc"]
-        label = PARAMETER_LABELS.get(name, name)
-        span = fmt(chosen.iloc[0], 2) if len(chosen) == 1 else f"{fmt(chosen.min(), 2)} to {fmt(chosen.max(), 2)}"
-        parts.append(f"for the {robot}, the {label} ({name}) in {counts.iloc[0]} of its {len(cells)} cells "
-                     f"(partial rank correlation {span})")
+        clear = cells[cells["_clear"]]
+        if clear.empty:
+            parts.append(f"for the {robot}, no parameter clearly (in none of its {len(cells)} cells is the largest "
+                         f"partial rank correlation significant at {fmt(100 * SIGNIFICANCE)} %)")
+            continue
+        counts = clear["parameter"].value_counts()
+        ties = sorted(counts.index[counts == counts.iloc[0]])
+        named = []
+        for name in ties:
+            chosen = clear[clear["parameter"] == name]["prcc"]
+            low, high = fmt(chosen.min(), 2), fmt(chosen.max(), 2)
+            span = low if low == high else f"{low} to {high}"
+            named.append(f"the {PARAMETER_LABELS.get(name, name)} ({name}, partial rank correlation {span})")
+        parts.append(f"for the {robot}, {' and, as often, '.join(named)} in {counts.iloc[0]} of its {len(cells)} "
+                     "cells")
     return " The time in lock depends most on: " + "; ".join(parts) + "."
 
 
@@ -277,7 +300,12 @@ def map_figure(data: ReportData, value: str = "success"):
     rows = data.robustness
     if rows is None or rows.empty or (value == "lock" and "lock_fraction" not in rows.columns):
         return None
-    table = stats.success_map(rows) if value == "success" else stats.lock_map(rows)
+    if not all(c in rows.columns and rows[c].notna().any() for c in ("p_mass_scale", "p_dist_amp_scale")):
+        return None  # a study without a floor vibration (or a mass) to draw
+    x_edges = stats.covering_edges(rows["p_mass_scale"], MASS_EDGES)
+    y_edges = stats.covering_edges(rows["p_dist_amp_scale"], AMPLITUDE_EDGES)
+    table = (stats.success_map(rows, x_edges=x_edges, y_edges=y_edges) if value == "success"
+             else stats.lock_map(rows, x_edges=x_edges, y_edges=y_edges))
     cells = _cells(rows)
     cols = min(len(cells), 5)
     n_rows = -(-len(cells) // cols)
@@ -286,13 +314,13 @@ def map_figure(data: ReportData, value: str = "success"):
     image = None
     for ax, (robot, ctrl) in zip(axes.ravel(), cells):
         sub = table[(table["robot"] == robot) & (table["ctrl"] == ctrl)]
-        grid = np.full((len(AMPLITUDE_EDGES) - 1, len(MASS_EDGES) - 1), np.nan)
+        grid = np.full((len(y_edges) - 1, len(x_edges) - 1), np.nan)
         for _, r in sub.iterrows():
-            i, j = np.searchsorted(AMPLITUDE_EDGES, r["y_low"]), np.searchsorted(MASS_EDGES, r["x_low"])
+            i, j = np.searchsorted(y_edges, r["y_low"]), np.searchsorted(x_edges, r["x_low"])
             grid[i, j] = 100 * r["rate"]
             ax.text(0.5 * (r["x_low"] + r["x_high"]), 0.5 * (r["y_low"] + r["y_high"]),
                     f"{100 * r['rate']:.0f}\n({int(r['n'])})", ha="center", va="center", fontsize=6)
-        image = ax.pcolormesh(MASS_EDGES, AMPLITUDE_EDGES, grid, vmin=0, vmax=100, cmap="RdYlGn", shading="flat")
+        image = ax.pcolormesh(x_edges, y_edges, grid, vmin=0, vmax=100, cmap="RdYlGn", shading="flat")
         ax.set_title(f"{robot} {ctrl}", fontsize=8)
         ax.set_xlabel("mass (x nominal)", fontsize=7)
         ax.set_ylabel("vibration amplitude (x nominal)", fontsize=7)

@@ -14,7 +14,8 @@ import pandas as pd
 from scipy import stats
 
 __all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map", "lock_map",
-           "bin_index", "partial_rank_correlation", "sensitivity", "MASS_EDGES", "AMPLITUDE_EDGES"]
+           "bin_index", "partial_rank_correlation", "prcc_p_value", "sensitivity", "covering_edges", "MASS_EDGES",
+           "AMPLITUDE_EDGES"]
 
 GROUP = ["robot", "ctrl"]
 
@@ -140,6 +141,18 @@ def _map_groups(rows: pd.DataFrame, x: str, y: str, x_edges, y_edges, caller: st
     return frame.groupby([*GROUP, "_x", "_y"], sort=True), table
 
 
+def covering_edges(values, edges) -> tuple[float, ...]:
+    """``edges`` when they contain every finite value, else as many equal bins over the
+    range that contains both the edges and the values (a study drawn over other ranges
+    than the default ones loses no draw from a map)."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    low, high = float(edges[0]), float(edges[-1])
+    if not len(values) or (values.min() >= low and values.max() <= high):
+        return tuple(float(e) for e in edges)
+    return tuple(np.linspace(min(low, values.min()), max(high, values.max()), len(edges)).tolist())
+
+
 def success_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_scale",
                 x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES, confidence: float = 0.95) -> pd.DataFrame:
     """Success rate on a 2-D grid of two drawn parameters (default: mass mismatch x
@@ -211,6 +224,19 @@ def partial_rank_correlation(inputs: np.ndarray, output: np.ndarray) -> np.ndarr
     return np.clip(-P[:k, k] / np.sqrt(np.diag(P)[:k] * P[k, k]), -1.0, 1.0)
 
 
+def prcc_p_value(r, n: int, k: int):
+    """Two-sided p-value of a partial correlation r from n samples with k inputs (k - 1
+    controlled for), under independence: t = r sqrt(df / (1 - r^2)) with df = n - 1 - k
+    Student-t degrees of freedom (the test of a partial correlation coefficient)."""
+    df = n - 1 - k
+    if df < 1:
+        raise ValueError(f"prcc_p_value: {n} samples leave no degree of freedom for {k} inputs")
+    r = np.clip(np.asarray(r, dtype=float), -1.0, 1.0)
+    with np.errstate(divide="ignore"):
+        t = np.abs(r) * np.sqrt(df / (1.0 - r * r))
+    return 2.0 * stats.t.sf(t, df)
+
+
 def sensitivity(rows: pd.DataFrame, output: str = "lock_fraction", parameters: Sequence[str] | None = None,
                 min_draws: int = 30) -> pd.DataFrame:
     """Which drawn parameters ``output`` depends on, per robot x controller: the partial
@@ -229,8 +255,10 @@ def sensitivity(rows: pd.DataFrame, output: str = "lock_fraction", parameters: S
     Returns
     -------
     DataFrame
-        ``robot, ctrl, parameter`` (without its ``p_``), ``n`` (finished draws) and
-        ``prcc``, one row per cell and parameter.
+        ``robot, ctrl, parameter`` (without its ``p_``), ``n`` (finished draws),
+        ``prcc`` and its two-sided ``p_value`` (``prcc_p_value``), one row per cell
+        and parameter. The coefficient measures a monotone dependence: an effect that
+        grows on either side of nominal can show as none.
     """
     if output not in rows:
         raise ValueError(f"sensitivity: no column {output!r}; known: {', '.join(rows.columns)}")
@@ -247,6 +275,7 @@ def sensitivity(rows: pd.DataFrame, output: str = "lock_fraction", parameters: S
             continue
         coefficients = partial_rank_correlation(cell[varying].to_numpy(dtype=float),
                                                 cell[output].to_numpy(dtype=float))
-        out += [{"robot": robot, "ctrl": ctrl, "parameter": c.removeprefix("p_"), "n": len(cell), "prcc": float(r)}
-                for c, r in zip(varying, coefficients)]
-    return pd.DataFrame(out, columns=[*GROUP, "parameter", "n", "prcc"])
+        p_values = prcc_p_value(coefficients, len(cell), len(varying))
+        out += [{"robot": robot, "ctrl": ctrl, "parameter": c.removeprefix("p_"), "n": len(cell), "prcc": float(r),
+                 "p_value": float(p)} for c, r, p in zip(varying, coefficients, p_values)]
+    return pd.DataFrame(out, columns=[*GROUP, "parameter", "n", "prcc", "p_value"])
