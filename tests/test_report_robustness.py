@@ -285,7 +285,8 @@ def test_a_cell_counts_only_where_its_strongest_parameter_is_significant():
     table = pd.DataFrame(cell("3sps", "a", "geometry_mm", 0.001) + cell("3sps", "b", "dist_amp_scale", 0.02)
                          + cell("6pus", "a", "com_offset_mm", 0.03) + cell("6pus", "b", "com_offset_mm", 0.017))
     text = robustness.limiting_parameters(table)
-    assert "for the 3sps, the link-length error (geometry_mm, partial rank correlation -0.5) in 1 of its 2 cells" in text
+    assert ("for the 3sps, the link-length error (geometry_mm, partial rank correlation -0.5) in 1 of its 2 "
+            "cells") in text
     assert ("for the 6pus, no parameter clearly (in none of its 2 cells is the largest partial rank correlation "
             "significant at 5 %)") in text
     # Two parameters strongest in as many cells are both named, in order of name.

@@ -308,7 +308,8 @@ def test_rows_do_not_depend_on_the_workers(tmp_path, reference_rows):
     """Two joblib workers through lt-run, one job per batch of 3. The experiment's sweep
     derives its batches from the draws and the batch size: 9 draws in 3s are 3 jobs."""
     proc = _lt_run(["experiment=robustness", "robot=6pus", "ctrl=fsmc", "task.duration=0.6", "metrics.transient_s=0.3",
-                    "robustness.draws=9", "robustness.batch_size=3", "hydra.launcher.n_jobs=2", f"results_dir={tmp_path}"])
+                    "robustness.draws=9", "robustness.batch_size=3", "hydra.launcher.n_jobs=2",
+                    f"results_dir={tmp_path}"])
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "3/3 jobs" in proc.stderr
     files = sorted(p.name for p in (tmp_path / "robustness" / "6pus_fsmc").glob("batch_*.parquet"))

@@ -23,7 +23,8 @@ from lt.robust import stats
 from lt.robust.summary import PERCENTILE_COLUMNS
 
 __all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_figure", "sensitivity_figure",
-           "limiting_parameters", "incomplete", "FIGURES", "LEVEL_EDGES", "MASS_EDGES", "AMPLITUDE_EDGES", "PARAMETER_LABELS"]
+           "limiting_parameters", "incomplete", "FIGURES", "LEVEL_EDGES", "MASS_EDGES", "AMPLITUDE_EDGES",
+           "PARAMETER_LABELS", "SIGNIFICANCE"]
 
 #: The bins of the uncertainty level in the degradation figure.
 LEVEL_EDGES = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
@@ -96,8 +97,8 @@ def _study_sentence(rows: pd.DataFrame) -> str:
     task = ", ".join(sorted(set(rows["task"].astype(str))))
     text = (f"{len(rows)} draws in {len(per_cell)} robot x controller cells ({per_cell.min()}-{per_cell.max()} "
             f"each) on {task}. {_drawn(rows)}. The controller keeps the nominal robot it was tuned for, and the "
-            "welding arm's path, so the target's, stays the nominal one; every cell meets the same worlds. A draw "
-            "succeeds when it finishes and holds lock")
+            "welding arm's path, so the target's, stays the nominal one (shaken by the nominal floor vibration); "
+            "every cell meets the same worlds. A draw succeeds when it finishes and holds lock")
     criteria = rows[["lock_radius_mm", "lock_fraction_required"]].drop_duplicates() \
         if {"lock_radius_mm", "lock_fraction_required"} <= set(rows.columns) else pd.DataFrame()
     if len(criteria) == 1:
