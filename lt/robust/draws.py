@@ -27,10 +27,9 @@ Seeding: draw ``i`` of a study with seed ``s`` uses the i-th child of the seed's
 ``robustness`` stream (``lt.seeds.stream_sequence(s, "robustness", i)``), a branch of its
 own: a draw's numbers never coincide with the sensor noise or the model mismatch that
 the same seed gives a run. They depend on the seed and the draw index only, never on the
-batch the draw falls in or the worker that runs it. The
-draw's encoder noise comes from that sequence's first child (``noise_rng``), a stream of
-its own: drawing another parameter would change neither the noise nor the other
-parameters. Every robot x controller cell sees the same worlds (common random numbers),
+batch the draw falls in or the worker that runs it. The draw's encoder noise comes from
+that sequence's first child (``noise_rng``), a stream of its own: drawing another
+parameter would change neither the noise nor the other parameters. Every robot x controller cell sees the same worlds (common random numbers),
 so controllers are compared on identical draws.
 """
 
