@@ -539,6 +539,9 @@ def test_summary_tables_are_stored_and_count_every_draw(tmp_path):
         pd.testing.assert_frame_equal(stored[name], table)
     assert list(stored["success"].successes) == [40, 20]
     assert stored["degradation"].groupby("ctrl").n.sum().tolist() == [40, 40]
+    a = stored["percentiles"].set_index("ctrl").loc["a"]
+    for q in (5, 50, 95, 99):
+        assert a[f"rmse_after_angles_mrad_p{q}"] == pytest.approx(np.percentile(np.arange(40.0), q))
 
 
 @pytest.mark.parametrize("low, nominal, high", [(0.0, 0.0, 10.0), (0.2, 1.0, 1.0)], ids=["up", "down"])

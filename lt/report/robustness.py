@@ -20,7 +20,7 @@ from lt.report.data import ReportData
 from lt.report.document import Paragraph, Table, fmt, num_cell, text_cell
 from lt.report.figures import new_figure
 from lt.robust import stats
-from lt.robust.summary import PERCENTILE_COLUMNS
+from lt.robust.summary import PERCENTILE_COLUMNS, PERCENTILES
 
 __all__ = ["robustness_blocks", "degradation_figure", "map_figure", "lock_map_figure", "sensitivity_figure",
            "limiting_parameters", "incomplete", "FIGURES", "LEVEL_EDGES", "MASS_EDGES", "AMPLITUDE_EDGES",
@@ -201,7 +201,7 @@ def limiting_parameters(table: pd.DataFrame) -> str:
 
 def _success_table(rows: pd.DataFrame) -> Table:
     columns = [c for c in PERCENTILE_COLUMNS if c in rows.columns]
-    rates = stats.success_rates(rows).merge(stats.percentiles(rows, columns, q=(5, 50, 95, 99)),
+    rates = stats.success_rates(rows).merge(stats.percentiles(rows, columns, q=PERCENTILES),
                                             on=["robot", "ctrl", "n"])
     best = rates["rate"].max()
     body = []
