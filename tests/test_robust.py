@@ -656,7 +656,7 @@ def test_the_prcc_p_value_is_spearmans_for_one_input_and_exact_under_the_null():
     assert stats.prcc_p_value(r, 50, 1) == pytest.approx(spearmanr(x, y).pvalue, rel=1e-10)
     # With inputs controlled for, the test has n - 1 - k degrees of freedom: under the null
     # its p-values are uniform, so 5 % fall below 0.05. (n - 2, ignoring the 4 controlled
-    # inputs, would reject about 7 % at n = 12.)
+    # inputs, rejects about 14 % at n = 12: measured on 10,000 p-values.)
     p = np.array([stats.prcc_p_value(stats.partial_rank_correlation(rng.normal(size=(12, 5)), rng.normal(size=12)),
                                      12, 5) for _ in range(1000)]).ravel()
     assert abs(np.mean(p < 0.05) - 0.05) < 0.01  # 5000 p-values: the standard error is 0.003
@@ -671,7 +671,6 @@ def test_map_edges_cover_a_study_drawn_over_wider_ranges():
     rows = _synthetic()
     rows["p_mass_scale"] = np.linspace(0.5, 1.6, len(rows))
     rows["p_dist_amp_scale"] = np.linspace(0.0, 3.0, len(rows))
-    wide = stats.success_map(rows, x_edges=edges,
-                             y_edges=stats.covering_edges(rows["p_dist_amp_scale"], stats.AMPLITUDE_EDGES))
-    assert wide["n"].sum() == len(rows)
-    assert stats.success_map(rows)["n"].sum() < len(rows)
+    assert stats.map_edges(rows)[0] == edges
+    assert stats.success_map(rows)["n"].sum() == len(rows)
+    assert stats.success_map(rows, x_edges=stats.MASS_EDGES, y_edges=stats.AMPLITUDE_EDGES)["n"].sum() < len(rows)

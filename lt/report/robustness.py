@@ -303,10 +303,8 @@ def map_figure(data: ReportData, value: str = "success"):
         return None
     if not all(c in rows.columns and rows[c].notna().any() for c in ("p_mass_scale", "p_dist_amp_scale")):
         return None  # a study without a floor vibration (or a mass) to draw
-    x_edges = stats.covering_edges(rows["p_mass_scale"], MASS_EDGES)
-    y_edges = stats.covering_edges(rows["p_dist_amp_scale"], AMPLITUDE_EDGES)
-    table = (stats.success_map(rows, x_edges=x_edges, y_edges=y_edges) if value == "success"
-             else stats.lock_map(rows, x_edges=x_edges, y_edges=y_edges))
+    x_edges, y_edges = stats.map_edges(rows)
+    table = stats.success_map(rows) if value == "success" else stats.lock_map(rows)
     cells = _cells(rows)
     cols = min(len(cells), 5)
     n_rows = -(-len(cells) // cols)

@@ -299,9 +299,10 @@ def run_batch(exp, settings: RobustnessSettings, k: int, results_dir, *, overwri
             log.info("done already: %s", path)
             return done
         if done is not None:
-            _write_batch(path, done.assign(study_draws=int(settings.draws)), exp, study)
+            done = done.assign(study_draws=int(settings.draws))
+            _write_batch(path, done, exp, study)
             log.info("done already: %s (its study now has %d draws)", path, settings.draws)
-            return done.assign(study_draws=int(settings.draws))
+            return done
     rows = []
     for i in draws:
         rows.append(simulate_draw(exp, settings, i))

@@ -14,7 +14,7 @@ import pandas as pd
 from scipy import stats
 
 __all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map", "lock_map",
-           "bin_index", "partial_rank_correlation", "prcc_p_value", "sensitivity", "covering_edges", "MASS_EDGES",
+           "bin_index", "partial_rank_correlation", "prcc_p_value", "sensitivity", "covering_edges", "map_edges", "MASS_EDGES",
            "AMPLITUDE_EDGES"]
 
 GROUP = ["robot", "ctrl"]
@@ -153,22 +153,54 @@ def covering_edges(values, edges) -> tuple[float, ...]:
     return tuple(np.linspace(min(low, values.min()), max(high, values.max()), len(edges)).tolist())
 
 
+#: The default map cells of each default map axis.
+_DEFAULT_EDGES = {"p_mass_scale": MASS_EDGES, "p_dist_amp_scale": AMPLITUDE_EDGES}
+
+
+def map_edges(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_scale") -> tuple[tuple, tuple]:
+    """The maps' cell edges on x and y: the default ones (``MASS_EDGES``,
+    ``AMPLITUDE_EDGES``), widened to cover every draw (``covering_edges``); for another
+    column, four equal bins over its values."""
+    out = []
+    for column in (x, y):
+        if column not in rows:
+            raise ValueError(f"map_edges: no column {column!r}; known: {', '.join(rows.columns)}")
+        values = rows[column].to_numpy(dtype=float)
+        finite = values[np.isfinite(values)]
+        default = _DEFAULT_EDGES.get(column) or ((tuple(np.linspace(finite.min(), finite.max(), 5)) if len(finite)
+                                                  else (0.0, 1.0)))
+        out.append(covering_edges(values, default))
+    return out[0], out[1]
+
+
 def success_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_scale",
-                x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES, confidence: float = 0.95) -> pd.DataFrame:
+                x_edges=None, y_edges=None, confidence: float = 0.95) -> pd.DataFrame:
     """Success rate on a 2-D grid of two drawn parameters (default: mass mismatch x
     disturbance amplitude), per robot x controller; columns ``x_low, x_high, y_low,
-    y_high, n, successes, rate, ci_low, ci_high``. Empty cells are left out."""
+    y_high, n, successes, rate, ci_low, ci_high``. Empty cells are left out. The edges
+    default to ``map_edges``."""
+    x_edges, y_edges = _edges(rows, x, y, x_edges, y_edges)
     groups, table = _map_groups(rows, x, y, x_edges, y_edges, "success_map")
     return _rate_columns(table(groups["success"].agg(n="size", successes="sum")), confidence)
 
 
 def lock_map(rows: pd.DataFrame, x: str = "p_mass_scale", y: str = "p_dist_amp_scale",
-             x_edges=MASS_EDGES, y_edges=AMPLITUDE_EDGES) -> pd.DataFrame:
+             x_edges=None, y_edges=None) -> pd.DataFrame:
     """The median time in lock (``lock_fraction``) of the draws that finished, on the grid
-    of ``success_map``; columns ``x_low, x_high, y_low, y_high, rate, n`` (``rate`` the
-    median, a fraction; ``n`` the draws that finished). Empty cells are left out."""
+    of ``success_map`` (the edges of every draw, not only the finished ones); columns
+    ``x_low, x_high, y_low, y_high, rate, n`` (``rate`` the median, a fraction; ``n`` the
+    draws that finished). Empty cells are left out."""
+    x_edges, y_edges = _edges(rows, x, y, x_edges, y_edges)
     groups, table = _map_groups(rows[rows["status"] == "ok"], x, y, x_edges, y_edges, "lock_map")
     return table(groups["lock_fraction"].agg(rate="median", n="size"))
+
+
+def _edges(rows, x, y, x_edges, y_edges):
+    if x_edges is None or y_edges is None:
+        default_x, default_y = map_edges(rows, x, y)
+        x_edges = default_x if x_edges is None else x_edges
+        y_edges = default_y if y_edges is None else y_edges
+    return x_edges, y_edges
 
 
 def partial_rank_correlation(inputs: np.ndarray, output: np.ndarray) -> np.ndarray:

@@ -37,8 +37,7 @@ def summary_tables(rows: pd.DataFrame) -> dict[str, pd.DataFrame]:
         "percentiles": stats.percentiles(rows, [c for c in PERCENTILE_COLUMNS if c in rows.columns],
                                          q=PERCENTILES),
         "degradation": stats.degradation_curve(rows, "level"),
-        "map": stats.success_map(rows, x_edges=stats.covering_edges(rows["p_mass_scale"], stats.MASS_EDGES),
-                                 y_edges=stats.covering_edges(rows["p_dist_amp_scale"], stats.AMPLITUDE_EDGES)),
+        "map": stats.success_map(rows),
     }
     if "lock_fraction" in rows.columns:
         tables["sensitivity"] = stats.sensitivity(rows)
