@@ -326,6 +326,13 @@ def test_an_incomplete_study_says_which_cells_lack_draws():
     assert "3sps/b holds lock in 20 of 20 draws" in answer and "The study is incomplete" in answer
     # Rows written before the column existed say nothing of the study's size.
     assert robustness.incomplete(short.drop(columns="study_draws")) == ""
+    # A cell with no rows at all (every one of its jobs failed) is named as holding none.
+    gone = rows[~((rows["robot"] == "6pus") & (rows["ctrl"] == "b"))]
+    assert robustness.incomplete(gone).startswith("The study is incomplete: 1 of its 4 cells hold fewer draws than "
+                                                  "it has (6pus b: 0 of 50).")
+    # One robot with one controller has no other cell to miss.
+    alone = rows[(rows["robot"] == "3sps") & (rows["ctrl"] == "a")]
+    assert robustness.incomplete(alone) == ""
 
 
 def test_the_study_sentence_lists_what_the_draws_vary_and_what_they_leave_out():

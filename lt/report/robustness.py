@@ -111,10 +111,20 @@ def _study_sentence(rows: pd.DataFrame) -> str:
 def incomplete(rows: pd.DataFrame) -> str:
     """A warning naming the cells that hold fewer draws than their study has
     (``study_draws``: a study stopped before its end, or a sweep over some of its
-    batches); empty when every cell is complete or the rows do not say."""
+    batches); empty when every cell is complete or the rows do not say.
+
+    A study sweeps every robot with every controller, so a robot x controller with no
+    rows at all, while that robot and that controller both have rows in other cells
+    (every job of the cell failed, say), is named too, as holding none of its draws."""
     if "study_draws" not in rows.columns:
         return ""
     cells = rows.groupby(["robot", "ctrl"]).agg(have=("draw", "size"), want=("study_draws", "max"))
+    grid = pd.MultiIndex.from_product([sorted(rows["robot"].unique()), sorted(rows["ctrl"].unique())],
+                                      names=["robot", "ctrl"])
+    absent = grid.difference(cells.index)
+    if len(absent):
+        empty = pd.DataFrame({"have": 0, "want": int(cells["want"].max())}, index=absent)
+        cells = pd.concat([cells, empty]).sort_index()
     short = cells[cells["have"] < cells["want"]]
     if short.empty:
         return ""
