@@ -187,10 +187,11 @@ def rtf_table(repeats: int, duration: float) -> None:
 def _fk_part(n, plant, m, x, xd, tol, max_iter):
     acc = 0.0
     xm = x.copy()
+    qm, Jm = kernels.system(plant, xm, np.zeros(m))
     for k in range(n):
         xk = x + 1e-7 * (k % 5)
         q, J = kernels.system(plant, xk, np.zeros(m))
-        xm, it, _, st, Jm = kernels.measure(plant, q, xm, tol, max_iter)
+        xm, it, _, st, Jm, qm = kernels.measure(plant, q, xm, qm, Jm, tol, max_iter)
         xdm = solve_small(Jm, mv(J, xd))[0]
         acc += xdm[0]
     return acc

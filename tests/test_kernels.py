@@ -233,6 +233,29 @@ def test_system_and_dynamics_return_arrays_the_caller_may_overwrite(robot):
         np.testing.assert_array_equal(out, other)
 
 
+@pytest.mark.parametrize("seed", SEEDS)
+def test_newton_from_the_last_solution_repeats_newton_one_to_the_bit(robot, seed):
+    """The loop starts each sample's forward kinematics from the last measured pose with
+    the IK and Jacobian the last solve returned; that must change no iterate."""
+    x, xd = _state(robot, seed)
+    m = robot.n_act
+    rng = np.random.default_rng(seed)
+    tol, max_iter = 1e-10, 20
+    xm = x.copy()
+    qm, Jm = kernels.system_one(robot.model, xm, np.zeros(m))
+    for k in range(20):
+        pose = x + 1e-3 * k * xd
+        q = robot.inverse_kinematics(pose) + 1e-7 * rng.normal(size=m)
+        one = kernels.newton_one(robot.model, q, xm, tol, max_iter)
+        xm, it, res, status, Jm, qm = kernels.newton_from(robot.model, q, xm, qm, Jm, tol, max_iter)
+        assert status == kernels.CONVERGED and it >= 1
+        for a, b in zip(one, (xm, it, res, status, Jm)):
+            np.testing.assert_array_equal(a, b)
+        # The IK it hands on is the model's IK at the pose it returns, not IK - q plus q.
+        np.testing.assert_array_equal(qm, kernels.system_one(robot.model, xm, np.zeros(m))[0])
+        np.testing.assert_array_equal(Jm, kernels.system_one(robot.model, xm, q)[1])
+
+
 @pytest.mark.parametrize("n", [1, 2, 3, 6])
 def test_symmetric_eigenvalues_match_lapack(n):
     from lt.rotations import symmetric_eigenvalues

@@ -20,16 +20,20 @@ Operations (``model`` first; one pose x (n_dof,) unless the name ends in ``_batc
 ``potential(model, X)`` gravity potential energy (n,), J
 ``base_force(model, t, x, J, a)`` generalised force of the base accelerating by a
                         (3,) m/s^2 at time t (s)
-``measure(model, q, x0, tol, max_iter)`` forward kinematics from x0 for the loop's
-                        sensor: (x, iterations, |residual|, status, J), J the
-                        actuator Jacobian at x
+``measure(model, q, x0, q0, J0, tol, max_iter)`` forward kinematics from x0,
+                        whose IK(x0) = q0 and Jacobian J0 the caller has, for the
+                        loop's sensor: (x, iterations, |residual|, status, J, IK(x)),
+                        J the actuator Jacobian at x
 ``physical(limits, x)`` pass flags (n_checks,) of the robot's physical checks
                         (``ParallelRobot.physical_checks``, in that order) at pose x;
                         registered on the robot's *limits record*
                         (``ParallelRobot.limits``), not on its model record
 =====================  ===========================================================
 
-``measure`` defaults to Newton-Raphson on ``system`` (``newton_one``). A mechanism
+``measure`` defaults to Newton-Raphson on ``system`` (``newton_from``), which must
+then be IK(x) - q computed as IK(x), then minus q. The loop hands each sample's
+``measure`` the IK and Jacobian that the last sample's returned at its pose, so that
+forward kinematics from the last measured pose costs one ``system`` call less. A mechanism
 without physical limits uses ``NO_LIMITS``, whose ``physical`` passes every pose.
 Every operation returns new arrays, never arrays of the record, so that a caller may
 overwrite them: the plant's RK4 stage solves in its M and Newton-Raphson steps in its
@@ -49,7 +53,8 @@ from lt.rotations import all_finite, mv, put_row, rot_derivatives_one, solve_in_
 
 __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
-    "ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "newton_one", "ik_batch",
+    "ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "newton_one", "newton_from",
+    "ik_batch",
     "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch", "inverse_dynamics_batch",
     "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force", "physical",
     "physical_batch", "physical_one", "first_limit", "NoLimits", "NO_LIMITS", "MODEL_OPERATIONS",
@@ -68,7 +73,7 @@ def register(record_type: type, **operations) -> None:
     """Make the compiled ``operations`` (name -> njit function) the kernels of ``record_type``.
 
     A record type may register a subset (a closure used only by forward kinematics
-    registers ``system``); ``measure`` defaults to ``newton_one``.
+    registers ``system``); ``measure`` defaults to ``newton_from``.
     """
     unknown = sorted(set(operations) - set(OPERATIONS))
     if unknown:
@@ -97,7 +102,7 @@ def _kernel(op: str, record_type):
 
 def _operation(op: str):
     """The stub compiled callers call as ``op(model, ...)``; numba's typing picks the
-    kernel registered for the type of ``model`` (``measure`` falls back on ``newton_one``)."""
+    kernel registered for the type of ``model`` (``measure`` falls back on ``newton_from``)."""
 
     def stub(model, *args):
         raise NotImplementedError(f"lt.robots.kernels.{op} is called from compiled code (see the *_batch entries)")
@@ -108,7 +113,7 @@ def _operation(op: str):
     def _typed(model, *args):
         kernel = _kernel(op, model)
         if kernel is None:
-            return lambda model, *args: newton_one(model, *args)
+            return lambda model, *args: newton_from(model, *args)
         return lambda model, *args: kernel(model, *args)
 
     return stub
@@ -160,27 +165,53 @@ def _first_failed(limits, x):
 @njit(cache=True)
 def newton_one(model, q, x0, tol, max_iter):
     """Newton-Raphson on ``system(model)`` from x0: (x, iterations, |residual| in m, status,
-    J), J the system's Jacobian at the returned x (the sensor's Jacobian, for free)."""
-    x = x0.copy()
-    r, jac = system(model, x, q)
+    J), J the system's Jacobian at the returned x (the sensor's Jacobian, for free).
+    Any system: the rod closure of ``lt.robots.pus6_kernels`` too."""
+    r, jac = system(model, x0, q)
+    x, it, res, status, jac, _ = _newton(model, q, x0, r, jac, r, False, tol, max_iter)
+    return x, it, res, status, jac
+
+
+@njit(cache=True)
+def newton_from(model, q, x0, q0, jac0, tol, max_iter):
+    """``newton_one`` on IK(x) - q from x0, given q0 = IK(x0) and its Jacobian jac0 (the
+    last ``newton_from``'s returned IK and J, say): (x, iterations, |residual|, status, J,
+    IK(x)). The same iterates to the bit as ``newton_one``, as ``system(model, x, 0)`` is
+    IK(x) and ``system(model, x, q)`` is IK(x) - q."""
+    return _newton(model, q, x0, q0 - q, jac0, q0, True, tol, max_iter)
+
+
+@njit(cache=True)
+def _newton(model, q, x, r, jac, qx, ik_form, tol, max_iter):
+    """The iterations of ``newton_one`` and ``newton_from`` from x (not overwritten) with
+    residual r (overwritten by the step) and Jacobian jac (not overwritten); with
+    ``ik_form`` the residual is computed as qx = system(model, x, 0), r = qx - q, and qx
+    at the returned x is returned too. A singular step stops with status SINGULAR and r
+    overwritten: a caller keeps nothing of it."""
+    x = x.copy()
     res = np.inf
+    zeros = np.zeros(q.shape[0])
     for it in range(max_iter + 1):
         res = np.sqrt(np.sum(r * r))
         if not np.isfinite(res):
-            return x, it, res, NOT_FINITE, jac
+            return x, it, res, NOT_FINITE, jac, qx
         if res < tol:
-            return x, it, res, CONVERGED, jac
+            return x, it, res, CONVERGED, jac, qx
         if it == max_iter:
             break
         # A step through a (nearly) singular Jacobian is not a Newton step: stop honestly.
         # The step through (a copy of) jac: the caller gets the Jacobian at the returned x.
         pivots = solve_in_place(jac.copy(), r)
         if not pivots > 1e-12:
-            return x, it, res, SINGULAR, jac
+            return x, it, res, SINGULAR, jac, qx
         for i in range(x.shape[0]):
             x[i] -= r[i]
-        r, jac = system(model, x, q)
-    return x, max_iter, res, MAX_ITER, jac
+        if ik_form:
+            qx, jac = system(model, x, zeros)
+            r = qx - q
+        else:
+            r, jac = system(model, x, q)
+    return x, max_iter, res, MAX_ITER, jac, qx
 
 
 @njit(cache=True)
@@ -238,8 +269,10 @@ def newton_batch(model, Q, X0, tol, max_iter):
     iters = np.empty(n, dtype=np.int64)
     resid = np.empty(n)
     status = np.empty(n, dtype=np.int64)
+    zeros = np.zeros(Q.shape[1])
     for k in range(n):
-        x, iters[k], resid[k], status[k], _ = measure(model, Q[k], X0[k], tol, max_iter)
+        q0, jac0 = system(model, X0[k], zeros)
+        x, iters[k], resid[k], status[k], _, _ = measure(model, Q[k], X0[k], q0, jac0, tol, max_iter)
         put_row(X, k, x)
     return X, iters, resid, status
 

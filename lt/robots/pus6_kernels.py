@@ -350,18 +350,19 @@ def _base_force(model, t, x, J, a):
 
 
 @njit(cache=True)
-def _measure(model, q, x0, tol, max_iter):
+def _measure(model, q, x0, q0, jac0, tol, max_iter):
     """Newton-Raphson on IK(x) - q; if that fails, on the rod-length closure from the same
     start and then polished on IK(x) - q: the forward kinematics of ``PUS6`` and of the
-    loop's sensor."""
-    x, it, res, status, jac = kernels.newton_one(model, q, x0, tol, max_iter)
+    loop's sensor (``lt.robots.kernels.measure``)."""
+    x, it, res, status, jac, qx = kernels.newton_from(model, q, x0, q0, jac0, tol, max_iter)
     if status == kernels.CONVERGED:
-        return x, it, res, status, jac
+        return x, it, res, status, jac, qx
     x1, it1, _, _, _ = kernels.newton_one(PUS6RodClosure(model), q, x0, tol, max_iter)
-    x2, it2, res2, status2, jac2 = kernels.newton_one(model, q, x1, tol, max_iter)
+    q1, jac1 = _system(model, x1, np.zeros(q.shape[0]))
+    x2, it2, res2, status2, jac2, qx2 = kernels.newton_from(model, q, x1, q1, jac1, tol, max_iter)
     if status2 != kernels.CONVERGED:
-        return x, it, res, status, jac
-    return x2, it + it1 + it2, res2, status2, jac2
+        return x, it, res, status, jac, qx
+    return x2, it + it1 + it2, res2, status2, jac2, qx2
 
 
 @njit(cache=True)

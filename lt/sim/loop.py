@@ -5,9 +5,10 @@ Each controller sample k (t_k = k T_c):
 1. the tracker's encoders read the actuator coordinates q = IK(x), quantised and noisy
    (``lt.sim.sensing``, Eq. S1); the measured pose is FK of the readings in the
    controller's model of the geometry (``lt.robots.kernels.measure``, Newton-Raphson from
-   the previous measured pose), and the rates come from an observer on the readings
-   (Eq. S2) mapped by the model's Jacobian, or, for ideal sensing, from the true
-   J(x) xdot; with ``measure_fk`` off the controller sees the true pose;
+   the previous measured pose, whose IK and Jacobian the last sample computed), and the
+   rates come from an observer on the readings (Eq. S2) mapped by the model's Jacobian,
+   or, for ideal sensing, from the true J(x) xdot; with ``measure_fk`` off the controller
+   sees the true pose;
 2. the controller step (``lt.control.step.controller_step``) turns the measured state
    and the reference into u (plus a feedforward u_ff, the same for every scheme) and the
    actuator forces tau = J^-T u at the measured pose, clipped to the force limits (a pose
@@ -119,6 +120,9 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     x = x0.copy()
     xd = xd0.copy()
     xm = x0.copy()
+    # The model's IK and Jacobian at the last measured pose: where the next sample's
+    # forward kinematics starts (``lt.robots.kernels.newton_from``).
+    qm, Jm = kernels.system(model, xm, np.zeros(m))
     z = np.empty(m)
     q_hat = np.zeros(m)
     v_hat = np.zeros(m)
@@ -140,7 +144,8 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         put_row(Q, k, q)
         if settings.measure_fk:
             sensing.read_encoders(q, sensor.noise[k], sensor.resolution, z)
-            xm, it, _, st, Jm = kernels.measure(model, z, xm, settings.fk_tolerance, settings.fk_max_iterations)
+            xm, it, _, st, Jm, qm = kernels.measure(model, z, xm, qm, Jm, settings.fk_tolerance,
+                                                    settings.fk_max_iterations)
             FK_ITER[k] = it
             if st != kernels.CONVERGED:
                 status, stop = FK_FAILED, k
