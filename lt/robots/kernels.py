@@ -32,8 +32,8 @@ Operations (``model`` first; one pose x (n_dof,) unless the name ends in ``_batc
 
 ``measure`` defaults to Newton-Raphson on ``system`` (``newton_from``), which must
 then be IK(x) - q computed as IK(x), then minus q. The loop hands each sample's
-``measure`` the IK and Jacobian that the last sample's returned at its pose, so that
-forward kinematics from the last measured pose costs one ``system`` call less. A mechanism
+``measure`` the IK and Jacobian that the last sample's solve returned at the measured
+pose, so that forward kinematics from there costs one ``system`` call less. A mechanism
 without physical limits uses ``NO_LIMITS``, whose ``physical`` passes every pose.
 Every operation returns new arrays, never arrays of the record, so that a caller may
 overwrite them: the plant's RK4 stage solves in its M and Newton-Raphson steps in its
@@ -54,8 +54,7 @@ from lt.rotations import all_finite, mv, put_row, rot_derivatives_one, solve_in_
 __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
     "ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "newton_one", "newton_from",
-    "ik_batch",
-    "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch", "inverse_dynamics_batch",
+    "ik_batch", "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch", "inverse_dynamics_batch",
     "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force", "physical",
     "physical_batch", "physical_one", "first_limit", "NoLimits", "NO_LIMITS", "MODEL_OPERATIONS",
 ]
