@@ -314,7 +314,8 @@ def map_figure(data: ReportData, value: str = "success"):
     if not all(c in rows.columns and rows[c].notna().any() for c in ("p_mass_scale", "p_dist_amp_scale")):
         return None  # a study without a floor vibration (or a mass) to draw
     x_edges, y_edges = stats.map_edges(rows)
-    table = stats.success_map(rows) if value == "success" else stats.lock_map(rows)
+    table = (stats.success_map(rows, x_edges=x_edges, y_edges=y_edges) if value == "success"
+             else stats.lock_map(rows, x_edges=x_edges, y_edges=y_edges))
     cells = _cells(rows)
     cols = min(len(cells), 5)
     n_rows = -(-len(cells) // cols)

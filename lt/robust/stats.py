@@ -14,8 +14,8 @@ import pandas as pd
 from scipy import stats
 
 __all__ = ["clopper_pearson", "success_rates", "percentiles", "degradation_curve", "success_map", "lock_map",
-           "bin_index", "partial_rank_correlation", "prcc_p_value", "sensitivity", "covering_edges", "map_edges", "MASS_EDGES",
-           "AMPLITUDE_EDGES"]
+           "bin_index", "partial_rank_correlation", "prcc_p_value", "sensitivity", "covering_edges", "map_edges",
+           "MASS_EDGES", "AMPLITUDE_EDGES"]
 
 GROUP = ["robot", "ctrl"]
 
