@@ -17,8 +17,8 @@ from numba.extending import overload
 from lt.robots import kernels
 from lt.rotations import all_finite, mtv_sub, solve_in_place
 
-__all__ = ["DisturbanceRecord", "BaseMotionRecord", "INJECT_POSE", "INJECT_ACTUATORS", "NO_DISTURBANCE", "rk4",
-           "simulate_free"]
+__all__ = ["DisturbanceRecord", "BaseMotionRecord", "INJECT_POSE", "INJECT_ACTUATORS", "NO_DISTURBANCE", "RK4Work",
+           "rk4_work", "rk4_step", "rk4", "simulate_free"]
 
 #: Where a sinusoidal force enters (``DisturbanceRecord.injection``).
 INJECT_POSE, INJECT_ACTUATORS = 0, 1
@@ -87,18 +87,47 @@ def _add_disturbance_force(force, plant, x, J, t, dist):
     raise TypingError(f"lt.integrate.add_disturbance_force: {dist} is not a disturbance record")
 
 
+class RK4Work(NamedTuple):
+    """The arrays of RK4 steps, made once by a caller that takes many (``rk4_work``).
+
+    M (n, n), h (n,), J (m, n): a stage's dynamics; a1..a4 (n,): the stage accelerations
+    (a1 at the step's start); x2, v2, x3, v3 (n,): the stage states, x2 and x3 holding
+    the fourth stage's state and rate.
+    """
+
+    M: np.ndarray
+    h: np.ndarray
+    J: np.ndarray
+    a1: np.ndarray
+    a2: np.ndarray
+    a3: np.ndarray
+    a4: np.ndarray
+    x2: np.ndarray
+    v2: np.ndarray
+    x3: np.ndarray
+    v3: np.ndarray
+
+
 @njit(cache=True)
-def _acceleration(plant, x, xd, tau, t, dist):
-    M, h, J = kernels.dynamics(plant, x, xd)
+def rk4_work(n, m):
+    """The arrays of RK4 steps of a plant with n pose coordinates and m actuators."""
+    return RK4Work(np.empty((n, n)), np.empty(n), np.empty((m, n)), np.empty(n), np.empty(n), np.empty(n),
+                   np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n))
+
+
+@njit(cache=True)
+def _acceleration(plant, x, xd, tau, t, dist, work, out):
+    """out = the acceleration at (x, xd, t) under tau; NaN where the dynamics is not finite."""
+    M, h, J = work.M, work.h, work.J
+    kernels.dynamics_into(plant, x, xd, M, h, J)
     if not (all_finite(M) and all_finite(h) and all_finite(J)):
         # An RK4 stage left the reachable set: the caller sees a non-finite state and stops.
-        return np.full(x.shape[0], np.nan)
-    force = mtv_sub(J, tau, h)
+        out[:] = np.nan
+        return
+    mtv_sub(J, tau, h, out)
     if dist.amplitude != 0.0:
-        add_disturbance_force(force, plant, x, J, t, dist)
-    # M and force are this stage's own (kernels.dynamics returns new arrays).
-    solve_in_place(M, force)
-    return force
+        add_disturbance_force(out, plant, x, J, t, dist)
+    solve_in_place(M, out)
 
 
 @njit(cache=True)
@@ -110,29 +139,37 @@ def _stage(x, v, h, out):
 
 
 @njit(cache=True)
-def rk4(plant, x, xd, tau, t, dt, dist):
-    """One classical RK4 step from (x, xd) at t (s) over dt (s), actuator forces tau held.
+def rk4_step(plant, x, xd, tau, t, dt, dist, work):
+    """One classical RK4 step from (x, xd) at t (s) over dt (s), actuator forces tau held,
+    in place: x and xd become the state at t + dt, and work.a1 holds the acceleration at
+    t (the first stage). ``work`` is ``rk4_work(n, m)``: a loop of steps allocates nothing.
 
-    Returns (x, xd) at t + dt and the acceleration at t (the first stage). The stage
-    states are written element by element into four buffers (x4 and v4 reuse those of
-    x2 and x3), each with the rounding of the vector expression x + h v it replaces.
+    Each stage state is written element by element, with the rounding of the vector
+    expression x + h v it replaces, and the new state element by element from the old.
     """
     n = x.shape[0]
     half = 0.5 * dt
-    a1 = _acceleration(plant, x, xd, tau, t, dist)
-    x2, v2 = _stage(x, xd, half, np.empty(n)), _stage(xd, a1, half, np.empty(n))
-    a2 = _acceleration(plant, x2, v2, tau, t + half, dist)
-    x3, v3 = _stage(x, v2, half, np.empty(n)), _stage(xd, a2, half, np.empty(n))
-    a3 = _acceleration(plant, x3, v3, tau, t + half, dist)
+    a1, a2, a3, a4 = work.a1, work.a2, work.a3, work.a4
+    _acceleration(plant, x, xd, tau, t, dist, work, a1)
+    x2, v2 = _stage(x, xd, half, work.x2), _stage(xd, a1, half, work.v2)
+    _acceleration(plant, x2, v2, tau, t + half, dist, work, a2)
+    x3, v3 = _stage(x, v2, half, work.x3), _stage(xd, a2, half, work.v3)
+    _acceleration(plant, x3, v3, tau, t + half, dist, work, a3)
     x4, v4 = _stage(x, v3, dt, x2), _stage(xd, a3, dt, x3)
-    a4 = _acceleration(plant, x4, v4, tau, t + dt, dist)
+    _acceleration(plant, x4, v4, tau, t + dt, dist, work, a4)
     sixth = dt / 6.0
-    x_new = np.empty(n)
-    xd_new = np.empty(n)
     for i in range(n):
-        x_new[i] = x[i] + sixth * (xd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
-        xd_new[i] = xd[i] + sixth * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
-    return x_new, xd_new, a1
+        x[i] = x[i] + sixth * (xd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+        xd[i] = xd[i] + sixth * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
+
+
+@njit(cache=True)
+def rk4(plant, x, xd, tau, t, dt, dist):
+    """``rk4_step`` on copies: returns (x, xd) at t + dt and the acceleration at t."""
+    work = rk4_work(x.shape[0], tau.shape[0])
+    x_new, xd_new = x.copy(), xd.copy()
+    rk4_step(plant, x_new, xd_new, tau, t, dt, dist, work)
+    return x_new, xd_new, work.a1
 
 
 @njit(cache=True)
@@ -141,8 +178,9 @@ def _free_run(plant, x0, xd0, tau, n, dt, dist):
     XD = np.empty((n + 1, x0.shape[0]))
     X[0], XD[0] = x0, xd0
     x, xd = x0.copy(), xd0.copy()
+    work = rk4_work(x.shape[0], tau.shape[0])
     for k in range(n):
-        x, xd, _ = rk4(plant, x, xd, tau, k * dt, dt, dist)
+        rk4_step(plant, x, xd, tau, k * dt, dt, dist, work)
         X[k + 1], XD[k + 1] = x, xd
     return X, XD
 

@@ -77,15 +77,13 @@ def insertion_sort(values, n):
 
 
 @njit(cache=True)
-def mtv_sub(A, v, h):
-    """A.T @ v - h for a small matrix A and vectors v, h, in one array."""
-    out = np.empty(A.shape[1])
+def mtv_sub(A, v, h, out):
+    """out = A.T @ v - h for a small matrix A and vectors v, h."""
     for i in range(A.shape[1]):
         acc = 0.0
         for l in range(A.shape[0]):
             acc += A[l, i] * v[l]
         out[i] = acc - h[i]
-    return out
 
 
 @njit(cache=True)

@@ -17,6 +17,8 @@ Operations (``model`` first; one pose x (n_dof,) unless the name ends in ``_batc
                         kinematics
 ``jacobian(model, X)``  actuator Jacobians (n, n_act, n_dof), qdot = J xdot
 ``dynamics(model, x, xd)`` (M, h, J) with M xdd + h = J^T tau
+``dynamics_into(model, x, xd, M, h, J)`` the same written into the caller's
+                        arrays M (n_dof, n_dof), h (n_dof,), J (n_act, n_dof)
 ``potential(model, X)`` gravity potential energy (n,), J
 ``base_force(model, t, x, J, a)`` generalised force of the base accelerating by a
                         (3,) m/s^2 at time t (s)
@@ -29,6 +31,11 @@ Operations (``model`` first; one pose x (n_dof,) unless the name ends in ``_batc
                         registered on the robot's *limits record*
                         (``ParallelRobot.limits``), not on its model record
 =====================  ===========================================================
+
+``dynamics_into`` is optional: without it, the arrays that ``dynamics`` returns are
+copied. The plant's RK4 step calls it four times per step, into arrays that it keeps
+for the whole run, so a robot whose kernel writes into them spares the loop three heap
+allocations per stage.
 
 ``measure`` defaults to Newton-Raphson on ``system`` (``newton_from``), which must
 then be IK(x) - q computed as IK(x), then minus q. The loop hands each sample's
@@ -53,15 +60,18 @@ from lt.rotations import all_finite, mv, put_row, rot_derivatives_one, solve_in_
 
 __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
-    "ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "newton_one", "newton_from",
-    "ik_batch", "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch", "inverse_dynamics_batch",
-    "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force", "physical",
+    "ik", "system", "jacobian", "dynamics", "dynamics_into", "potential", "base_force", "measure", "newton_one",
+    "newton_from", "ik_batch", "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch",
+    "inverse_dynamics_batch", "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force", "physical",
     "physical_batch", "physical_one", "first_limit", "NoLimits", "NO_LIMITS", "MODEL_OPERATIONS",
 ]
 
-OPERATIONS = ("ik", "system", "jacobian", "dynamics", "potential", "base_force", "measure", "physical")
+OPERATIONS = ("ik", "system", "jacobian", "dynamics", "dynamics_into", "potential", "base_force", "measure",
+              "physical")
 #: The operations of a robot's model record; ``physical`` belongs to its limits record.
 MODEL_OPERATIONS = tuple(op for op in OPERATIONS if op != "physical")
+#: Operations made of another one when a robot does not register them.
+_DERIVED = {"measure": "system", "dynamics_into": "dynamics"}
 CONVERGED, MAX_ITER, SINGULAR, NOT_FINITE = 0, 1, 2, 3
 STATUS_NAMES = ("converged", "max_iterations", "singular", "not_finite")
 
@@ -72,7 +82,8 @@ def register(record_type: type, **operations) -> None:
     """Make the compiled ``operations`` (name -> njit function) the kernels of ``record_type``.
 
     A record type may register a subset (a closure used only by forward kinematics
-    registers ``system``); ``measure`` defaults to ``newton_from``.
+    registers ``system``); ``measure`` defaults to ``newton_from`` and ``dynamics_into``
+    to a copy of ``dynamics``.
     """
     unknown = sorted(set(operations) - set(OPERATIONS))
     if unknown:
@@ -83,7 +94,7 @@ def register(record_type: type, **operations) -> None:
 def registered(record) -> tuple[str, ...]:
     """The operations registered for the type of ``record`` (empty for an unknown type)."""
     ops = _KERNELS.get(type(record), {})
-    return tuple(op for op in OPERATIONS if op in ops or (op == "measure" and "system" in ops))
+    return tuple(op for op in OPERATIONS if op in ops or _DERIVED.get(op) in ops)
 
 
 def _kernel(op: str, record_type):
@@ -93,7 +104,7 @@ def _kernel(op: str, record_type):
         known = ", ".join(c.__name__ for c in _KERNELS)
         raise TypingError(f"lt.robots.kernels.{op}: no robot kernels registered for {record_type}; known: {known}")
     if op not in table:
-        if op == "measure" and "system" in table:
+        if _DERIVED.get(op) in table:
             return None
         raise TypingError(f"lt.robots.kernels.{op}: {cls.__name__} registers no {op!r} kernel")
     return table[op]
@@ -101,7 +112,7 @@ def _kernel(op: str, record_type):
 
 def _operation(op: str):
     """The stub compiled callers call as ``op(model, ...)``; numba's typing picks the
-    kernel registered for the type of ``model`` (``measure`` falls back on ``newton_from``)."""
+    kernel registered for the type of ``model``, or makes it of another (``_DERIVED``)."""
 
     def stub(model, *args):
         raise NotImplementedError(f"lt.robots.kernels.{op} is called from compiled code (see the *_batch entries)")
@@ -111,14 +122,30 @@ def _operation(op: str):
     @overload(stub)
     def _typed(model, *args):
         kernel = _kernel(op, model)
-        if kernel is None:
+        if kernel is not None:
+            return lambda model, *args: kernel(model, *args)
+        if op == "measure":
             return lambda model, *args: newton_from(model, *args)
-        return lambda model, *args: kernel(model, *args)
+        return lambda model, *args: _dynamics_into_of(model, *args)
 
     return stub
 
 
-ik, system, jacobian, dynamics, potential, base_force, measure, physical = (_operation(op) for op in OPERATIONS)
+ik, system, jacobian, dynamics, dynamics_into, potential, base_force, measure, physical = (
+    _operation(op) for op in OPERATIONS)
+
+
+@njit(cache=True)
+def _dynamics_into_of(model, x, xd, M, h, J):
+    """``dynamics_into`` of a robot that registers ``dynamics`` only: its arrays, copied."""
+    M1, h1, J1 = dynamics(model, x, xd)
+    for i in range(M.shape[0]):
+        h[i] = h1[i]
+        for j in range(M.shape[1]):
+            M[i, j] = M1[i, j]
+    for i in range(J.shape[0]):
+        for j in range(J.shape[1]):
+            J[i, j] = J1[i, j]
 
 
 class NoLimits(NamedTuple):

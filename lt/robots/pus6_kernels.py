@@ -228,7 +228,15 @@ def _screw_jacobians(model, X):
 
 @njit(cache=True)
 def _dynamics(model, x, xd):
-    """M_x, h and J for one pose, with M_x xdd + h = J^T tau: the model of Eq. 11, Eq. 12
+    """(M_x, h, J) of ``_dynamics_into`` in new arrays."""
+    M, h, J = np.empty((6, 6)), np.empty(6), np.empty((6, 6))
+    _dynamics_into(model, x, xd, M, h, J)
+    return M, h, J
+
+
+@njit(cache=True)
+def _dynamics_into(model, x, xd, M, h, J):
+    """M_x, h and J for one pose, into the caller's (6, 6), (6,), (6, 6) arrays, with M_x xdd + h = J^T tau: the model of Eq. 11, Eq. 12
     and Eq. 13 with their sign typos corrected (``lt.robots.pus6``).
 
     Lagrange's equations of the platform in pose coordinates are T^T times its
@@ -258,7 +266,9 @@ def _dynamics(model, x, xd):
     i00, i01, i02 = dot3(R[0], t0), dot3(R[0], t1), dot3(R[0], t2)
     i11, i12, i22 = dot3(R[1], t1), dot3(R[1], t2), dot3(R[2], t2)
     Iw = ((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))
-    M = np.zeros((6, 6))
+    for r in range(6):
+        for k in range(6):
+            M[r, k] = 0.0
     # Velocity of the centre of mass p' - c* E thd: the coupling block -m c* a_k = m a_k x c.
     ca0, ca1, ca2 = cross3(c, a0), cross3(c, a1), cross3(c, a2)
     for r in range(3):
@@ -276,10 +286,8 @@ def _dynamics(model, x, xd):
     # Acceleration of the centre of mass minus p'' and minus g; force and moment about p.
     acc = sub3(add3(cross3(alpha, c), cross3(w, cross3(w, c))), (g[0], g[1], g[2]))
     moment = add3(add3(rows_mv3(Iw, alpha), cross3(w, rows_mv3(Iw, w))), scale3(m, cross3(c, acc)))
-    h = np.empty(6)
     h[0], h[1], h[2] = m * acc[0], m * acc[1], m * acc[2]
     h[3], h[4], h[5] = dot3(a0, moment), dot3(a1, moment), dot3(a2, moment)
-    J = np.empty((6, 6))
     pd = (xd[0], xd[1], xd[2])
     for i in range(6):
         qi, rho, b = _limb(model, i, x, R)
@@ -311,7 +319,6 @@ def _dynamics(model, x, xd):
                 M[k, j] += ms * acc_kj
                 if j != k:
                     M[j, k] += ms * acc_kj
-    return M, h, J
 
 
 @njit(cache=True)
@@ -406,6 +413,6 @@ def _physical(limits, x):
 
 
 kernels.register(PUS6Limits, physical=_physical)
-kernels.register(PUS6Model, ik=_ik, system=_system, jacobian=_jacobian, dynamics=_dynamics, potential=_potential,
-                 base_force=_base_force, measure=_measure)
+kernels.register(PUS6Model, ik=_ik, system=_system, jacobian=_jacobian, dynamics=_dynamics,
+                 dynamics_into=_dynamics_into, potential=_potential, base_force=_base_force, measure=_measure)
 kernels.register(PUS6RodClosure, system=_rod_system)

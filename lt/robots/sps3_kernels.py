@@ -139,7 +139,15 @@ def _leg_energy_gradient(beta, b, s, d, c, u, su, quad, w):
 
 @njit(cache=True)
 def _dynamics(model, x, xd):
-    """M_x, h and J for one pose, with M_x xdd + h = J^T tau: the Lagrangian model, or
+    """(M_x, h, J) of ``_dynamics_into`` in new arrays."""
+    Mx, h, J = np.empty((3, 3)), np.empty(3), np.empty((3, 3))
+    _dynamics_into(model, x, xd, Mx, h, J)
+    return Mx, h, J
+
+
+@njit(cache=True)
+def _dynamics_into(model, x, xd, Mx, h, J):
+    """M_x, h and J for one pose, into the caller's (3, 3), (3,), (3, 3) arrays, with M_x xdd + h = J^T tau: the Lagrangian model, or
     Eq. 3 as printed when ``model.paper_dynamics`` (``lt.robots.sps3``).
 
     M = R I_p R^T + sum_i c_i b_i*^T Pi_i b_i* with c_i = J_i / d_i^2 and
@@ -169,7 +177,6 @@ def _dynamics(model, x, xd):
     i00, i01, i02 = dot3(R[0], t0), dot3(R[0], t1), dot3(R[0], t2)
     i11, i12, i22 = dot3(R[1], t1), dot3(R[1], t2), dot3(R[2], t2)
     m00, m01, m02, m11, m12, m22 = i00, i01, i02, i11, i12, i22
-    J = np.empty((3, 3))
     kdw = (0.0, 0.0, 0.0)  # sum_i d/dt(K_i) w
     g0 = g1 = g2 = 0.0  # sum_i w^T dK_i/dx_k w
     tip = (0.0, 0.0, 0.0)  # the printed model's leg-tip term
@@ -212,7 +219,6 @@ def _dynamics(model, x, xd):
         g2 += _leg_energy_gradient(beta2, b, s, d, c, u, su, quad, w)
     M = ((m00, m01, m02), (m01, m11, m12), (m02, m12, m22))
     Ma0, Ma1, Ma2 = rows_mv3(M, a0), rows_mv3(M, a1), rows_mv3(M, a2)
-    Mx = np.empty((3, 3))
     Mx[0, 0] = dot3(a0, Ma0)
     Mx[0, 1] = Mx[1, 0] = dot3(a0, Ma1)
     Mx[0, 2] = Mx[2, 0] = dot3(a0, Ma2)
@@ -222,14 +228,13 @@ def _dynamics(model, x, xd):
     Iw = ((i00, i01, i02), (i01, i11, i12), (i02, i12, i22))
     Iww = rows_mv3(Iw, w)
     Mwd = rows_mv3(M, wd)
-    h = np.empty(3)
     if paper:
         torque_g = cross3(rows_mv3(R, me), g)
         y = add3(sub3(add3(cross3(w, Iww), tip), torque_g), Mwd)
         h[0] = dot3(a0, y)
         h[1] = dot3(a1, y)
         h[2] = dot3(a2, y)
-        return Mx, h, J
+        return
     Mw = rows_mv3(M, w)
     y = add3(Mwd, add3(cross3(w, Iww), kdw))
     c_me = rows_mv3(R, me)
@@ -240,7 +245,6 @@ def _dynamics(model, x, xd):
     h[0] = dot3(a0, y) - (dot3(de0, Mw) + dot3(a0, Iww_w) + 0.5 * g0) - dot3(g, cross3(a0, c_me))
     h[1] = dot3(ad1, Mw) + dot3(a1, y) - (dot3(de1, Mw) + dot3(a1, Iww_w) + 0.5 * g1) - dot3(g, cross3(a1, c_me))
     h[2] = dot3(ad2, Mw) + dot3(a2, y) - (dot3(a2, Iww_w) + 0.5 * g2) - dot3(g, cross3(a2, c_me))
-    return Mx, h, J
 
 
 @njit(cache=True)
@@ -301,5 +305,5 @@ def _physical(limits, x):
 
 
 kernels.register(SPS3Limits, physical=_physical)
-kernels.register(SPS3Model, ik=_ik, system=_system, jacobian=_jacobian, dynamics=_dynamics, potential=_potential,
-                 base_force=_base_force)
+kernels.register(SPS3Model, ik=_ik, system=_system, jacobian=_jacobian, dynamics=_dynamics,
+                 dynamics_into=_dynamics_into, potential=_potential, base_force=_base_force)

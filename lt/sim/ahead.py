@@ -30,7 +30,7 @@ import numpy as np
 from numba.core.compiler_lock import global_compiler_lock
 
 from lt.control.step import controller_step, new_state
-from lt.integrate import rk4
+from lt.integrate import rk4_step, rk4_work
 from lt.jit_cache import kernel_cache_dir
 from lt.robots import kernels
 from lt.sim import loop, sensing
@@ -118,7 +118,8 @@ def compile_parts(plant, model, ctrl, x_d, xd_d, xdd_d, u_ff, dist, x0, xd0, set
         code = 1
         try:
             os.close(done_r)
-            rk4(plant, x0.copy(), xd0.copy(), np.zeros(m), 0.0, ctrl.sample_time / settings.substeps, dist)
+            rk4_step(plant, x0.copy(), xd0.copy(), np.zeros(m), 0.0, ctrl.sample_time / settings.substeps, dist,
+                     rk4_work(n, m))
             q = kernels.system_one(plant, x0.copy(), np.zeros(m))[0]
             z = np.zeros(m)
             sensing.read_encoders(q, sensor.noise[0], sensor.resolution, z)

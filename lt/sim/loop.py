@@ -14,8 +14,8 @@ Each controller sample k (t_k = k T_c):
    actuator forces tau = J^-T u at the measured pose, clipped to the force limits (a pose
    beyond ``max_condition`` ends the run as singular);
 3. the plant integrates M xdd + h = J^T tau + p(t) over T_c with ``substeps`` classical
-   RK4 steps (``lt.integrate.rk4``), tau held (zero-order hold) and the disturbance p(t)
-   evaluated at every stage.
+   RK4 steps (``lt.integrate.rk4_step``, in place, on arrays made once per run), tau
+   held (zero-order hold) and the disturbance p(t) evaluated at every stage.
 
 Before step 1, the reference and then the true pose of sample k go through the plant's
 physical checks (``lt.robots.kernels.first_limit``: a passive joint out of its cone, a
@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from lt.control.step import controller_step
-from lt.integrate import INJECT_ACTUATORS, INJECT_POSE, BaseMotionRecord, DisturbanceRecord, rk4
+from lt.integrate import INJECT_ACTUATORS, INJECT_POSE, BaseMotionRecord, DisturbanceRecord, rk4_step, rk4_work
 from lt.robots import kernels
 from lt.rotations import all_finite, mv, put_row, solve_small
 from lt.sim import sensing
@@ -127,6 +127,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     q_hat = np.zeros(m)
     v_hat = np.zeros(m)
     h_s = t_c / n_sub
+    work = rk4_work(n, m)
     status = OK
     stop = N
     limit_check, limit_source = -1, -1
@@ -177,11 +178,10 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
             break
         if limit_check >= 0:
             break
-        tau = state.tau.copy()
         for j in range(n_sub):
-            x, xd, a = rk4(plant, x, xd, tau, t + j * h_s, h_s, dist)
+            rk4_step(plant, x, xd, state.tau, t + j * h_s, h_s, dist, work)
             if j == 0:
-                put_row(XDD, k, a)
+                put_row(XDD, k, work.a1)
         bad = not (all_finite(x) and all_finite(xd))
         if not bad:
             for i in range(n):
