@@ -40,8 +40,7 @@ from numba import njit
 
 from lt.rotations import insertion_sort
 
-__all__ = ["CompiledRuleBase", "FuzzyWork", "fuzzy_work", "evaluate", "evaluate_one", "evaluate_into",
-           "firing_strengths", "UNIVERSE"]
+__all__ = ["CompiledRuleBase", "evaluate", "evaluate_one", "firing_strengths", "UNIVERSE"]
 
 UNIVERSE = (-1.0, 1.0)
 """The normalised universe shared by every input and output."""
@@ -79,21 +78,6 @@ class CompiledRuleBase(NamedTuple):
     output_support: np.ndarray
 
 
-class FuzzyWork(NamedTuple):
-    """The arrays of one inference (``fuzzy_work``), reusable for any number of them.
-
-    degrees (n_inputs, max_sets), strengths (n_rules,), cuts (n_out,), active (n_out,),
-    knots (2 n_out,) and the aggregated set on the grid, aggregate (resolution,).
-    """
-
-    degrees: np.ndarray
-    strengths: np.ndarray
-    cuts: np.ndarray
-    active: np.ndarray
-    knots: np.ndarray
-    aggregate: np.ndarray
-
-
 # ---------------------------------------------------------------------------------------
 # Compiled kernels: one implementation, called per point from Python batches and from
 # numba simulation loops alike.
@@ -113,18 +97,10 @@ def _degree(x, a, b, c, d):
 
 
 @njit(cache=True)
-def fuzzy_work(rb):
-    """The arrays of one inference on the rule base ``rb`` (``FuzzyWork``)."""
-    n_out = rb.output_samples.shape[0]
-    return FuzzyWork(np.empty(rb.input_corners.shape[:2]), np.empty(rb.rule_sets.shape[0]), np.empty(n_out),
-                     np.empty(n_out, dtype=np.int64), np.empty(2 * n_out), np.empty(rb.universe.shape[0]))
-
-
-@njit(cache=True)
-def _strengths_one(rb, x, strengths, degrees):
-    """Fill ``strengths`` (n_rules,) for one input ``x`` (n_inputs,), with ``degrees``
-    (n_inputs, max_sets) as scratch; False if x has a NaN."""
+def _strengths_one(rb, x, strengths):
+    """Fill ``strengths`` (n_rules,) for one input ``x`` (n_inputs,); False if x has a NaN."""
     n_inputs = x.shape[0]
+    degrees = np.empty((n_inputs, rb.input_corners.shape[1]))
     for i in range(n_inputs):
         xi = x[i]
         if xi != xi:
@@ -159,14 +135,14 @@ def _trapezoids(grid, y, start, end, x1, y1, area, moment):
 
 
 @njit(cache=True)
-def _centroid(rb, work):
-    """Centroid of max_t min(cut_t, mu_t), cut_t = work.cuts, on scikit-fuzzy's knots; 0
-    when it is empty."""
+def _centroid(rb, cuts):
+    """Centroid of max_t min(cut_t, mu_t) on scikit-fuzzy's knots; 0 when it is empty."""
     u = rb.universe
     samples = rb.output_samples
     corners = rb.output_corners
-    cuts, active, knots = work.cuts, work.active, work.knots
     n_out = cuts.shape[0]
+    active = np.empty(n_out, dtype=np.int64)
+    knots = np.empty(2 * n_out)
     n_active = 0
     n_knots = 0
     lo = u.shape[0]
@@ -196,8 +172,7 @@ def _centroid(rb, work):
     # only (it is 0 elsewhere, and the aggregate is never below 0): min and max are
     # exact, so neither the order nor the skipped zeros change a bit, and the loop over
     # views (indices from 0, no negative-index wraparound) compiles to branch-free code.
-    y = work.aggregate[:hi + 1 - lo]
-    y[:] = 0.0
+    y = np.zeros(hi + 1 - lo)
     for q in range(n_active):
         t = active[q]
         cut = cuts[t]
@@ -262,36 +237,26 @@ def evaluate_one(rb, x):
     float
         The centroid on [-1, 1]; 0 when no rule fires; NaN if ``x`` holds a NaN.
     """
-    return evaluate_into(rb, x, fuzzy_work(rb))
-
-
-@njit(cache=True)
-def evaluate_into(rb, x, work):
-    """``evaluate_one`` with the arrays of ``work`` (``fuzzy_work(rb)``): the kernel of a
-    caller that evaluates many points allocates nothing per point."""
-    strengths = work.strengths
-    if not _strengths_one(rb, x, strengths, work.degrees):
+    strengths = np.empty(rb.rule_sets.shape[0])
+    if not _strengths_one(rb, x, strengths):
         return np.nan
-    cuts = work.cuts
-    cuts[:] = 0.0
+    cuts = np.zeros(rb.output_samples.shape[0])
     for r in range(strengths.shape[0]):
         t = rb.rule_output[r]
         cuts[t] = max(cuts[t], strengths[r])
-    return _centroid(rb, work)
+    return _centroid(rb, cuts)
 
 
 @njit(cache=True)
 def _evaluate_many(rb, inputs, out):
-    work = fuzzy_work(rb)
     for n in range(inputs.shape[0]):
-        out[n] = evaluate_into(rb, inputs[n], work)
+        out[n] = evaluate_one(rb, inputs[n])
 
 
 @njit(cache=True)
 def _strengths_many(rb, inputs, out):
-    degrees = fuzzy_work(rb).degrees
     for n in range(inputs.shape[0]):
-        if not _strengths_one(rb, inputs[n], out[n], degrees):
+        if not _strengths_one(rb, inputs[n], out[n]):
             out[n, :] = np.nan
 
 

@@ -26,7 +26,7 @@ from numba import njit
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from lt.control.fuzzy_inference import CompiledRuleBase, evaluate_into, fuzzy_work
+from lt.control.fuzzy_inference import CompiledRuleBase, evaluate_one
 from lt.rotations import all_finite, condition_number, mv, solve_small
 
 __all__ = ["PIDGains", "SMCGains", "FPDGains", "FSMCGains", "CTCGains", "control_law", "needs_model",
@@ -166,11 +166,10 @@ def _fpd_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     ed = xd_d - xd
     u = np.empty(n)
     z = np.empty(2)
-    work = fuzzy_work(g.rules)
     for i in range(n):
         z[0] = g.ke[i] * e[i]
         z[1] = g.kde[i] * ed[i]
-        u[i] = g.ku[i] * evaluate_into(g.rules, z, work)
+        u[i] = g.ku[i] * evaluate_one(g.rules, z)
     return u
 
 
@@ -183,11 +182,10 @@ def _fsmc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     smc = g.smc
     reach = _reaching(smc, e, ed)
     z = np.empty(1)
-    work = fuzzy_work(g.rules)
     for i in range(n):
         # The rule base reads the paper's s, built on x - x_d (the signs of Eq. 15 and Eq. 18).
         z[0] = -g.ks[i] * (ed[i] + smc.lam[i] * e[i])
-        reach[i] += g.kw[i] * evaluate_into(g.rules, z, work)
+        reach[i] += g.kw[i] * evaluate_one(g.rules, z)
     return _smc(smc, t, ed, xdd_d, M, h, reach)
 
 
