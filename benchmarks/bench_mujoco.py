@@ -37,7 +37,7 @@ from numba import njit
 
 from lt.config import compose
 from lt.control.step import controller_step
-from lt.integrate import rk4
+from lt.integrate import rk4_step, rk4_work
 from lt.robots import kernels
 from lt.rotations import mv, solve_small
 from lt.sim.experiment import build
@@ -210,9 +210,14 @@ def _controller_part(n, t0, ctrl, model, state, x, xd, xr, J):
 
 @njit(cache=True)
 def _plant_part(n, plant, x, xd, tau, dist):
+    work = rk4_work(x.shape[0], tau.shape[0])
+    x2, xd2 = x.copy(), xd.copy()
     acc = 0.0
     for k in range(n):
-        x2, xd2, a = rk4(plant, x + 1e-7 * (k % 5), xd, tau, k * 1e-3, 1e-3, dist)
+        for i in range(x.shape[0]):
+            x2[i] = x[i] + 1e-7 * (k % 5)
+            xd2[i] = xd[i]
+        rk4_step(plant, x2, xd2, tau, k * 1e-3, 1e-3, dist, work)
         acc += x2[0]
     return acc
 

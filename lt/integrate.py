@@ -116,26 +116,10 @@ def rk4_work(n, m):
 
 
 @njit(cache=True)
-def _acceleration(plant, x, xd, tau, t, dist, work, out):
-    """out = the acceleration at (x, xd, t) under tau; NaN where the dynamics is not finite."""
-    M, h, J = work.M, work.h, work.J
-    kernels.dynamics_into(plant, x, xd, M, h, J)
-    if not (all_finite(M) and all_finite(h) and all_finite(J)):
-        # An RK4 stage left the reachable set: the caller sees a non-finite state and stops.
-        out[:] = np.nan
-        return
-    mtv_sub(J, tau, h, out)
-    if dist.amplitude != 0.0:
-        add_disturbance_force(out, plant, x, J, t, dist)
-    solve_in_place(M, out)
-
-
-@njit(cache=True)
 def _stage(x, v, h, out):
     """out = x + h v, element by element (the expression ``x + h * v`` without its temporary)."""
     for i in range(x.shape[0]):
         out[i] = x[i] + h * v[i]
-    return out
 
 
 @njit(cache=True)
@@ -149,14 +133,33 @@ def rk4_step(plant, x, xd, tau, t, dt, dist, work):
     """
     n = x.shape[0]
     half = 0.5 * dt
+    M, h, J = work.M, work.h, work.J
     a1, a2, a3, a4 = work.a1, work.a2, work.a3, work.a4
-    _acceleration(plant, x, xd, tau, t, dist, work, a1)
-    x2, v2 = _stage(x, xd, half, work.x2), _stage(xd, a1, half, work.v2)
-    _acceleration(plant, x2, v2, tau, t + half, dist, work, a2)
-    x3, v3 = _stage(x, v2, half, work.x3), _stage(xd, a2, half, work.v3)
-    _acceleration(plant, x3, v3, tau, t + half, dist, work, a3)
-    x4, v4 = _stage(x, v3, dt, x2), _stage(xd, a3, dt, x3)
-    _acceleration(plant, x4, v4, tau, t + dt, dist, work, a4)
+    v2, v3 = work.v2, work.v3
+    # Stage s is evaluated at (xs[s], vs[s], t + offset) into acceleration[s]; the fourth
+    # stage's state and rate go into the buffers of x2 and x3, no longer needed then.
+    xs = (x, work.x2, work.x3, work.x2)
+    vs = (xd, v2, v3, work.x3)
+    acceleration = (a1, a2, a3, a4)
+    # The stages are one loop, not calls of a stage function: a call takes a reference to
+    # every array among its arguments, the plant's among them.
+    for stage in range(4):
+        xs_, vs_, a = xs[stage], vs[stage], acceleration[stage]
+        kernels.dynamics_into(plant, xs_, vs_, M, h, J)
+        if not (all_finite(M) and all_finite(h) and all_finite(J)):
+            # The stage left the reachable set: the caller sees a non-finite state and stops.
+            a[:] = np.nan
+        else:
+            mtv_sub(J, tau, h, a)
+            if dist.amplitude != 0.0:
+                offset = 0.0 if stage == 0 else (dt if stage == 3 else half)
+                add_disturbance_force(a, plant, xs_, J, t + offset, dist)
+            solve_in_place(M, a)
+        if stage < 3:
+            step = dt if stage == 2 else half
+            _stage(x, vs_, step, xs[stage + 1])
+            _stage(xd, a, step, vs[stage + 1])
+    v4 = work.x3
     sixth = dt / 6.0
     for i in range(n):
         x[i] = x[i] + sixth * (xd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])

@@ -388,7 +388,7 @@ def test_a_cold_loop_compiles_its_plant_on_a_second_core(tmp_path):
     assert out["status"] == "ok", out["status"]
     compiled = set(out["compiled"])
     assert {"closed_loop", "controller_step"} <= compiled, sorted(compiled)
-    assert not {"rk4", "_acceleration", "read_encoders", "first_limit", "physical_batch"} & compiled, sorted(compiled)
+    assert not {"rk4_step", "read_encoders", "first_limit", "physical_batch"} & compiled, sorted(compiled)
     assert list((tmp_path / "cache" / "numba").glob("*/loops/*")), "no marker of the compiled loop"
     serial = run_built(build(compose(overrides))).result
     cold = np.load(tmp_path / "cold.npz")

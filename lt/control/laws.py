@@ -225,11 +225,11 @@ def needs_model(gains) -> bool:
     return _law_of(gains)[1] if hasattr(gains, "instance_class") else _LAWS[type(gains)][1]
 
 
-@overload(control_law)
+@overload(control_law, strict=False)
 def _control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
-    law = _law_of(gains)[0]
-    return lambda gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h: law(
-        gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h)
+    # The law itself, not a function calling it: a call level takes a reference to every
+    # array among its arguments.
+    return _law_of(gains)[0].py_func
 
 
 @njit(cache=True)

@@ -119,14 +119,12 @@ def _operation(op: str):
 
     stub.__name__ = stub.__qualname__ = op
 
-    @overload(stub)
+    @overload(stub, strict=False)
     def _typed(model, *args):
         kernel = _kernel(op, model)
-        if kernel is not None:
-            return lambda model, *args: kernel(model, *args)
-        if op == "measure":
-            return lambda model, *args: newton_from(model, *args)
-        return lambda model, *args: _dynamics_into_of(model, *args)
+        if kernel is None:
+            kernel = newton_from if op == "measure" else _dynamics_into_of
+        return kernel.py_func
 
     return stub
 
@@ -170,22 +168,14 @@ def first_limit(limits, x_ref, x):
     Returns (check, source): the index into ``physical_checks`` and 0 for the reference
     or 1 for the pose; (-1, -1) when both pass. A pose that is not finite is not checked.
     """
-    check = _first_failed(limits, x_ref)
-    if check >= 0:
-        return check, 0
-    check = _first_failed(limits, x)
-    return (check, 1) if check >= 0 else (-1, -1)
-
-
-@njit(cache=True)
-def _first_failed(limits, x):
-    """The first physical check x fails, or -1 (also for an x that is not finite)."""
-    if all_finite(x):
-        ok = physical(limits, x)
-        for c in range(ok.shape[0]):
-            if not ok[c]:
-                return c
-    return -1
+    for source in range(2):
+        pose = x_ref if source == 0 else x
+        if all_finite(pose):
+            ok = physical(limits, pose)
+            for c in range(ok.shape[0]):
+                if not ok[c]:
+                    return c, source
+    return -1, -1
 
 
 @njit(cache=True)

@@ -89,38 +89,32 @@ def _ik(model, X):
 
 
 @njit(cache=True)
-def _ik_and_jacobian(model, x):
-    """Leg lengths q (3,) in m and J = dq/dx (3, 3), J_ik = s_i . (a_k x R b_i)."""
+def _system(model, x, q):
+    """(IK(x) - q, J) at one pose: leg lengths minus q (3,) in m and J = dq/dx (3, 3),
+    J_ik = s_i . (a_k x R b_i)."""
     A, Bp, P = model.base_joints, model.platform_joints, model.center
     R = rot_rows_one(x)
     a0, a1, a2 = euler_axes_one(x)
-    q = np.empty(3)
+    f = np.empty(3)
     J = np.empty((3, 3))
     for i in range(3):
         b = rows_mv3(R, (Bp[i, 0], Bp[i, 1], Bp[i, 2]))
         v = (P[0] + b[0] - A[i, 0], P[1] + b[1] - A[i, 1], P[2] + b[2] - A[i, 2])
         d = np.sqrt(dot3(v, v))
-        q[i] = d
+        f[i] = d - q[i]
         bs = cross3(b, v)
         J[i, 0] = dot3(a0, bs) / d
         J[i, 1] = dot3(a1, bs) / d
         J[i, 2] = dot3(a2, bs) / d
-    return q, J
-
-
-@njit(cache=True)
-def _system(model, x, q):
-    qx, J = _ik_and_jacobian(model, x)
-    for i in range(3):
-        qx[i] -= q[i]
-    return qx, J
+    return f, J
 
 
 @njit(cache=True)
 def _jacobian(model, X):
     out = np.empty((X.shape[0], 3, 3))
+    zeros = np.zeros(3)
     for n in range(X.shape[0]):
-        out[n] = _ik_and_jacobian(model, X[n])[1]
+        out[n] = _system(model, X[n], zeros)[1]
     return out
 
 
