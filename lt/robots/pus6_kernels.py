@@ -89,20 +89,35 @@ def _angles(x):
 
 
 @njit(cache=True)
-def _limb(model, i, p, R):
-    """Limb i at platform position p and rotation rows R: (q_i, rho_i, R b_i), 3-tuples;
-    q_i is the root of Eq. 10 on the limb's branch.
+def _limb_table(model):
+    """Each limb's constants as tuples, (a_i, b_i, u_i, branch_i) with a_i the slider
+    origin, b_i the platform joint (platform frame) and u_i the slider axis: the limb
+    kernel then takes no array, as a call takes a reference to every array it is given."""
+    A, B, U, s = model.slider_origins, model.platform_joints, model.slider_axes, model.branches
+    return (
+        ((A[0, 0], A[0, 1], A[0, 2]), (B[0, 0], B[0, 1], B[0, 2]), (U[0, 0], U[0, 1], U[0, 2]), s[0]),
+        ((A[1, 0], A[1, 1], A[1, 2]), (B[1, 0], B[1, 1], B[1, 2]), (U[1, 0], U[1, 1], U[1, 2]), s[1]),
+        ((A[2, 0], A[2, 1], A[2, 2]), (B[2, 0], B[2, 1], B[2, 2]), (U[2, 0], U[2, 1], U[2, 2]), s[2]),
+        ((A[3, 0], A[3, 1], A[3, 2]), (B[3, 0], B[3, 1], B[3, 2]), (U[3, 0], U[3, 1], U[3, 2]), s[3]),
+        ((A[4, 0], A[4, 1], A[4, 2]), (B[4, 0], B[4, 1], B[4, 2]), (U[4, 0], U[4, 1], U[4, 2]), s[4]),
+        ((A[5, 0], A[5, 1], A[5, 2]), (B[5, 0], B[5, 1], B[5, 2]), (U[5, 0], U[5, 1], U[5, 2]), s[5]),
+    )
+
+
+@njit(cache=True)
+def _limb(limb, r, p, R):
+    """The limb ``limb`` (an entry of ``_limb_table``) with rod length r, at platform
+    position p (3-tuple) and rotation rows R: (q_i, rho_i, R b_i), 3-tuples; q_i is the
+    root of Eq. 10 on the limb's branch.
 
     q_i is NaN (and so is rho_i) when the rod cannot reach the platform point.
     """
-    A, Bp, U = model.slider_origins, model.platform_joints, model.slider_axes
-    r = model.rod_length
-    b = rows_mv3(R, (Bp[i, 0], Bp[i, 1], Bp[i, 2]))
-    v = (p[0] + b[0] - A[i, 0], p[1] + b[1] - A[i, 1], p[2] + b[2] - A[i, 2])
-    u = (U[i, 0], U[i, 1], U[i, 2])
+    a, bp, u, branch = limb
+    b = rows_mv3(R, bp)
+    v = (p[0] + b[0] - a[0], p[1] + b[1] - a[1], p[2] + b[2] - a[2])
     uv = dot3(u, v)
     disc = uv * uv - dot3(v, v) + r * r
-    q = uv + model.branches[i] * np.sqrt(disc) if disc >= 0.0 else np.nan
+    q = uv + branch * np.sqrt(disc) if disc >= 0.0 else np.nan
     return q, sub3(v, scale3(q, u)), b
 
 
@@ -123,7 +138,7 @@ def _jacobian_row(J, i, rho, b, u, a0, a1, a2):
 @njit(cache=True)
 def _limbs(model, x):
     """Slider positions q (6,), rods rho (6, 3), R b_i (6, 3) and dq/dx (6, 6) for one pose."""
-    U = model.slider_axes
+    limbs, r, p = _limb_table(model), model.rod_length, (x[0], x[1], x[2])
     ang = _angles(x)
     R = rot_rows_one(ang)
     a0, a1, a2 = euler_axes_one(ang)
@@ -132,7 +147,7 @@ def _limbs(model, x):
     Rb = np.empty((6, 3))
     J = np.empty((6, 6))
     for i in range(6):
-        qi, rh, b = _limb(model, i, x, R)
+        qi, rh, b = _limb(limbs[i], r, p, R)
         q[i] = qi
         for k in range(3):
             rho[i, k] = rh[k]
@@ -140,37 +155,39 @@ def _limbs(model, x):
         if np.isnan(qi):
             J[i] = np.nan
             continue
-        _jacobian_row(J, i, rh, b, (U[i, 0], U[i, 1], U[i, 2]), a0, a1, a2)
+        _jacobian_row(J, i, rh, b, limbs[i][2], a0, a1, a2)
     return q, rho, Rb, J
 
 
 @njit(cache=True)
 def _ik(model, X):
     Q = np.empty((X.shape[0], 6))
+    limbs, r = _limb_table(model), model.rod_length
     for n in range(X.shape[0]):
         x = X[n]
+        p = (x[0], x[1], x[2])
         R = rot_rows_one(_angles(x))
         for i in range(6):
-            Q[n, i] = _limb(model, i, x, R)[0]
+            Q[n, i] = _limb(limbs[i], r, p, R)[0]
     return Q
 
 
 @njit(cache=True)
 def _system(model, x, q):
     """(IK(x) - q, dIK/dx) at one pose."""
-    U = model.slider_axes
+    limbs, r, p = _limb_table(model), model.rod_length, (x[0], x[1], x[2])
     ang = _angles(x)
     R = rot_rows_one(ang)
     a0, a1, a2 = euler_axes_one(ang)
     f = np.empty(6)
     J = np.empty((6, 6))
     for i in range(6):
-        qi, rh, b = _limb(model, i, x, R)
+        qi, rh, b = _limb(limbs[i], r, p, R)
         f[i] = qi - q[i]
         if np.isnan(qi):
             J[i] = np.nan
             continue
-        _jacobian_row(J, i, rh, b, (U[i, 0], U[i, 1], U[i, 2]), a0, a1, a2)
+        _jacobian_row(J, i, rh, b, limbs[i][2], a0, a1, a2)
     return f, J
 
 
@@ -236,8 +253,9 @@ def _dynamics(model, x, xd):
 
 @njit(cache=True)
 def _dynamics_into(model, x, xd, M, h, J):
-    """M_x, h and J for one pose, into the caller's (6, 6), (6,), (6, 6) arrays, with M_x xdd + h = J^T tau: the model of Eq. 11, Eq. 12
-    and Eq. 13 with their sign typos corrected (``lt.robots.pus6``).
+    """M_x, h and J for one pose, into the caller's (6, 6), (6,), (6, 6) arrays, with
+    M_x xdd + h = J^T tau: the model of Eq. 11, Eq. 12 and Eq. 13 with their sign typos
+    corrected (``lt.robots.pus6``).
 
     Lagrange's equations of the platform in pose coordinates are T^T times its
     Newton-Euler equations in the twist W = (p', w) = T xd, T = blockdiag(I, E), about
@@ -250,7 +268,6 @@ def _dynamics_into(model, x, xd, M, h, J):
     which needs no derivative of M_x. The sliders add m_s (J^T J xdd + J^T Jdot xd) and
     their weight.
     """
-    U = model.slider_axes
     Ib, e, g = model.platform_inertia, model.com_offset, model.gravity
     m, ms = model.platform_mass, model.slider_mass
     ang = _angles(x)
@@ -289,9 +306,10 @@ def _dynamics_into(model, x, xd, M, h, J):
     h[0], h[1], h[2] = m * acc[0], m * acc[1], m * acc[2]
     h[3], h[4], h[5] = dot3(a0, moment), dot3(a1, moment), dot3(a2, moment)
     pd = (xd[0], xd[1], xd[2])
+    limbs, rod, p = _limb_table(model), model.rod_length, (x[0], x[1], x[2])
     for i in range(6):
-        qi, rho, b = _limb(model, i, x, R)
-        u = (U[i, 0], U[i, 1], U[i, 2])
+        qi, rho, b = _limb(limbs[i], rod, p, R)
+        u = limbs[i][2]
         if np.isnan(qi):
             J[i] = np.nan
             if ms > 0.0:
@@ -383,6 +401,7 @@ def _physical(limits, x):
     """
     model = limits.model
     A, U = model.slider_origins, model.slider_axes
+    limbs, r, p = _limb_table(model), model.rod_length, (x[0], x[1], x[2])
     R = rot_rows_one(_angles(x))
     out = np.zeros(3, dtype=np.bool_)
     joints = np.empty((6, 3))
@@ -391,7 +410,7 @@ def _physical(limits, x):
     cones = True
     nu, ns = limits.home_rods_base, limits.home_rods_platform
     for i in range(6):
-        q, rho, b = _limb(model, i, x, R)
+        q, rho, b = _limb(limbs[i], r, p, R)
         if np.isnan(q):
             return out
         stroke = stroke and limits.d_min <= q <= limits.d_max
