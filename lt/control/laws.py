@@ -166,10 +166,13 @@ def _fpd_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     ed = xd_d - xd
     u = np.empty(n)
     z = np.empty(2)
+    # The records' fields once, not per axis: each read of a record holding arrays takes
+    # a reference to every one of them.
+    ke, kde, ku, rules = g.ke, g.kde, g.ku, g.rules
     for i in range(n):
-        z[0] = g.ke[i] * e[i]
-        z[1] = g.kde[i] * ed[i]
-        u[i] = g.ku[i] * evaluate_one(g.rules, z)
+        z[0] = ke[i] * e[i]
+        z[1] = kde[i] * ed[i]
+        u[i] = ku[i] * evaluate_one(rules, z)
     return u
 
 
@@ -182,10 +185,11 @@ def _fsmc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     smc = g.smc
     reach = _reaching(smc, e, ed)
     z = np.empty(1)
+    ks, kw, lam, rules = g.ks, g.kw, smc.lam, g.rules  # once, as in _fpd_law
     for i in range(n):
         # The rule base reads the paper's s, built on x - x_d (the signs of Eq. 15 and Eq. 18).
-        z[0] = -g.ks[i] * (ed[i] + smc.lam[i] * e[i])
-        reach[i] += g.kw[i] * evaluate_one(g.rules, z)
+        z[0] = -ks[i] * (ed[i] + lam[i] * e[i])
+        reach[i] += kw[i] * evaluate_one(rules, z)
     return _smc(smc, t, ed, xdd_d, M, h, reach)
 
 
