@@ -125,8 +125,9 @@ def _stage(x, v, h, out):
 @njit(cache=True)
 def rk4_step(plant, x, xd, tau, t, dt, dist, work):
     """One classical RK4 step from (x, xd) at t (s) over dt (s), actuator forces tau held,
-    in place: x and xd become the state at t + dt, and work.a1 holds the acceleration at
-    t (the first stage). ``work`` is ``rk4_work(n, m)``: a loop of steps allocates nothing.
+    in place: x and xd (C-contiguous) become the state at t + dt, and work.a1 holds the
+    acceleration at t (the first stage). ``work`` is ``rk4_work(n, m)``: for a robot that
+    registers ``dynamics_into``, a loop of steps allocates no array.
 
     Each stage state is written element by element, with the rounding of the vector
     expression x + h v it replaces, and the new state element by element from the old.

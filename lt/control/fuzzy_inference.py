@@ -100,20 +100,22 @@ def _degree(x, a, b, c, d):
 def _strengths_one(rb, x, strengths):
     """Fill ``strengths`` (n_rules,) for one input ``x`` (n_inputs,); False if x has a NaN."""
     n_inputs = x.shape[0]
-    degrees = np.empty((n_inputs, rb.input_corners.shape[1]))
+    # The record's arrays are read once, and corners by element, not as row views: each
+    # read of an array field or a view takes an atomic reference count.
+    corners, n_sets, rule_sets = rb.input_corners, rb.input_n_sets, rb.rule_sets
+    degrees = np.empty((n_inputs, corners.shape[1]))
     for i in range(n_inputs):
         xi = x[i]
         if xi != xi:
             return False
         # Saturation: the universe is [-1, 1] and inputs beyond it count as its edge.
         xi = min(max(xi, _LOWER), _UPPER)
-        for k in range(rb.input_n_sets[i]):
-            p = rb.input_corners[i, k]
-            degrees[i, k] = _degree(xi, p[0], p[1], p[2], p[3])
-    for r in range(rb.rule_sets.shape[0]):
+        for k in range(n_sets[i]):
+            degrees[i, k] = _degree(xi, corners[i, k, 0], corners[i, k, 1], corners[i, k, 2], corners[i, k, 3])
+    for r in range(rule_sets.shape[0]):
         w = 1.0
         for i in range(n_inputs):
-            w = min(w, degrees[i, rb.rule_sets[r, i]])
+            w = min(w, degrees[i, rule_sets[r, i]])
         strengths[r] = w
     return True
 
@@ -140,6 +142,7 @@ def _centroid(rb, cuts):
     u = rb.universe
     samples = rb.output_samples
     corners = rb.output_corners
+    support = rb.output_support
     n_out = cuts.shape[0]
     active = np.empty(n_out, dtype=np.int64)
     knots = np.empty(2 * n_out)
@@ -152,8 +155,8 @@ def _centroid(rb, cuts):
         if cut > 0.0:
             active[n_active] = t
             n_active += 1
-            lo = min(lo, rb.output_support[t, 0])
-            hi = max(hi, rb.output_support[t, 1])
+            lo = min(lo, support[t, 0])
+            hi = max(hi, support[t, 1])
             # Where the set's edges cross its cut: scikit-fuzzy adds these to the grid.
             # At cut == 1 they are corners, which lie on the grid already.
             if cut < 1.0:
@@ -176,7 +179,7 @@ def _centroid(rb, cuts):
     for q in range(n_active):
         t = active[q]
         cut = cuts[t]
-        first, last = rb.output_support[t, 0], rb.output_support[t, 1]
+        first, last = support[t, 0], support[t, 1]
         row = samples[t, first:last + 1]
         part = y[first - lo:last + 1 - lo]
         for i in range(row.shape[0]):
@@ -241,8 +244,9 @@ def evaluate_one(rb, x):
     if not _strengths_one(rb, x, strengths):
         return np.nan
     cuts = np.zeros(rb.output_samples.shape[0])
+    rule_output = rb.rule_output
     for r in range(strengths.shape[0]):
-        t = rb.rule_output[r]
+        t = rule_output[r]
         cuts[t] = max(cuts[t], strengths[r])
     return _centroid(rb, cuts)
 

@@ -99,6 +99,7 @@ def _pid(g, state, dt, e, ed):
     tf = g.derivative_filter_s
     # A first-order filter on the measured error rate: the "filtered derivative".
     alpha = dt / (tf + dt)
+    kp, ki, kd = g.kp, g.ki, g.kd  # once: each read of an array field takes a reference count
     u = np.empty(n)
     saturated = state[2 * n] > 0.5
     for i in range(n):
@@ -107,7 +108,7 @@ def _pid(g, state, dt, e, ed):
         # are clipped, unless the error would unwind it.
         if not saturated or e[i] * state[i] < 0:
             state[i] += e[i] * dt
-        u[i] = g.kp[i] * e[i] + g.ki[i] * state[i] + g.kd[i] * state[n + i]
+        u[i] = kp[i] * e[i] + ki[i] * state[i] + kd[i] * state[n + i]
     return u
 
 
@@ -117,8 +118,9 @@ def _reaching(g, e, ed):
     variable s = ed + lambda e."""
     n = e.shape[0]
     reach = np.empty(n)
+    k, lam, phi = g.k, g.lam, g.boundary_layer
     for i in range(n):
-        reach[i] = g.k[i] * _sat((ed[i] + g.lam[i] * e[i]) / g.boundary_layer[i])
+        reach[i] = k[i] * _sat((ed[i] + lam[i] * e[i]) / phi[i])
     return reach
 
 
@@ -135,8 +137,9 @@ def _smc(g, t, ed, xdd_d, M, h, reach):
     n = ed.shape[0]
     weighted = g.mass_weighted
     a = np.empty(n)
+    lam = g.lam
     for i in range(n):
-        a[i] = xdd_d[i] + g.lam[i] * ed[i] + (reach[i] if weighted else 0.0)
+        a[i] = xdd_d[i] + lam[i] * ed[i] + (reach[i] if weighted else 0.0)
     u = mv(M, a)
     amp, freq = g.disturbance_amplitude, g.disturbance_frequency_hz
     # The paper's p(t) K_p term: only when the controller is told the disturbance.
@@ -200,8 +203,9 @@ def _ctc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h):
     e = x_d - x
     ed = xd_d - xd
     a = np.empty(n)
+    kp, kd = g.kp, g.kd
     for i in range(n):
-        a[i] = xdd_d[i] + g.kd[i] * ed[i] + g.kp[i] * e[i]
+        a[i] = xdd_d[i] + kd[i] * ed[i] + kp[i] * e[i]
     return mv(M, a) + h
 
 

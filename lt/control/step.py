@@ -116,14 +116,16 @@ def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J, u_ff):
     if t + 1e-9 * dt < counters[NEXT_SAMPLE] * dt:
         return False
     n = x.shape[0]
-    M, h = _law_model(ctrl.gains, model, x, xd, ctrl.model_scale)
-    u = control_law(ctrl.gains, state.memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h) + u_ff
+    # Each field once: a read of a field holding arrays takes a reference count per array.
+    gains, memory, u_held, tau_held = ctrl.gains, state.memory, state.u, state.tau
+    M, h = _law_model(gains, model, x, xd, ctrl.model_scale)
+    u = control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h) + u_ff
     tau, clipped, cond = actuator_stage(J, u, ctrl.force_limit, ctrl.max_condition)
-    state.memory[2 * n] = 1.0 if clipped else 0.0
+    memory[2 * n] = 1.0 if clipped else 0.0
     for i in range(u.shape[0]):  # element-wise: a slice copy compiles numba's string-formatting error path
-        state.u[i] = u[i]
+        u_held[i] = u[i]
     for i in range(tau.shape[0]):
-        state.tau[i] = tau[i]
+        tau_held[i] = tau[i]
     state.condition[0] = cond
     counters[NEXT_SAMPLE] = int(np.floor(t / dt + 1e-9)) + 1
     counters[SAMPLES] += 1

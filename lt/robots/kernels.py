@@ -62,8 +62,9 @@ __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
     "ik", "system", "jacobian", "dynamics", "dynamics_into", "potential", "base_force", "measure", "newton_one",
     "newton_from", "ik_batch", "jacobian_batch", "potential_batch", "newton_batch", "forward_dynamics_batch",
-    "inverse_dynamics_batch", "mass_bias_batch", "base_force_one", "dynamics_one", "system_one", "add_moment_base_force", "physical",
-    "physical_batch", "physical_one", "first_limit", "NoLimits", "NO_LIMITS", "MODEL_OPERATIONS",
+    "inverse_dynamics_batch", "mass_bias_batch", "base_force_one", "dynamics_one", "system_one",
+    "add_moment_base_force", "physical", "physical_batch", "physical_one", "first_limit", "NoLimits", "NO_LIMITS",
+    "MODEL_OPERATIONS",
 ]
 
 OPERATIONS = ("ik", "system", "jacobian", "dynamics", "dynamics_into", "potential", "base_force", "measure",
@@ -112,7 +113,14 @@ def _kernel(op: str, record_type):
 
 def _operation(op: str):
     """The stub compiled callers call as ``op(model, ...)``; numba's typing picks the
-    kernel registered for the type of ``model``, or makes it of another (``_DERIVED``)."""
+    kernel registered for the type of ``model``, or makes it of another (``_DERIVED``).
+
+    The overload is the kernel's own Python function, which numba compiles in the
+    caller's place, not a function that calls the kernel: each call level takes a
+    reference to every array among its arguments (the record's too) and drops it on
+    return, two atomic reference counts per array, and the loop calls these operations
+    several times per step.
+    """
 
     def stub(model, *args):
         raise NotImplementedError(f"lt.robots.kernels.{op} is called from compiled code (see the *_batch entries)")

@@ -141,8 +141,9 @@ def _dynamics(model, x, xd):
 
 @njit(cache=True)
 def _dynamics_into(model, x, xd, Mx, h, J):
-    """M_x, h and J for one pose, into the caller's (3, 3), (3,), (3, 3) arrays, with M_x xdd + h = J^T tau: the Lagrangian model, or
-    Eq. 3 as printed when ``model.paper_dynamics`` (``lt.robots.sps3``).
+    """M_x, h and J for one pose, into the caller's (3, 3), (3,), (3, 3) arrays, with
+    M_x xdd + h = J^T tau: the Lagrangian model, or Eq. 3 as printed when
+    ``model.paper_dynamics`` (``lt.robots.sps3``).
 
     M = R I_p R^T + sum_i c_i b_i*^T Pi_i b_i* with c_i = J_i / d_i^2 and
     Pi_i = I - s_i s_i^T, so that b*^T Pi b* = |b|^2 I - b b^T - t t^T, t = s x b. With

@@ -128,6 +128,10 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     v_hat = np.zeros(m)
     h_s = t_c / n_sub
     work = rk4_work(n, m)
+    # The records' arrays, read once: each read of an array field takes a reference count.
+    noise, resolution = sensor.noise, sensor.resolution
+    memory, u_held, tau_held, condition = state.memory, state.u, state.tau, state.condition
+    error_bound, rate_bound = settings.error_bound, settings.rate_bound
     status = OK
     stop = N
     limit_check, limit_source = -1, -1
@@ -144,7 +148,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
             break
         put_row(Q, k, q)
         if settings.measure_fk:
-            sensing.read_encoders(q, sensor.noise[k], sensor.resolution, z)
+            sensing.read_encoders(q, noise[k], resolution, z)
             xm, it, _, st, Jm, qm = kernels.measure(model, z, xm, qm, Jm, settings.fk_tolerance,
                                                     settings.fk_max_iterations)
             FK_ITER[k] = it
@@ -168,10 +172,10 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         if k == N:
             break
         controller_step(ctrl, model, state, t, xm, xdm, ref_x[k], ref_xd[k], ref_xdd[k], Jm, u_ff[k])
-        cond = state.condition[0]
-        put_row(U, k, state.u)
-        put_row(TAU, k, state.tau)
-        CLIPPED[k] = state.memory[2 * n] > 0.5
+        cond = condition[0]
+        put_row(U, k, u_held)
+        put_row(TAU, k, tau_held)
+        CLIPPED[k] = memory[2 * n] > 0.5
         COND[k] = cond
         if not cond <= ctrl.max_condition:
             status, stop = SINGULAR, k
@@ -179,13 +183,13 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         if limit_check >= 0:
             break
         for j in range(n_sub):
-            rk4_step(plant, x, xd, state.tau, t + j * h_s, h_s, dist, work)
+            rk4_step(plant, x, xd, tau_held, t + j * h_s, h_s, dist, work)
             if j == 0:
                 put_row(XDD, k, work.a1)
         bad = not (all_finite(x) and all_finite(xd))
         if not bad:
             for i in range(n):
-                if abs(x[i] - ref_x[k + 1, i]) > settings.error_bound[i] or abs(xd[i]) > settings.rate_bound[i]:
+                if abs(x[i] - ref_x[k + 1, i]) > error_bound[i] or abs(xd[i]) > rate_bound[i]:
                     bad = True
         if bad:
             status, stop = DIVERGED, k
