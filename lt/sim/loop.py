@@ -122,7 +122,8 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     xm = x0.copy()
     # The model's IK and Jacobian at the last measured pose: where the next sample's
     # forward kinematics starts (``lt.robots.kernels.newton_from``).
-    qm, Jm = kernels.system(model, xm, np.zeros(m))
+    zeros = np.zeros(m)  # system(., x, 0) is IK(x): the q of the calls below
+    qm, Jm = kernels.system(model, xm, zeros)
     z = np.empty(m)
     q_hat = np.zeros(m)
     v_hat = np.zeros(m)
@@ -142,7 +143,7 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
         limit_check, limit_source = kernels.first_limit(limits, ref_x[k], x)
         if limit_check >= 0:
             stop = k
-        q, J = kernels.system(plant, x, np.zeros(m))
+        q, J = kernels.system(plant, x, zeros)
         if not (all_finite(q) and all_finite(J)):
             status, stop = DIVERGED, k
             break
