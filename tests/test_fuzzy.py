@@ -163,7 +163,7 @@ def test_matches_skfuzzy_on_1000_points(name):
     points = probe_points(rb, n=1000)
     assert points.shape == (1000, rb.n_inputs)
     assert np.any(np.abs(points) > 1.0), "the probe must include saturated inputs"
-    np.testing.assert_allclose(rb.evaluate(points), skfuzzy_outputs(rb, points), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(rb.evaluate(points), skfuzzy_outputs(rb, points), rtol=0, atol=1e-12)
 
 
 def test_skfuzzy_array_mode_equals_scalar_compute():
@@ -196,7 +196,7 @@ def test_three_input_rule_base_matches_skfuzzy():
     rb = RuleBase.from_dict(spec)
     assert rb.table_shape == (5, 5, 5)
     points = probe_points(rb, n=200, seed=5)
-    np.testing.assert_allclose(rb.evaluate(points), skfuzzy_outputs(rb, points), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(rb.evaluate(points), skfuzzy_outputs(rb, points), rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", NAMES, ids=NAMES)
@@ -378,11 +378,50 @@ def test_skfuzzy_raises_where_the_engine_returns_zero():
         simulation.compute()
 
 
+def coarse_spec() -> dict:
+    """An 11-point grid and uneven sets whose edges cross mid-cell at most cuts: there the
+    sampled aggregate is a chord, far (about 1e-2) from the exact max of the sets."""
+    inputs = {
+        "N": {"shape": "trapezoid", "params": [-1.0, -1.0, -0.4, 0.2]},
+        "Z": {"shape": "triangle", "params": [-0.6, 0.0, 0.4]},
+        "P": {"shape": "trapezoid", "params": [-0.2, 0.6, 1.0, 1.0]},
+    }
+    outputs = {
+        "N": {"shape": "trapezoid", "params": [-1.0, -1.0, -0.8, 0.2]},
+        "Z": {"shape": "triangle", "params": [-0.6, -0.2, 0.6]},
+        "P": {"shape": "triangle", "params": [-0.4, 0.8, 1.0]},
+    }
+    return {
+        "name": "coarse",
+        "resolution": 11,
+        "inputs": [{"name": f"x{i}", "labels": ["N", "Z", "P"], "mfs": inputs} for i in range(2)],
+        "output": {"name": "y", "labels": ["N", "Z", "P"], "mfs": outputs},
+        "rules": {"N": ["N", "Z", "P"], "Z": ["Z", "P", "N"], "P": ["P", "N", "Z"]},
+    }
+
+
+def test_coarse_grid_centroid_is_scikit_fuzzys_chords_not_the_exact_sets():
+    rb = RuleBase.from_dict(coarse_spec())
+    points = probe_points(rb, n=2000, seed=3)
+    engine = rb.evaluate(points)
+    np.testing.assert_allclose(engine, skfuzzy_outputs(rb, points), rtol=0, atol=1e-12)
+    # The centroid of the exact aggregate, on a grid fine enough to resolve its kinks,
+    # differs: the chords over the crossing cells are what scikit-fuzzy integrates.
+    fine = np.linspace(-1.0, 1.0, 20001)
+    strengths = rb.firing_strengths(points)
+    outputs = [rb.output.mfs[rb.output.index(label)] for label in rb.rules]
+    exact = np.empty(len(points))
+    for n, row in enumerate(strengths):
+        aggregate = np.max([np.minimum(w, mf.degree(fine)) for w, mf in zip(row, outputs)], axis=0)
+        exact[n] = np.sum(fine * aggregate) / np.sum(aggregate)
+    assert np.max(np.abs(engine - exact)) > 1e-3
+
+
 def test_gap_rule_base_still_matches_skfuzzy_where_rules_fire():
     rb = RuleBase.from_dict(gap_spec(2))
     axis = np.array([-0.99, -0.7, -0.5, -0.21, 0.21, 0.33, 0.6, 0.95])
     points = np.array(list(itertools.product(axis, repeat=2)))
-    np.testing.assert_allclose(rb.evaluate(points), skfuzzy_outputs(rb, points), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(rb.evaluate(points), skfuzzy_outputs(rb, points), rtol=0, atol=1e-12)
 
 
 # ---------------------------------------------------------------------------------------
@@ -607,7 +646,8 @@ def test_compiled_arrays_are_built_once_and_read_only():
     assert rb.compiled is rb.compiled
     assert all(not array.flags.writeable for array in rb.compiled)
     assert rb.compiled.rule_sets.shape == (25, 2)
-    assert rb.compiled.output_samples.shape == (5, 201)
+    assert rb.compiled.output_corners.shape == (5, 4)
+    assert rb.compiled.universe.shape == (201,)
 
 
 @pytest.mark.parametrize(

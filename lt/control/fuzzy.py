@@ -384,32 +384,14 @@ class RuleBase:
             -1, self.n_inputs
         )
         rule_output = np.array([self.output.index(r) for r in self.rules], dtype=np.int64)
-        universe = self.universe
-        output_samples = np.array([mf.degree(universe) for mf in self.output.mfs])
         output_corners = np.array([mf.corners for mf in self.output.mfs])
-        step = universe[1] - universe[0]
-        last = universe.size - 1
-        # One grid cell of margin on each side, so that rounding in the corners can
-        # never put a crossing point outside the walked range.
-        output_support = np.array(
-            [
-                [
-                    max(0, int(np.floor((a - UNIVERSE[0]) / step + 0.5)) - 1),
-                    min(last, int(np.floor((d - UNIVERSE[0]) / step + 0.5)) + 1),
-                ]
-                for a, _, _, d in output_corners
-            ],
-            dtype=np.int64,
-        )
         arrays = CompiledRuleBase(
             input_corners=input_corners,
             input_n_sets=n_sets,
             rule_sets=rule_sets,
             rule_output=rule_output,
-            universe=universe,
-            output_samples=output_samples,
+            universe=self.universe,
             output_corners=output_corners,
-            output_support=output_support,
         )
         for array in arrays:
             array.flags.writeable = False

@@ -12,15 +12,16 @@ Inference for one input vector ``x`` on the normalised universe [-1, 1]:
    aggregation).
 6. The crisp output is its centroid.
 
-Step 6 is computed the way ``skfuzzy.control`` computes it, so that the two agree to
-rounding: the output sets are sampled on ``resolution`` equally spaced points of
-[-1, 1] (:attr:`RuleBase.universe`); the points where each output set's edge crosses its
-cut are added to that grid; the aggregated set is evaluated on these knots and
-integrated exactly as a piecewise linear function. The added knots are not a detail:
-leaving them out shifts the centroid by up to about 1e-4. Every breakpoint must lie on
-the grid (checked at load time) and is put into it exactly, so the analytic membership
-degrees of step 2 are what scikit-fuzzy's interpolation of the sampled membership
-functions gives on the same grid.
+Step 6 is the centroid that ``skfuzzy.control`` computes, so that the two agree to
+rounding: scikit-fuzzy samples the output sets on ``resolution`` equally spaced points
+of [-1, 1] (:attr:`RuleBase.universe`), adds the points where each output set's edge
+crosses its cut to that grid, and integrates the aggregated set on these knots as a
+piecewise linear function. The added knots are not a detail: leaving them out shifts
+the centroid by up to about 1e-4. Every breakpoint must lie on the grid (checked at load
+time) and is put into it exactly, so the aggregate is linear between the breakpoints
+and the cut points except in a grid cell where one set's edge overtakes another's;
+:func:`evaluate_one` integrates the same function in closed form over these pieces, the
+chord over such a cell, rather than one grid cell at a time.
 
 When no rule fires (every cut is zero, so the output set is empty) the output is 0, the
 neutral value of the normalised universe: the fuzzy channel then asks for no action,
@@ -61,11 +62,8 @@ class CompiledRuleBase(NamedTuple):
         The consequent output set, per rule.
     universe : ndarray of shape (resolution,)
         The output grid on [-1, 1] (``RuleBase.universe``).
-    output_samples : ndarray of shape (n_out, resolution)
-        The output membership functions sampled on ``universe``.
     output_corners : ndarray of shape (n_out, 4)
-    output_support : ndarray of int64, shape (n_out, 2)
-        First and last grid index of a range that contains each output set's support.
+        Trapezoid corners (a, b, c, d) of every output set, each on the grid.
     """
 
     input_corners: np.ndarray
@@ -73,9 +71,7 @@ class CompiledRuleBase(NamedTuple):
     rule_sets: np.ndarray
     rule_output: np.ndarray
     universe: np.ndarray
-    output_samples: np.ndarray
     output_corners: np.ndarray
-    output_support: np.ndarray
 
 
 # ---------------------------------------------------------------------------------------
@@ -97,129 +93,78 @@ def _degree(x, a, b, c, d):
 
 
 @njit(cache=True)
-def _strengths_one(rb, x, strengths):
-    """Fill ``strengths`` (n_rules,) for one input ``x`` (n_inputs,); False if x has a NaN."""
-    n_inputs = x.shape[0]
-    # The record's arrays are read once, and corners by element, not as row views: each
-    # read of an array field or a view takes an atomic reference count.
-    corners, n_sets, rule_sets = rb.input_corners, rb.input_n_sets, rb.rule_sets
-    degrees = np.empty((n_inputs, corners.shape[1]))
-    for i in range(n_inputs):
+def _input_degrees(corners, n_sets, x, degrees):
+    """degrees[i * max_sets + k] = the degree of x[i] (clipped to the universe) in input
+    set k of input i; False if x has a NaN."""
+    max_sets = corners.shape[1]
+    for i in range(x.shape[0]):
         xi = x[i]
         if xi != xi:
             return False
         # Saturation: the universe is [-1, 1] and inputs beyond it count as its edge.
         xi = min(max(xi, _LOWER), _UPPER)
         for k in range(n_sets[i]):
-            degrees[i, k] = _degree(xi, corners[i, k, 0], corners[i, k, 1], corners[i, k, 2], corners[i, k, 3])
+            # Corners by element, not as row views: a view takes an atomic reference count.
+            degrees[i * max_sets + k] = _degree(xi, corners[i, k, 0], corners[i, k, 1], corners[i, k, 2],
+                                                corners[i, k, 3])
+    return True
+
+
+@njit(cache=True)
+def _strengths_one(rb, x, strengths):
+    """Fill ``strengths`` (n_rules,) for one input ``x`` (n_inputs,); False if x has a NaN."""
+    corners, rule_sets = rb.input_corners, rb.rule_sets
+    degrees = np.empty(x.shape[0] * corners.shape[1])
+    if not _input_degrees(corners, rb.input_n_sets, x, degrees):
+        return False
+    max_sets = corners.shape[1]
     for r in range(rule_sets.shape[0]):
         w = 1.0
-        for i in range(n_inputs):
-            w = min(w, degrees[i, rule_sets[r, i]])
+        for i in range(rule_sets.shape[1]):
+            w = min(w, degrees[i * max_sets + rule_sets[r, i]])
         strengths[r] = w
     return True
 
 
 @njit(cache=True)
-def _trapezoids(grid, y, start, end, x1, y1, area, moment):
-    """Add the trapezoids of the grid points start..end-1 of (grid, y) after (x1, y1) to
-    the area and first moment of a piecewise linear function; a tight loop with no
-    knot to test."""
-    for i in range(start, end):
-        xg = grid[i]
-        y2 = y[i]
-        h = xg - x1
-        area += 0.5 * h * (y1 + y2)
-        moment += h * (x1 * (2.0 * y1 + y2) + xg * (y1 + 2.0 * y2)) / 6.0
-        x1 = xg
-        y1 = y2
-    return x1, y1, area, moment
+def _cut_degree(x, a, b, c, d, cut):
+    """min(cut, the trapezoid membership of x); scalars only, so a call costs no reference count."""
+    v = _degree(x, a, b, c, d)
+    return v if v < cut else cut
 
 
 @njit(cache=True)
-def _centroid(rb, cuts):
-    """Centroid of max_t min(cut_t, mu_t) on scikit-fuzzy's knots; 0 when it is empty."""
-    u = rb.universe
-    samples = rb.output_samples
-    corners = rb.output_corners
-    support = rb.output_support
-    n_out = cuts.shape[0]
-    active = np.empty(n_out, dtype=np.int64)
-    knots = np.empty(2 * n_out)
-    n_active = 0
-    n_knots = 0
-    lo = u.shape[0]
-    hi = -1
+def _aggregate(x, corners, w, o_cut, n_out):
+    """The aggregated set max_t min(cut_t, mu_t(x)) at x; the cuts are w[o_cut:o_cut + n_out]."""
+    y = 0.0
     for t in range(n_out):
-        cut = cuts[t]
+        cut = w[o_cut + t]
         if cut > 0.0:
-            active[n_active] = t
-            n_active += 1
-            lo = min(lo, support[t, 0])
-            hi = max(hi, support[t, 1])
-            # Where the set's edges cross its cut: scikit-fuzzy adds these to the grid.
-            # At cut == 1 they are corners, which lie on the grid already.
-            if cut < 1.0:
-                a, b, c, d = corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3]
-                if b > a:
-                    knots[n_knots] = a + cut * (b - a)
-                    n_knots += 1
-                if d > c:
-                    knots[n_knots] = d - cut * (d - c)
-                    n_knots += 1
-    if n_active == 0:
-        return 0.0
-    insertion_sort(knots, n_knots)
+            v = _cut_degree(x, corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3], cut)
+            y = y if y > v else v
+    return y
 
-    # The aggregated set on the grid, one output set at a time and over its support
-    # only (it is 0 elsewhere, and the aggregate is never below 0): min and max are
-    # exact, so neither the order nor the skipped zeros change a bit, and the loop over
-    # views (indices from 0, no negative-index wraparound) compiles to branch-free code.
-    y = np.zeros(hi + 1 - lo)
-    for q in range(n_active):
-        t = active[q]
-        cut = cuts[t]
-        first, last = support[t, 0], support[t, 1]
-        row = samples[t, first:last + 1]
-        part = y[first - lo:last + 1 - lo]
-        for i in range(row.shape[0]):
-            v = row[i]
-            v = v if v < cut else cut
-            part[i] = part[i] if part[i] > v else v
-    grid = u[lo:hi + 1]
-    m = grid.shape[0]
-    x1 = grid[0]
-    y1 = y[0]
-    area = 0.0
-    moment = 0.0
-    i = 1
-    for k in range(n_knots):
-        x2 = knots[k]
-        if not x2 < grid[m - 1]:
-            break
-        # The grid points up to the knot, then the knot inside its cell (i - 1, i): the
-        # same trapezoids in the same order as one walk testing for a knot at every point.
-        end = i
-        while grid[end] <= x2:
-            end += 1
-        x1, y1, area, moment = _trapezoids(grid, y, i, end, x1, y1, area, moment)
-        i = end
-        j = lo + i
-        s = (x2 - u[j - 1]) / (u[j] - u[j - 1])
-        y2 = 0.0
-        for q in range(n_active):
-            t = active[q]
-            v = samples[t, j - 1] + s * (samples[t, j] - samples[t, j - 1])
-            y2 = max(y2, min(v, cuts[t]))
-        h = x2 - x1
-        area += 0.5 * h * (y1 + y2)
-        moment += h * (x1 * (2.0 * y1 + y2) + x2 * (y1 + 2.0 * y2)) / 6.0
-        x1 = x2
-        y1 = y2
-    x1, y1, area, moment = _trapezoids(grid, y, i, m, x1, y1, area, moment)
-    if area <= 0.0:
-        return 0.0
-    return moment / area
+
+@njit(cache=True)
+def _top_line(w, o_cut, o_start, o_slope, n_out, lam):
+    """The set whose line (w[o_start + t] + lam w[o_slope + t]) is on top at lam: the
+    largest value, then the largest slope; sets with a zero cut are left out."""
+    top, value, slope = -1, 0.0, 0.0
+    for t in range(n_out):
+        if w[o_cut + t] > 0.0:
+            v = w[o_start + t] + lam * w[o_slope + t]
+            if top < 0 or v > value or (v == value and w[o_slope + t] > slope):
+                top, value, slope = t, v, w[o_slope + t]
+    return top
+
+
+@njit(cache=True)
+def _segment(x1, y1, x2, y2, area, moment):
+    """Add the area and first moment of the line from (x1, y1) to (x2, y2)."""
+    h = x2 - x1
+    area += 0.5 * h * (y1 + y2)
+    moment += h * (x1 * (2.0 * y1 + y2) + x2 * (y1 + 2.0 * y2)) / 6.0
+    return area, moment
 
 
 @njit(cache=True)
@@ -227,6 +172,20 @@ def evaluate_one(rb, x):
     """Crisp output for one input vector; the compiled single-point kernel.
 
     Callable from other numba functions (a simulation loop) as well as from Python.
+    Steps 2-5 of the module docstring, then the centroid of step 6 piece by piece:
+
+    - the events are the corners of every output set that fires and the points where
+      its edges cross its cut (scikit-fuzzy's added knots); between two events every
+      cut set min(cut_t, mu_t) is linear, and the aggregate is their upper envelope;
+    - where one line is on top from one event to the next, the sampled aggregate is that
+      line, and its trapezoid sums over the grid cells are the line's exact integrals:
+      one segment, whatever the number of grid points under it;
+    - where another line overtakes it, at a point between two grid points, scikit-fuzzy's
+      sampled aggregate is the chord of that grid cell: the cell is integrated as its
+      chord, and the envelope goes on from the cell's far end.
+
+    So the result is the integral of the same piecewise linear function as scikit-fuzzy's,
+    in a few dozen segments instead of one per grid point; the two agree to rounding.
 
     Parameters
     ----------
@@ -240,15 +199,119 @@ def evaluate_one(rb, x):
     float
         The centroid on [-1, 1]; 0 when no rule fires; NaN if ``x`` holds a NaN.
     """
-    strengths = np.empty(rb.rule_sets.shape[0])
-    if not _strengths_one(rb, x, strengths):
+    # The record's arrays once: each read of an array field takes a reference count.
+    corners_in, rule_sets, rule_output = rb.input_corners, rb.rule_sets, rb.rule_output
+    u, corners = rb.universe, rb.output_corners
+    max_sets = corners_in.shape[1]
+    n_out = corners.shape[0]
+    # One scratch array, in parts: the input degrees, the cuts, the events (at most
+    # six per output set), and each set's line on the current interval (start, slope).
+    o_cut = x.shape[0] * max_sets
+    o_event = o_cut + n_out
+    o_start = o_event + 6 * n_out
+    o_slope = o_start + n_out
+    w = np.empty(o_slope + n_out)
+    if not _input_degrees(corners_in, rb.input_n_sets, x, w):
         return np.nan
-    cuts = np.zeros(rb.output_samples.shape[0])
-    rule_output = rb.rule_output
-    for r in range(strengths.shape[0]):
-        t = rule_output[r]
-        cuts[t] = max(cuts[t], strengths[r])
-    return _centroid(rb, cuts)
+    for t in range(n_out):
+        w[o_cut + t] = 0.0
+    for r in range(rule_sets.shape[0]):
+        strength = 1.0
+        for i in range(rule_sets.shape[1]):
+            strength = min(strength, w[i * max_sets + rule_sets[r, i]])
+        t = o_cut + rule_output[r]
+        w[t] = max(w[t], strength)
+    n_events = 0
+    for t in range(n_out):
+        cut = w[o_cut + t]
+        if cut > 0.0:
+            a, b, c, d = corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3]
+            w[o_event + n_events] = a
+            w[o_event + n_events + 1] = d
+            n_events += 2
+            if cut < 1.0:
+                # Where the set's edges cross its cut: scikit-fuzzy adds these to the grid.
+                if b > a:
+                    w[o_event + n_events] = a + cut * (b - a)
+                    n_events += 1
+                if d > c:
+                    w[o_event + n_events] = d - cut * (d - c)
+                    n_events += 1
+            else:
+                w[o_event + n_events] = b
+                w[o_event + n_events + 1] = c
+                n_events += 2
+    if n_events == 0:
+        return 0.0
+    events = w[o_event:o_event + n_events]
+    insertion_sort(events, n_events)
+    u0 = u[0]
+    step = u[1] - u0
+    last = u.shape[0] - 1
+    area = 0.0
+    moment = 0.0
+    for k in range(n_events - 1):
+        e0, e1 = events[k], events[k + 1]
+        if not e1 > e0:
+            continue
+        # Each set's line on [e0, e1] in lam = (x - e0) / (e1 - e0), and the aggregate at both ends.
+        y1 = 0.0
+        y2 = 0.0
+        for t in range(n_out):
+            cut = w[o_cut + t]
+            if cut > 0.0:
+                a, b, c, d = corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3]
+                v0 = _cut_degree(e0, a, b, c, d, cut)
+                v1 = _cut_degree(e1, a, b, c, d, cut)
+                w[o_start + t] = v0
+                w[o_slope + t] = v1 - v0
+                y1 = y1 if y1 > v0 else v0
+                y2 = y2 if y2 > v1 else v1
+        lam = 0.0
+        x1 = e0
+        top = _top_line(w, o_cut, o_start, o_slope, n_out, lam)
+        while True:
+            # The first point after lam where a steeper line overtakes the top one. One
+            # that rounding puts at or before lam is on top already. Each pass switches to
+            # a steeper line or moves x1 one grid cell on: the walk ends.
+            slope = w[o_slope + top]
+            cross, over = 1.0, -1
+            for t in range(n_out):
+                if w[o_cut + t] > 0.0 and w[o_slope + t] > slope:
+                    c = (w[o_start + top] - w[o_start + t]) / (w[o_slope + t] - slope)
+                    if c < cross:
+                        cross, over = c, t
+            if over < 0:
+                break
+            if not cross > lam:
+                top = over
+                continue
+            # The grid cell [u_j, u_j+1) holding the crossing, within [e0, e1]: up to it
+            # the top line, over it the chord.
+            xc = max(e0 + cross * (e1 - e0), x1)
+            j = min(max(int((xc - u0) / step), 0), last - 1)
+            while j < last - 1 and u[j + 1] <= xc:
+                j += 1
+            while j > 0 and u[j] > xc:
+                j -= 1
+            left = u[j] if u[j] > e0 else e0
+            right = u[j + 1] if u[j + 1] < e1 else e1
+            if left > x1:
+                y = _aggregate(left, corners, w, o_cut, n_out)
+                area, moment = _segment(x1, y1, left, y, area, moment)
+                x1, y1 = left, y
+            if not right < e1:
+                break
+            y = _aggregate(right, corners, w, o_cut, n_out)
+            area, moment = _segment(x1, y1, right, y, area, moment)
+            x1, y1 = right, y
+            lam = (right - e0) / (e1 - e0)
+            top = _top_line(w, o_cut, o_start, o_slope, n_out, lam)
+        area, moment = _segment(x1, y1, e1, y2, area, moment)
+    if area <= 0.0:
+        return 0.0
+    return moment / area
+
 
 
 @njit(cache=True)
