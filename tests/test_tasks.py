@@ -237,6 +237,14 @@ def test_smr_cache_key_holds_the_controller(tmp_path):
     assert not np.array_equal(a.tau, b.tau)
 
 
+def test_smr_cache_key_holds_the_compiled_code(monkeypatch):
+    # A trajectory computed by other kernels (an edited fuzzy engine, say) is not reused.
+    cfg = welding()
+    key = arm_sim.trajectory_key(cfg, 0.5, None, "x")
+    monkeypatch.setattr("lt.jit_cache.sources_hash", lambda: "another version of the kernels")
+    assert arm_sim.trajectory_key(cfg, 0.5, None, "x") != key
+
+
 def test_floor_disturbance_changes_the_arm_motion():
     cfg = welding()
     clean = arm_sim.simulate_arm(cfg, 1.0, controller=_zero_ctrl(cfg))

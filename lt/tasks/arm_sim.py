@@ -273,9 +273,18 @@ def cache_dir() -> Path:
 def trajectory_key(
     cfg: ArmConfig, duration: float, disturbance: Disturbance | None, controller_id: str
 ) -> str:
-    """Content hash (hex, 20 chars) of everything the SMR trajectory depends on."""
+    """Content hash (hex, 20 chars) of everything the SMR trajectory depends on.
+
+    That includes the compiled code (``lt.jit_cache.sources_hash``): the arm runs under
+    the F-SMC, so an edit to the fuzzy engine or any other kernel, however small its
+    effect, must not leave the trajectory the old code computed in place. Every task
+    that follows the arm takes it as its reference.
+    """
+    from lt.jit_cache import sources_hash
+
     payload = {
         "format": _CACHE_FORMAT,
+        "kernels": sources_hash(),
         "arm": cfg.to_dict(),
         "duration": float(duration),
         "disturbance": (disturbance or Disturbance()).to_dict(),
