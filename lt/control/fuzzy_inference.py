@@ -204,11 +204,11 @@ def evaluate_one(rb, x):
     u, corners = rb.universe, rb.output_corners
     max_sets = corners_in.shape[1]
     n_out = corners.shape[0]
-    # One scratch array, in parts: the input degrees, the cuts, the events (at most
-    # six per output set), and each set's line on the current interval (start, slope).
+    # One scratch array, in parts: the input degrees, the cuts, the events (four per
+    # output set that fires), and each set's line on the current interval (start, slope).
     o_cut = x.shape[0] * max_sets
     o_event = o_cut + n_out
-    o_start = o_event + 6 * n_out
+    o_start = o_event + 4 * n_out
     o_slope = o_start + n_out
     w = np.empty(o_slope + n_out)
     if not _input_degrees(corners_in, rb.input_n_sets, x, w):
@@ -278,9 +278,9 @@ def evaluate_one(rb, x):
             cross, over = 1.0, -1
             for t in range(n_out):
                 if w[o_cut + t] > 0.0 and w[o_slope + t] > slope:
-                    c = (w[o_start + top] - w[o_start + t]) / (w[o_slope + t] - slope)
-                    if c < cross:
-                        cross, over = c, t
+                    at = (w[o_start + top] - w[o_start + t]) / (w[o_slope + t] - slope)
+                    if at < cross:
+                        cross, over = at, t
             if over < 0:
                 break
             if not cross > lam:
