@@ -200,27 +200,58 @@ def evaluate_one(rb, x):
         The centroid on [-1, 1]; 0 when no rule fires; NaN if ``x`` holds a NaN.
     """
     # The record's arrays once: each read of an array field takes a reference count.
-    corners_in, rule_sets, rule_output = rb.input_corners, rb.rule_sets, rb.rule_output
+    corners_in, n_sets, rule_output = rb.input_corners, rb.input_n_sets, rb.rule_output
     u, corners = rb.universe, rb.output_corners
     max_sets = corners_in.shape[1]
     n_out = corners.shape[0]
-    # One scratch array, in parts: the input degrees, the cuts, the events (four per
-    # output set that fires), and each set's line on the current interval (start, slope).
-    o_cut = x.shape[0] * max_sets
+    # One scratch array, in parts: the input degrees, each input's sets that hold (their
+    # indices, their count, the one visited), the cuts, the events (four per output set
+    # that fires), and each set's line on the current interval (start, slope).
+    o_fire = x.shape[0] * max_sets
+    o_count = o_fire + x.shape[0] * max_sets
+    o_at = o_count + x.shape[0]
+    o_cut = o_at + x.shape[0]
     o_event = o_cut + n_out
     o_start = o_event + 4 * n_out
     o_slope = o_start + n_out
     w = np.empty(o_slope + n_out)
-    if not _input_degrees(corners_in, rb.input_n_sets, x, w):
+    if not _input_degrees(corners_in, n_sets, x, w):
         return np.nan
     for t in range(n_out):
         w[o_cut + t] = 0.0
-    for r in range(rule_sets.shape[0]):
+    # Only the rules whose antecedents all hold fire: the others have strength 0 and
+    # leave every cut as it is. The rules are the whole table in C order, so a rule's
+    # index follows from its sets; the sets of each input with a nonzero degree are
+    # listed, and every combination of them visited, the last input fastest.
+    n_inputs = x.shape[0]
+    for i in range(n_inputs):
+        count = 0
+        for k in range(n_sets[i]):
+            if w[i * max_sets + k] > 0.0:
+                w[o_fire + i * max_sets + count] = k
+                count += 1
+        if count == 0:
+            return 0.0
+        w[o_count + i] = count
+        w[o_at + i] = 0
+    while True:
+        r = 0
         strength = 1.0
-        for i in range(rule_sets.shape[1]):
-            strength = min(strength, w[i * max_sets + rule_sets[r, i]])
+        for i in range(n_inputs):
+            k = int(w[o_fire + i * max_sets + int(w[o_at + i])])
+            r = r * n_sets[i] + k
+            strength = min(strength, w[i * max_sets + k])
         t = o_cut + rule_output[r]
         w[t] = max(w[t], strength)
+        i = n_inputs - 1
+        while i >= 0:
+            w[o_at + i] += 1
+            if w[o_at + i] < w[o_count + i]:
+                break
+            w[o_at + i] = 0
+            i -= 1
+        if i < 0:
+            break
     n_events = 0
     for t in range(n_out):
         cut = w[o_cut + t]
