@@ -272,8 +272,8 @@ def evaluate_one(rb, x):
                 w[o_event + n_events] = b
                 w[o_event + n_events + 1] = c
                 n_events += 2
-    if n_events == 0:
-        return 0.0
+    # Some rule fires (each input has a set that holds), so some cut is positive and
+    # there are at least four events.
     events = w[o_event:o_event + n_events]
     insertion_sort(events, n_events)
     u0 = u[0]
