@@ -33,9 +33,11 @@ def _law_loop(n, ctrl, model, state, x, xd, xr):
     M = np.zeros((d, d))
     h = np.zeros(d)
     z = np.zeros(d)
+    u = np.empty(d)
+    work = state.work
     for k in range(n):
         xk = x + 1e-6 * (k % 7)
-        u = control_law(ctrl.gains, state.memory, 1e-3, k * 1e-3, xk, xd, xr, z, z, M, h)
+        control_law(ctrl.gains, state.memory, 1e-3, k * 1e-3, xk, xd, xr, z, z, M, h, work, u)
         acc += u[0]
     return acc
 

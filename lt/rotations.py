@@ -41,6 +41,9 @@ __all__ = [
     "solve_in_place",
     "solve_small",
     "condition_number",
+    "condition_number_into",
+    "eigenvalues_in_place",
+    "mv_into",
     "sub3",
     "symmetric_eigenvalues",
 ]
@@ -113,27 +116,39 @@ def mm(A, B):
 @njit(cache=True)
 def mtm(A, B):
     """A.T @ B for small matrices."""
+    out = np.zeros((A.shape[1], B.shape[1]))
+    mtm_into(A, B, out)
+    return out
+
+
+@njit(cache=True)
+def mtm_into(A, B, out):
+    """out = A.T @ B (out (A.shape[1], B.shape[1]))."""
     n, k, m = A.shape[1], A.shape[0], B.shape[1]
-    out = np.zeros((n, m))
     for i in range(n):
         for j in range(m):
             acc = 0.0
             for l in range(k):
                 acc += A[l, i] * B[l, j]
             out[i, j] = acc
-    return out
 
 
 @njit(cache=True)
 def mv(A, v):
     """A @ v for a small matrix and vector."""
     out = np.zeros(A.shape[0])
+    mv_into(A, v, out)
+    return out
+
+
+@njit(cache=True)
+def mv_into(A, v, out):
+    """out = A @ v (out (A.shape[0],), not v)."""
     for i in range(A.shape[0]):
         acc = 0.0
         for l in range(A.shape[1]):
             acc += A[i, l] * v[l]
         out[i] = acc
-    return out
 
 
 @njit(cache=True)
@@ -424,9 +439,18 @@ def symmetric_eigenvalues(A):
     Returns NaN everywhere if the iteration does not converge.
     """
     n = A.shape[0]
-    a = A.copy()
     d = np.empty(n)
-    e = np.zeros(n)
+    eigenvalues_in_place(A.copy(), d, np.empty(n))
+    insertion_sort(d, n)
+    return d
+
+
+@njit(cache=True)
+def eigenvalues_in_place(a, d, e):
+    """``symmetric_eigenvalues`` of a (n, n) into d (n,), unsorted, with a overwritten and
+    e (n,) as scratch: for a caller that keeps the arrays."""
+    n = a.shape[0]
+    e[0] = 0.0
     for i in range(n - 1, 0, -1):
         l = i - 1
         h = 0.0
@@ -484,7 +508,7 @@ def symmetric_eigenvalues(A):
             iterations += 1
             if iterations > 60:
                 d[:] = np.nan
-                return d
+                return
             g = (d[l + 1] - d[l]) / (2.0 * e[l])
             # sqrt(a^2 + b^2) where LAPACK would call a hypot: libm's hypot, which guards
             # against overflow at |a| ~ 1e154 that J^T J of a mechanism cannot reach, was a
@@ -519,8 +543,6 @@ def symmetric_eigenvalues(A):
             d[l] -= p
             e[l] = g
             e[m] = 0.0
-    insertion_sort(d, n)
-    return d
 
 
 @njit(cache=True)
@@ -528,9 +550,80 @@ def condition_number(J):
     """cond_2(J) = sqrt(lambda_max / lambda_min) of J^T J; inf when singular.
 
     Accurate to about 1e7; beyond that J^T J loses the small eigenvalue in rounding,
-    which is far past any condition a controller should act at.
+    which is far past any condition a controller should act at. A 3x3 J takes a closed
+    form (``_condition_number3``) unless two eigenvalues of J^T J nearly coincide; the
+    rest, the eigenvalues of J^T J by ``eigenvalues_in_place``.
     """
-    lam = symmetric_eigenvalues(mtm(J, J))
-    if not lam[0] > 0.0:
+    n = J.shape[1]
+    return condition_number_into(J, np.empty((n, n)), np.empty(n), np.empty(n))
+
+
+@njit(cache=True)
+def condition_number_into(J, G, d, e):
+    """``condition_number`` with the caller's scratch: G (n, n), d and e (n,), n = J.shape[1]."""
+    if J.shape[0] == 3 and J.shape[1] == 3:
+        cond = _condition_number3(J)
+        if cond >= 0.0:
+            return cond
+    mtm_into(J, J, G)
+    eigenvalues_in_place(G, d, e)
+    lo, hi = d[0], d[0]
+    for i in range(1, d.shape[0]):
+        lo = min(lo, d[i])
+        hi = max(hi, d[i])
+    if not lo > 0.0:  # NaN too: an iteration that did not converge
         return np.inf
-    return np.sqrt(lam[-1] / lam[0])
+    return np.sqrt(hi / lo)
+
+
+#: Where ``_condition_number3`` leaves a 3x3 J to the iterative eigenvalues: two
+#: eigenvalues of J^T J closer than this (relative to the largest, in the measure of each
+#: formula below), where the closed form would lose digits.
+CLUSTER = 1e-6
+
+
+@njit(cache=True)
+def _condition_number3(J):
+    """cond_2 of a 3x3 J in closed form, from the eigenvalues of G = J^T J; -1 where two
+    of them nearly coincide (``CLUSTER``), which the caller hands to the iteration.
+
+    The largest eigenvalue is the trigonometric root of G's characteristic cubic
+    (Smith 1961): lambda_max = q + 2 p cos(phi), q = tr(G) / 3, p^2 = |G - q I|_F^2 / 6,
+    cos(3 phi) = det(G - q I) / (2 p^3). The other two are the roots of
+    mu^2 - s mu + P with s = tr(G) - lambda_max and P = det(G) / lambda_max =
+    det(J)^2 / lambda_max, the smaller taken as P / mu_larger: the small eigenvalue of a
+    nearly singular J comes from det(J), not from a difference of large numbers. Near a
+    double root either formula loses half its digits (arccos near cos(3 phi) = -1, the
+    square root of a small discriminant), hence the hand-over.
+    """
+    g00 = J[0, 0] * J[0, 0] + J[1, 0] * J[1, 0] + J[2, 0] * J[2, 0]
+    g11 = J[0, 1] * J[0, 1] + J[1, 1] * J[1, 1] + J[2, 1] * J[2, 1]
+    g22 = J[0, 2] * J[0, 2] + J[1, 2] * J[1, 2] + J[2, 2] * J[2, 2]
+    g01 = J[0, 0] * J[0, 1] + J[1, 0] * J[1, 1] + J[2, 0] * J[2, 1]
+    g02 = J[0, 0] * J[0, 2] + J[1, 0] * J[1, 2] + J[2, 0] * J[2, 2]
+    g12 = J[0, 1] * J[0, 2] + J[1, 1] * J[1, 2] + J[2, 1] * J[2, 2]
+    trace = g00 + g11 + g22
+    q = trace / 3.0
+    b00, b11, b22 = g00 - q, g11 - q, g22 - q
+    p2 = (b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (g01 * g01 + g02 * g02 + g12 * g12)) / 6.0
+    if not p2 > 0.0:
+        # G = q I: cond 1, or J = 0, or a NaN in J.
+        return 1.0 if q > 0.0 else np.inf
+    p = np.sqrt(p2)
+    det_b = b00 * (b11 * b22 - g12 * g12) - g01 * (g01 * b22 - g12 * g02) + g02 * (g01 * g12 - b11 * g02)
+    r = det_b / (2.0 * p2 * p)
+    if not r + 1.0 > CLUSTER:  # the two largest eigenvalues meet at cos(3 phi) = -1
+        return -1.0
+    top = q + 2.0 * p * np.cos(np.arccos(min(r, 1.0)) / 3.0)
+    det_j = (J[0, 0] * (J[1, 1] * J[2, 2] - J[1, 2] * J[2, 1])
+             - J[0, 1] * (J[1, 0] * J[2, 2] - J[1, 2] * J[2, 0])
+             + J[0, 2] * (J[1, 0] * J[2, 1] - J[1, 1] * J[2, 0]))
+    s = trace - top
+    product = det_j * det_j / top
+    root = np.sqrt(max(s * s - 4.0 * product, 0.0))
+    if not root > CLUSTER * top:  # the two smallest meet
+        return -1.0
+    low = product / (0.5 * (s + root))
+    if not low > 0.0:
+        return np.inf
+    return np.sqrt(top / low)

@@ -29,6 +29,8 @@ from lt.control.fuzzy import (
     firing_strengths,
     load_rule_base,
 )
+from lt.control.fuzzy_inference import evaluate_into, scratch_size
+from lt.control.laws import FUZZY_SCRATCH
 from lt.report.figures import plot_rule_base
 
 # skfuzzy 0.5 calls np.maximum with three positional arguments on every compute.
@@ -205,6 +207,21 @@ def test_single_point_kernel_equals_batch(name):
     points = probe_points(rb, n=200, seed=1)
     one = np.array([evaluate_one(rb.compiled, p) for p in points])
     np.testing.assert_array_equal(one, rb.evaluate(points))
+
+
+@pytest.mark.parametrize("name", NAMES, ids=NAMES)
+def test_kernel_in_a_reused_scratch_equals_the_kernel(name):
+    """evaluate_into leaves nothing in its scratch that the next point reads: a scratch
+    reused over every point, one poisoned with NaN, one too short (replaced) and the
+    controller's (``FUZZY_SCRATCH``) give evaluate_one's outputs to the bit."""
+    rb = rule_base(name)
+    points = probe_points(rb, n=200, seed=2)
+    n_inputs = points.shape[1]
+    expected = np.array([evaluate_one(rb.compiled, p) for p in points])
+    assert scratch_size(rb.compiled, n_inputs) <= FUZZY_SCRATCH
+    for scratch in (np.full(scratch_size(rb.compiled, n_inputs), np.nan), np.empty(3), np.zeros(FUZZY_SCRATCH)):
+        got = np.array([evaluate_into(rb.compiled, p, scratch) for p in points])
+        np.testing.assert_array_equal(got, expected)
 
 
 def test_kernel_runs_inside_a_numba_loop():

@@ -11,6 +11,8 @@ with the x-derivatives by central differences (Lagrange's equations). The printe
 3-SPS-1S model (``dynamics: paper``) is not Lagrangian; its h is Eq. 3 written out.
 """
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -274,6 +276,45 @@ def test_symmetric_eigenvalues_match_lapack(n):
         got = symmetric_eigenvalues(S)
         assert np.all(np.diff(got) >= 0)
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-13 * np.abs(expected).max())
+
+
+def _with_singular_values(rng, values):
+    U = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    V = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    return U @ np.diag(values) @ V.T
+
+
+@pytest.mark.parametrize("case", ["random", "cond 1e2", "cond 1e4", "top pair", "low pair", "all three"])
+def test_condition_number_of_a_3x3_matches_lapack_in_closed_form_and_where_it_hands_over(case):
+    """The closed form of a 3x3 cond(J) against numpy's SVD: in general position, near
+    singular (the small eigenvalue from det(J)), and where two singular values meet
+    (handed to the iteration within ``CLUSTER``, kept by the closed form just outside)."""
+    from lt.rotations import _condition_number3, condition_number
+
+    rng = np.random.default_rng(zlib.crc32(case.encode()))
+    handed = 0
+    for trial in range(400):
+        if case == "random":
+            J = rng.normal(size=(3, 3)) * rng.uniform(1e-3, 1e3)
+        elif case.startswith("cond"):
+            c = float(case.split()[1])
+            J = _with_singular_values(rng, [1.0, rng.uniform(1 / c, 1.0), 1 / c]) * rng.uniform(1e-2, 1e2)
+        else:
+            gap = 10.0 ** rng.uniform(-16, -2)
+            values = {"top pair": [1.0, 1.0 - gap, 0.1], "low pair": [1.0, 1e-2 * (1 + gap), 1e-2],
+                      "all three": [1.0, 1.0 + gap, 1.0 - gap]}[case]
+            J = _with_singular_values(rng, values)
+        handed += _condition_number3(J) < 0
+        expected = np.linalg.cond(J)
+        np.testing.assert_allclose(condition_number(J), expected, rtol=1e-9 if expected < 1e3 else 1e-8)
+    if case in ("random", "cond 1e2", "cond 1e4"):
+        assert handed <= 4  # general position is the closed form's
+    else:
+        assert 0 < handed < 400  # gaps from 1e-16 to 1e-2: both sides of CLUSTER
+    assert condition_number(np.eye(3)) == 1.0
+    assert condition_number(np.diag([1.0, 1.0, 0.0])) == np.inf
+    assert condition_number(np.zeros((3, 3))) == np.inf
+    assert condition_number(np.full((3, 3), np.nan)) == np.inf
 
 
 @pytest.mark.parametrize("n", [3, 6])

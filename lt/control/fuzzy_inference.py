@@ -41,7 +41,8 @@ from numba import njit
 
 from lt.rotations import insertion_sort
 
-__all__ = ["CompiledRuleBase", "evaluate", "evaluate_one", "firing_strengths", "UNIVERSE"]
+__all__ = ["CompiledRuleBase", "evaluate", "evaluate_one", "evaluate_into", "scratch_size", "firing_strengths",
+           "UNIVERSE"]
 
 UNIVERSE = (-1.0, 1.0)
 """The normalised universe shared by every input and output."""
@@ -169,9 +170,23 @@ def _segment(x1, y1, x2, y2, area, moment):
 
 @njit(cache=True)
 def evaluate_one(rb, x):
-    """Crisp output for one input vector; the compiled single-point kernel.
+    """Crisp output for one input vector; the compiled single-point kernel (see
+    ``evaluate_into``). Callable from other numba functions as well as from Python."""
+    return evaluate_into(rb, x, np.empty(scratch_size(rb, x.shape[0])))
 
-    Callable from other numba functions (a simulation loop) as well as from Python.
+
+@njit(cache=True)
+def scratch_size(rb, n_inputs):
+    """The length of the scratch array of ``evaluate_into`` for ``n_inputs`` inputs."""
+    return 2 * n_inputs * rb.input_corners.shape[1] + 2 * n_inputs + 7 * rb.output_corners.shape[0]
+
+
+@njit(cache=True)
+def evaluate_into(rb, x, scratch):
+    """``evaluate_one`` in the caller's scratch array (float64, at least
+    ``scratch_size(rb, x.shape[0])`` long; a shorter one is replaced by a new array):
+    for a caller that evaluates at every sample, as the controller step does.
+
     Steps 2-5 of the module docstring, then the centroid of step 6 piece by piece:
 
     - the events are the corners of every output set that fires and the points where
@@ -214,7 +229,7 @@ def evaluate_one(rb, x):
     o_event = o_cut + n_out
     o_start = o_event + 4 * n_out
     o_slope = o_start + n_out
-    w = np.empty(o_slope + n_out)
+    w = scratch if scratch.shape[0] >= o_slope + n_out else np.empty(o_slope + n_out)
     if not _input_degrees(corners_in, n_sets, x, w):
         return np.nan
     for t in range(n_out):

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
-from lt.control.laws import actuator_stage, control_law, memory_size, needs_model
+from lt.control.laws import LawWork, actuator_stage_into, control_law, law_work, memory_size, needs_model
 from lt.robots import kernels
 
 __all__ = ["ControllerRecord", "ControllerState", "new_state", "controller_step"]
@@ -42,7 +42,9 @@ class ControllerState(NamedTuple):
     memory : (2n + 1,) the law's memory (``lt.control.laws``); u : (n,) the held
     generalised force; tau : (n_act,) the held actuator forces, N; condition : (1,)
     cond(J) of the last sample; counters : int64 (3,) the index of the next sample
-    instant, the samples taken and the samples whose forces were clipped.
+    instant, the samples taken and the samples whose forces were clipped; work : the
+    scratch of a sample (``lt.control.laws.LawWork``), which holds nothing between
+    samples.
     """
 
     memory: np.ndarray
@@ -50,6 +52,7 @@ class ControllerState(NamedTuple):
     tau: np.ndarray
     condition: np.ndarray
     counters: np.ndarray
+    work: LawWork
 
 
 NEXT_SAMPLE, SAMPLES, CLIPPED_SAMPLES = 0, 1, 2
@@ -58,26 +61,29 @@ NEXT_SAMPLE, SAMPLES, CLIPPED_SAMPLES = 0, 1, 2
 def new_state(n_dof: int, n_act: int) -> ControllerState:
     """A controller state at rest: nothing remembered, zero output, no sample taken."""
     return ControllerState(np.zeros(memory_size(n_dof)), np.zeros(n_dof), np.zeros(n_act), np.zeros(1),
-                           np.zeros(3, dtype=np.int64))
+                           np.zeros(3, dtype=np.int64), law_work(n_dof, n_act))
 
 
-def _law_model(gains, model, x, xd, scale):
-    """(scale M, scale h) of the controller's model at (x, xd) for a law that reads it,
-    zeros for one that does not (compiled callers: the choice is made while typing, so
-    a PID step holds no dynamics code)."""
+def _law_model(gains, model, x, xd, scale, work):
+    """work.M, work.h := (scale M, scale h) of the controller's model at (x, xd) for a law
+    that reads them; nothing for one that does not (compiled callers: the choice is made
+    while typing, so a PID step holds no dynamics code)."""
     raise NotImplementedError("lt.control.step._law_model is called from compiled code")
 
 
 @overload(_law_model)
-def _law_model_typed(gains, model, x, xd, scale):
+def _law_model_typed(gains, model, x, xd, scale, work):
     if needs_model(gains):
-        def terms(gains, model, x, xd, scale):
-            M, h, _ = kernels.dynamics(model, x, xd)
-            return scale * M, scale * h
+        def terms(gains, model, x, xd, scale, work):
+            M, h = work.M, work.h
+            kernels.dynamics_into(model, x, xd, M, h, work.J)
+            for i in range(h.shape[0]):
+                h[i] = scale * h[i]
+                for j in range(h.shape[0]):
+                    M[i, j] = scale * M[i, j]
     else:
-        def terms(gains, model, x, xd, scale):
-            n = x.shape[0]
-            return np.zeros((n, n)), np.zeros(n)
+        def terms(gains, model, x, xd, scale, work):
+            pass
     return terms
 
 
@@ -117,15 +123,14 @@ def controller_step(ctrl, model, state, t, x, xd, x_d, xd_d, xdd_d, J, u_ff):
         return False
     n = x.shape[0]
     # Each field once: a read of a field holding arrays takes a reference count per array.
-    gains, memory, u_held, tau_held = ctrl.gains, state.memory, state.u, state.tau
-    M, h = _law_model(gains, model, x, xd, ctrl.model_scale)
-    u = control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, M, h) + u_ff
-    tau, clipped, cond = actuator_stage(J, u, ctrl.force_limit, ctrl.max_condition)
+    gains, memory, u, tau, work = ctrl.gains, state.memory, state.u, state.tau, state.work
+    _law_model(gains, model, x, xd, ctrl.model_scale, work)
+    control_law(gains, memory, dt, t, x, xd, x_d, xd_d, xdd_d, work.M, work.h, work, u)
+    for i in range(n):
+        u[i] += u_ff[i]
+    clipped, cond = actuator_stage_into(J, u, ctrl.force_limit, ctrl.max_condition, tau, work.G, work.d, work.e,
+                                        work.JT)
     memory[2 * n] = 1.0 if clipped else 0.0
-    for i in range(u.shape[0]):  # element-wise: a slice copy compiles numba's string-formatting error path
-        u_held[i] = u[i]
-    for i in range(tau.shape[0]):
-        tau_held[i] = tau[i]
     state.condition[0] = cond
     counters[NEXT_SAMPLE] = int(np.floor(t / dt + 1e-9)) + 1
     counters[SAMPLES] += 1
