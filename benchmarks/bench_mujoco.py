@@ -360,6 +360,13 @@ def main() -> None:
     parser.add_argument("--study-draws", type=int, default=2, help="draws per robot x controller for table 3")
     parser.add_argument("--tables", default="123", help="which tables to print, e.g. 2 or 13")
     args = parser.parse_args()
+    for name in ("repeats", "study_draws"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+    if not args.duration > 0:
+        parser.error(f"--duration must be positive, got {args.duration}")
+    if not set(args.tables) <= set("123") or not args.tables:
+        parser.error(f"--tables takes digits among 1, 2 and 3, got {args.tables!r}")
     print(machine())
     if "1" in args.tables:
         rtf_table(args.repeats, args.duration)

@@ -42,6 +42,7 @@ __all__ = [
     "solve_small",
     "condition_number",
     "condition_number_into",
+    "copy_into",
     "eigenvalues_in_place",
     "mv_into",
     "sub3",
@@ -55,6 +56,14 @@ def put_row(A, k, v):
     its string-formatting error path, seconds of compile time in every kernel that has one."""
     for i in range(v.shape[0]):
         A[k, i] = v[i]
+
+
+@njit(cache=True)
+def copy_into(A, out):
+    """out[:, :] = A for small matrices of one shape, element by element."""
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            out[i, j] = A[i, j]
 
 
 @njit(cache=True)

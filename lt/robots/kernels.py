@@ -232,7 +232,8 @@ def _newton(model, q, x, r, jac, qx, ik_form, tol, max_iter):
             x[i] -= r[i]
         if ik_form:
             qx, jac = system(model, x, zeros)
-            r = qx - q
+            for i in range(r.shape[0]):  # r = qx - q, in r's array (the step's, spent)
+                r[i] = qx[i] - q[i]
         else:
             r, jac = system(model, x, q)
     return x, max_iter, res, MAX_ITER, jac, qx

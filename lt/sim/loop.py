@@ -39,7 +39,7 @@ from numba import njit
 from lt.control.step import controller_step
 from lt.integrate import INJECT_ACTUATORS, INJECT_POSE, BaseMotionRecord, DisturbanceRecord, rk4_step, rk4_work
 from lt.robots import kernels
-from lt.rotations import all_finite, mv, put_row, solve_small
+from lt.rotations import all_finite, copy_into, mv_into, put_row, solve_in_place
 from lt.sim import sensing
 
 __all__ = ["closed_loop", "LoopSettings", "DisturbanceRecord", "STATUS", "OK", "DIVERGED", "FK_FAILED",
@@ -125,6 +125,9 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
     zeros = np.zeros(m)  # system(., x, 0) is IK(x): the q of the calls below
     qm, Jm = kernels.system(model, xm, zeros)
     z = np.empty(m)
+    # The measured rate: Jm's elimination and the solution, in arrays made once.
+    J_solve = np.empty((m, n))
+    xdm = np.empty(n)
     q_hat = np.zeros(m)
     v_hat = np.zeros(m)
     h_s = t_c / n_sub
@@ -161,12 +164,16 @@ def closed_loop(plant, model, ctrl, state, ref_x, ref_xd, ref_xdd, u_ff, dist, x
                     sensing.observer_reset(q_hat, v_hat, z)
                 else:
                     sensing.observer_update(q_hat, v_hat, z, sensor.alpha, sensor.beta, t_c)
-                xdm = solve_small(Jm, v_hat)[0]
+                for i in range(m):
+                    xdm[i] = v_hat[i]
             else:
-                xdm = solve_small(Jm, mv(J, xd))[0]
+                mv_into(J, xd, xdm)
+            copy_into(Jm, J_solve)
+            solve_in_place(J_solve, xdm)
         else:
             xm = x.copy()
-            xdm = xd.copy()
+            for i in range(n):
+                xdm[i] = xd[i]
             Jm = J if settings.same_model else kernels.system(model, x, q)[1]
         put_row(XM, k, xm)
         put_row(XDM, k, xdm)
