@@ -22,7 +22,6 @@ Prints Markdown tables with the machine line; medians of ``--repeats`` runs.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import statistics

@@ -22,7 +22,6 @@ not modelled, it is taken to hold lock.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import math
