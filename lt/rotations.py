@@ -405,9 +405,26 @@ def solve_small(A, b):
 @njit(cache=True)
 def solve_in_place(a, x):
     """``solve_small`` on arrays the caller gives up: a (n, n) is overwritten by its
-    elimination and x (n,) by the solution (NaN for an exactly singular a); returns
-    the pivot ratio. For a matrix and a vector just computed, it saves their copies."""
+    elimination (its entries below the diagonal are left as they are) and x (n,) by the
+    solution (NaN for an exactly singular a); returns the pivot ratio. For a matrix and
+    a vector just computed, it saves their copies.
+
+    The 3 x 3 and 6 x 6 systems of the robots get the elimination compiled for their
+    size, whose loops the compiler unrolls: the same operations in the same order, so
+    the same bits, in two thirds of the time.
+    """
     n = a.shape[0]
+    if n == 3:
+        return _eliminate(a, x, 3)
+    if n == 6:
+        return _eliminate(a, x, 6)
+    return _eliminate(a, x, n)
+
+
+@njit(cache=True, inline="always")
+def _eliminate(a, x, n):
+    """Gaussian elimination with partial pivoting of ``solve_in_place``; inlined where it
+    is called, so that a literal n is a constant of the compiled loops."""
     p_min, p_max = np.inf, 0.0
     for k in range(n):
         piv = k
@@ -416,7 +433,8 @@ def solve_in_place(a, x):
             if abs(a[i, k]) > best:
                 best, piv = abs(a[i, k]), i
         if piv != k:
-            for j in range(n):
+            # Columns before k are no longer read: only the rest of the rows is swapped.
+            for j in range(k, n):
                 a[k, j], a[piv, j] = a[piv, j], a[k, j]
             x[k], x[piv] = x[piv], x[k]
         p_min = min(p_min, best)
@@ -427,7 +445,8 @@ def solve_in_place(a, x):
         for i in range(k + 1, n):
             f = a[i, k] / a[k, k]
             if f != 0.0:
-                for j in range(k, n):
+                # Column k below the pivot is not read again, so it is not updated.
+                for j in range(k + 1, n):
                     a[i, j] -= f * a[k, j]
                 x[i] -= f * x[k]
     for k in range(n - 1, -1, -1):

@@ -317,7 +317,45 @@ def test_condition_number_of_a_3x3_matches_lapack_in_closed_form_and_where_it_ha
     assert condition_number(np.full((3, 3), np.nan)) == np.inf
 
 
-@pytest.mark.parametrize("n", [3, 6])
+def _python_elimination(A, b):
+    """Gaussian elimination with partial pivoting in plain Python floats, in the order of
+    ``lt.rotations.solve_in_place``'s docstring: the same bits, or a different order."""
+    a, x = [list(map(float, row)) for row in A], list(map(float, b))
+    n = len(x)
+    for k in range(n):
+        piv = max(range(k, n), key=lambda i: (abs(a[i][k]), -i))
+        a[k], a[piv] = a[piv], a[k]
+        x[k], x[piv] = x[piv], x[k]
+        for i in range(k + 1, n):
+            f = a[i][k] / a[k][k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i][j] -= f * a[k][j]
+                x[i] -= f * x[k]
+    for k in range(n - 1, -1, -1):
+        acc = x[k]
+        for j in range(k + 1, n):
+            acc -= a[k][j] * x[j]
+        x[k] = acc / a[k][k]
+    return np.array(x)
+
+
+@pytest.mark.parametrize("n", [3, 4, 6])
+def test_small_solver_is_the_elimination_to_the_bit_at_every_size(n):
+    """The 3 x 3 and 6 x 6 systems take an elimination compiled for their size, other
+    sizes the general one: each gives the bits of the same elimination in Python."""
+    from lt.rotations import solve_in_place
+
+    rng = np.random.default_rng(10 + n)
+    for _ in range(200):
+        A = rng.normal(size=(n, n)) * rng.uniform(0.1, 10.0, size=(n, 1))
+        b = rng.normal(size=n)
+        x = b.copy()
+        solve_in_place(A.copy(), x)
+        np.testing.assert_array_equal(x, _python_elimination(A, b))
+
+
+@pytest.mark.parametrize("n", [3, 4, 6])
 def test_small_solver_matches_lapack_and_flags_singular_matrices(n):
     from lt.rotations import condition_number, solve_small
 
