@@ -68,11 +68,15 @@ def copy_into(A, out):
 
 @njit(cache=True)
 def all_finite(a):
-    """Whether every entry of the array a is finite, without the temporary of np.isfinite."""
+    """Whether every entry of the array a is finite, without the temporary of np.isfinite.
+
+    Without a branch per entry: v * 0 is 0 for a finite v and NaN for an infinite or NaN
+    one, so the sum is 0 exactly when every entry is finite.
+    """
+    s = 0.0
     for v in a.flat:
-        if not np.isfinite(v):
-            return False
-    return True
+        s += v * 0.0
+    return s == 0.0
 
 
 @njit(cache=True)
@@ -90,10 +94,21 @@ def insertion_sort(values, n):
 
 @njit(cache=True)
 def mtv_sub(A, v, h, out):
-    """out = A.T @ v - h for a small matrix A and vectors v, h."""
-    for i in range(A.shape[1]):
+    """out = A.T @ v - h for a small matrix A and vectors v, h; 3 x 3 and 6 x 6 compiled
+    for their size (as in ``solve_in_place``)."""
+    if A.shape[0] == 3 and A.shape[1] == 3:
+        _mtv_sub(A, v, h, out, 3, 3)
+    elif A.shape[0] == 6 and A.shape[1] == 6:
+        _mtv_sub(A, v, h, out, 6, 6)
+    else:
+        _mtv_sub(A, v, h, out, A.shape[1], A.shape[0])
+
+
+@njit(cache=True, inline="always")
+def _mtv_sub(A, v, h, out, n, m):
+    for i in range(n):
         acc = 0.0
-        for l in range(A.shape[0]):
+        for l in range(m):
             acc += A[l, i] * v[l]
         out[i] = acc - h[i]
 
@@ -132,8 +147,16 @@ def mtm(A, B):
 
 @njit(cache=True)
 def mtm_into(A, B, out):
-    """out = A.T @ B (out (A.shape[1], B.shape[1]))."""
-    n, k, m = A.shape[1], A.shape[0], B.shape[1]
+    """out = A.T @ B (out (A.shape[1], B.shape[1])); 6 x 6 products compiled for their
+    size (as in ``solve_in_place``)."""
+    if A.shape[0] == 6 and A.shape[1] == 6 and B.shape[1] == 6:
+        _mtm(A, B, out, 6, 6, 6)
+    else:
+        _mtm(A, B, out, A.shape[1], A.shape[0], B.shape[1])
+
+
+@njit(cache=True, inline="always")
+def _mtm(A, B, out, n, k, m):
     for i in range(n):
         for j in range(m):
             acc = 0.0

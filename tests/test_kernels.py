@@ -317,6 +317,22 @@ def test_condition_number_of_a_3x3_matches_lapack_in_closed_form_and_where_it_ha
     assert condition_number(np.full((3, 3), np.nan)) == np.inf
 
 
+def test_all_finite_finds_every_non_finite_entry():
+    """The branch-free test (v * 0 summed) against numpy, for an entry of each kind at
+    every place of a small matrix, and for the largest and smallest floats."""
+    from lt.rotations import all_finite
+
+    base = np.array([[1e308, -1e308, 5e-324], [-0.0, 0.0, -5e-324], [1.0, -2.0, 3.0]])
+    assert all_finite(base) and all_finite(base[0]) and all_finite(np.zeros(0))
+    for bad in (np.nan, np.inf, -np.inf):
+        for i in range(3):
+            for j in range(3):
+                A = base.copy()
+                A[i, j] = bad
+                assert not all_finite(A)
+                assert all_finite(A[(i + 1) % 3]) == bool(np.isfinite(A[(i + 1) % 3]).all())
+
+
 def _python_elimination(A, b):
     """Gaussian elimination with partial pivoting in plain Python floats, in the order of
     ``lt.rotations.solve_in_place``'s docstring: the same bits, or a different order."""
