@@ -10,7 +10,8 @@
    (encoder counts and noise, rates from the observer) and ``sensing: ideal``, alternated
    run by run, and their ratio (``--sensing-only`` prints this table alone).
 3. ``lt-run experiment=paper`` into a fresh results directory on 2 joblib workers and
-   on 1, alternated, and the speed-up. Each sweep takes minutes: ``--sweep-repeats``
+   on 1, alternated, after one untimed sweep that compiles what a new version of the
+   code has not compiled yet, and the speed-up. Each sweep takes minutes: ``--sweep-repeats``
    (default ``--repeats``) sets how many of each, ``--sweep-only`` prints this table alone.
    Its reference is the machine's own ceiling, measured beside every pair of sweeps: the
    speed-up of two processes over one on a pure-Python loop that shares nothing. On a VM
@@ -156,6 +157,9 @@ def print_sweep(repeats: int) -> None:
     """Table 3: the paper grid on 2 workers and on 1, alternated so that a drift in the
     machine's speed falls on both, and the machine's 2-process ceiling beside them."""
     two, one, ceiling = [], [], []
+    # Untimed: the first sweep of a new version of the code compiles its kernels, which a
+    # steady-state speed-up leaves out (bench_coldstart.py times a first run).
+    sweep_seconds(2)
     for _ in range(repeats):
         ceiling.append(parallel_ceiling())
         two.append(sweep_seconds(2))
