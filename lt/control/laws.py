@@ -156,27 +156,27 @@ def _smc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h, work, u):
 @njit(cache=True)
 def _fpd_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h, work, u):
     """Section 5.4.2: u_i = ku_i F(ke_i e_i, kde_i ed_i), F the two-input rule base."""
-    z, scratch = work.z, work.fuzzy
+    z, scratch = work.z, work.fuzzy  # z: the two inputs
     # The records' fields once, not per axis: each read of a record holding arrays takes
     # a reference to every one of them.
     ke, kde, ku, rules = g.ke, g.kde, g.ku, g.rules
     for i in range(x.shape[0]):
         z[0] = ke[i] * (x_d[i] - x[i])
         z[1] = kde[i] * (xd_d[i] - xd[i])
-        u[i] = ku[i] * evaluate_into(rules, z[:2], scratch)
+        u[i] = ku[i] * evaluate_into(rules, z, scratch)
 
 
 @njit(cache=True)
 def _fsmc_law(g, state, dt, t, x, xd, x_d, xd_d, xdd_d, M, h, work, u):
     """Eq. 20: the SMC law with the fuzzy term w added to its switching term."""
     smc = g.smc
-    reach, z, scratch = work.a, work.z, work.fuzzy
+    reach, z, scratch = work.a, work.z[:1], work.fuzzy  # z: the one input
     _reaching(smc, x, xd, x_d, xd_d, reach)
     ks, kw, lam, rules = g.ks, g.kw, smc.lam, g.rules  # once, as in _fpd_law
     for i in range(x.shape[0]):
         # The rule base reads the paper's s, built on x - x_d (the signs of Eq. 15 and Eq. 18).
         z[0] = -ks[i] * ((xd_d[i] - xd[i]) + lam[i] * (x_d[i] - x[i]))
-        reach[i] += kw[i] * evaluate_into(rules, z[:1], scratch)
+        reach[i] += kw[i] * evaluate_into(rules, z, scratch)
     _smc(smc, t, xd, xd_d, xdd_d, M, h, reach, work.b, u)
 
 

@@ -56,7 +56,7 @@ from numba import njit
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from lt.rotations import all_finite, mv, put_row, rot_derivatives_one, solve_in_place, solve_small
+from lt.rotations import all_finite, copy_into, mv, put_row, rot_derivatives_one, solve_in_place, solve_small
 
 __all__ = [
     "OPERATIONS", "CONVERGED", "MAX_ITER", "SINGULAR", "NOT_FINITE", "STATUS_NAMES", "register", "registered",
@@ -145,13 +145,10 @@ ik, system, jacobian, dynamics, dynamics_into, potential, base_force, measure, p
 def _dynamics_into_of(model, x, xd, M, h, J):
     """``dynamics_into`` of a robot that registers ``dynamics`` only: its arrays, copied."""
     M1, h1, J1 = dynamics(model, x, xd)
-    for i in range(M.shape[0]):
+    for i in range(h.shape[0]):
         h[i] = h1[i]
-        for j in range(M.shape[1]):
-            M[i, j] = M1[i, j]
-    for i in range(J.shape[0]):
-        for j in range(J.shape[1]):
-            J[i, j] = J1[i, j]
+    copy_into(M1, M)
+    copy_into(J1, J)
 
 
 class NoLimits(NamedTuple):
