@@ -84,3 +84,66 @@ def test_a_failing_job_fails_the_sweep_with_its_error_and_the_others_still_run(t
     assert proc.returncode != 0
     assert "job with x = 4 fails on purpose" in proc.stderr
     assert sorted(records) == [1, 2, 3]
+
+
+SETTLE = textwrap.dedent("""
+    import gc, weakref
+    from hydra.core.utils import JobReturn, JobStatus
+    from hydra_plugins.lt_launcher.joblib_launcher import _settled
+
+    class Node:
+        pass
+
+    kept = Node()
+    kept.me = kept
+    dropped = Node()
+    dropped.me = dropped
+    gone = weakref.ref(dropped)
+    del dropped
+    assert gone() is not None and any(o is kept for o in gc.get_objects())
+    ret = JobReturn(overrides=["x=1"], cfg={"x": 1}, hydra_cfg={"h": 2}, working_dir="w", task_name="t",
+                    status=JobStatus.COMPLETED, _return_value={"row": 5})
+    out = _settled(ret)
+    assert gone() is None, "the job's cyclic garbage is collected"
+    assert not any(o is kept for o in gc.get_objects()), "what survives is frozen"
+    assert gc.get_freeze_count() > 0
+    assert out.return_value == {"row": 5} and out.overrides == ["x=1"] and out.status == JobStatus.COMPLETED
+    assert out.cfg is None and out.hydra_cfg is None
+    print("settled")
+""")
+
+
+def test_after_each_job_its_garbage_is_collected_and_what_survives_is_frozen():
+    # In a process of its own: freezing would exempt this test process's objects too.
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run([sys.executable, "-c", SETTLE], env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == "settled", proc.stderr[-3000:]
+
+
+def _pid_after(seconds: float) -> int:
+    import time
+
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def test_work_before_the_launch_leaves_the_pools_workers_for_the_jobs():
+    """The sweep's checks run through ``parallel_settings`` of the launcher's config, as the
+    launch does: joblib then reuses the same workers. joblib's defaults differ from the
+    launcher's (max_nbytes), and a pool made with them is replaced at the launch."""
+    from hydra_plugins.hydra_joblib_launcher.config import JobLibLauncherConf
+    from joblib import Parallel, delayed
+    from omegaconf import OmegaConf
+
+    from hydra_plugins.lt_launcher.joblib_launcher import parallel_settings
+
+    launcher = OmegaConf.to_container(OmegaConf.merge(OmegaConf.structured(JobLibLauncherConf), {"n_jobs": 2}))
+    settings = parallel_settings(launcher)
+    assert settings["backend"] == "loky" and "_target_" not in settings
+    assert settings == parallel_settings(dict(launcher)), "the same settings every time"
+    # Tasks that last long enough for both workers to take some.
+    checks = set(Parallel(**settings)(delayed(_pid_after)(0.2) for _ in range(6)))
+    jobs = set(Parallel(**parallel_settings(launcher))(delayed(_pid_after)(0.2) for _ in range(6)))
+    assert len(checks) == 2 and jobs == checks
+    defaults = set(Parallel(n_jobs=2)(delayed(_pid_after)(0.2) for _ in range(6)))
+    assert defaults.isdisjoint(jobs)

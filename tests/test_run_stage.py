@@ -438,3 +438,32 @@ def test_the_sweep_marker_names_the_kernel_choices_only(monkeypatch):
     # An edit of any source or config file asks for the kernel jobs' configs again.
     monkeypatch.setattr(store, "source_hash", lambda: "0.0+edited")
     assert sweep_marker(groups) != marker
+
+
+def test_a_finished_sweep_stops_its_workers_and_leaves_nothing_behind(tmp_path):
+    """A sweep that finished ends at once (``lt.stages.run.main``): its pool's workers are
+    stopped and joblib's temporary folders removed, with every run stored."""
+    results = tmp_path / "r"
+    marker = f"lt-test-{os.getpid()}-{time.time_ns()}"
+    env = {**os.environ, "PYTHONPATH": str(REPO), "LT_TEST_SWEEP": marker}
+    proc = subprocess.Popen([sys.executable, "-m", "lt.stages.run", "-m", f"results_dir={results}", "ctrl=pid,smc,ctc",
+                             "task.duration=0.2", "hydra.launcher.n_jobs=2"], cwd=tmp_path, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _, stderr = proc.communicate(timeout=900)
+    assert proc.returncode == 0, stderr[-3000:]
+    assert "leaked" not in stderr and "Traceback" not in stderr, stderr[-3000:]
+    runs = store.load_runs(results)
+    assert sorted(runs.ctrl) == ["ctc", "pid", "smc"] and set(runs.status) == {"ok"}
+
+    def marked() -> list[str]:
+        found = []
+        for environ in Path("/proc").glob("[0-9]*/environ"):
+            try:
+                if marker.encode() in environ.read_bytes():
+                    found.append(environ.parent.name)
+            except OSError:
+                pass
+        return found
+
+    assert marked() == [], "a worker of the sweep outlived it"
+    assert not list(Path("/dev/shm").glob(f"joblib_memmapping_folder_{proc.pid}_*"))

@@ -9,6 +9,7 @@ of uncertain-world draws instead (``lt.robust.batch.run_job``).
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import json
 import logging
@@ -30,7 +31,7 @@ from lt.config import conf_dir
 from lt.io import write_bytes_atomic
 from lt.schema import register_schemas
 
-__all__ = ["run", "main", "prepare", "summary_line", "check_results_dir", "ConfigCheck", "start_progress", "job_config", "precompile", "sweep_marker",
+__all__ = ["run", "main", "finished", "prepare", "summary_line", "check_results_dir", "ConfigCheck", "start_progress", "job_config", "precompile", "sweep_marker",
            "progress_line"]
 
 log = logging.getLogger("lt.run")
@@ -158,14 +159,16 @@ def _compile_group(configs: list[dict], samples: int) -> list[float]:
     return seconds
 
 
-def precompile(groups: list[list[dict]], n_jobs: int | None = None, samples: int = 5) -> list[list[float]]:
+def precompile(groups: list[list[dict]], parallel: dict | None = None, samples: int = 5) -> list[list[float]]:
     """Compile the kernels each config's runs need, one group of configs per worker of a pool.
 
     Run before a sweep's jobs are launched on a pool of the same size, it leaves every
     kernel compiled once (and cached), instead of once in every worker that meets it.
     The configs of a group are compiled one after the other, so the kernels they share
     are compiled once; a config compiled by an earlier sweep (a marker file under the
-    kernel cache) is left out. Returns the compile seconds of each config compiled.
+    kernel cache) is left out. ``parallel`` holds ``joblib.Parallel``'s arguments (the
+    launcher's, so that the launch reuses the pool's workers); None compiles here.
+    Returns the compile seconds of each config compiled.
     """
     from joblib import Parallel, delayed
 
@@ -174,16 +177,15 @@ def precompile(groups: list[list[dict]], n_jobs: int | None = None, samples: int
     groups = [g for g in groups if g]
     if not groups:
         return []
-    n = max(1, min(int(n_jobs or 1), len(groups)))
-    log.info("compiling the kernels of %d configurations in %d groups on %d worker(s)",
-             sum(map(len, groups)), len(groups), n)
-    if n == 1:
-        # One group: compiled here, where a cold loop may use a second core.
+    log.info("compiling the kernels of %d configurations in %d groups on %s", sum(map(len, groups)), len(groups),
+             f"{parallel['n_jobs']} workers" if parallel else "1 worker")
+    if parallel is None or len(groups) == 1:
+        # Compiled here, where a cold loop may use a second core.
         from lt.sim.ahead import spare_core
 
         with spare_core():
             return [_compile_group(g, samples) for g in groups]
-    return Parallel(n_jobs=n)(delayed(_compile_group)(g, samples) for g in groups)
+    return Parallel(**parallel)(delayed(_compile_group)(g, samples) for g in groups)
 
 
 def fail(message: str) -> None:
@@ -359,7 +361,26 @@ def _progress(cfg, status: str) -> None:
     sys.stderr.flush()
 
 
-_single_run_done = [False]
+_finished = [False]
+
+
+def finished() -> None:
+    """Say that ``lt-run``'s work is done and on disk: ``main`` may end the process at once."""
+    _finished[0] = True
+
+
+def _stop_workers() -> None:
+    """Stop the pool that the joblib launcher and the sweep's checks share, if one started:
+    its workers hold nothing that is not on disk once the sweep has returned."""
+    if "joblib" not in sys.modules:
+        return
+    from joblib.externals.loky import reusable_executor
+
+    executor = getattr(reusable_executor, "_executor", None)
+    if executor is not None:
+        # joblib's executor also removes its memory-mapping folders once the workers are gone.
+        stop = getattr(executor, "terminate", executor.shutdown)
+        stop(kill_workers=True)
 
 
 @hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name="config")
@@ -370,7 +391,7 @@ def _hydra_main(cfg: DictConfig) -> None:
 
         with spare_core():
             run(cfg)
-        _single_run_done[0] = True
+        finished()
     else:
         run(cfg)
 
@@ -378,16 +399,19 @@ def _hydra_main(cfg: DictConfig) -> None:
 def main() -> None:
     """Console entry point of ``lt-run``.
 
-    A single run that finished ends the process at once, once its logs are flushed: its
-    results are on disk (written atomically) and no worker or child process is left,
-    while the interpreter's teardown would free the compiled kernels' LLVM objects one
-    by one (0.6-1.3 s measured on a 2-core machine). A sweep, and any run that failed,
-    exit the usual way.
+    A single run or a sweep that finished ends the process at once, once its logs are
+    flushed and the pool's workers are stopped: its results are on disk (written
+    atomically), while the interpreter's teardown would free the compiled kernels' LLVM
+    objects one by one (0.6-1.6 s measured on a 2-core machine). Any run or sweep that
+    failed exits the usual way.
     """
     register_schemas()
     _hydra_main()
-    if _single_run_done[0]:
-        logging.shutdown()
+    if _finished[0]:
+        _stop_workers()
+        # The exit handlers (logging's flush, joblib's removal of its temporary folders),
+        # without the teardown of every object that would follow them.
+        atexit._run_exitfuncs()
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(0)

@@ -361,11 +361,11 @@ def miss_distance(angles, origin, target, beam_axis=E_X) -> np.ndarray:
         Perpendicular distance to the ray; when the target is behind the beam (negative
         projection), the distance to the origin, since a ray has no backward half.
     """
-    angles, origin, target = np.broadcast_arrays(
-        _vec3(angles, "angles"), _vec3(origin, "origin"), _vec3(target, "target"))
-    shape = angles.shape[:-1]
-    flat = [np.ascontiguousarray(v.reshape(-1, 3)) for v in (angles, origin, target)]
-    return _miss_batch(*flat, _axis(beam_axis)).reshape(shape)
+    parts = (_vec3(angles, "angles"), _vec3(origin, "origin"), _vec3(target, "target"))
+    shape = np.broadcast_shapes(*(v.shape for v in parts))
+    # Own, writeable copies: the kernel is typed for plain arrays, not broadcast views.
+    flat = [np.array(np.broadcast_to(v, shape).reshape(-1, 3)) for v in parts]
+    return _miss_batch(*flat, _axis(beam_axis)).reshape(shape[:-1])
 
 
 @njit(cache=True)
