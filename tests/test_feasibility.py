@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from functools import cache
@@ -254,3 +255,48 @@ def test_bad_parameters_raise_naming_the_key(over, key):
                               allow_singular_start="yes")
         else:
             _feasibility(**over)
+
+
+def test_a_sweeps_jobs_share_the_feasibility_of_one_robot_and_reference(monkeypatch):
+    """``lt.sim.experiment.feasibility_record`` computes each robot x reference once: jobs
+    that differ in the controller reuse it, and any change to the robot or the reference
+    samples computes it again, with its own result."""
+    from collections import OrderedDict
+
+    import lt.tasks.feasibility as feasibility
+    from lt.config import compose
+    from lt.sim import experiment
+
+    calls = []
+
+    def counted(robot, reference, **kwargs):
+        calls.append(repr(robot))
+        return check_feasibility(robot, reference, **kwargs)
+
+    monkeypatch.setattr(feasibility, "check_feasibility", counted)
+    monkeypatch.setattr(experiment, "_FEASIBILITY", OrderedDict())
+
+    def built(*overrides):
+        return experiment.build(compose(["robot=6pus", "task.duration=0.5", *overrides]))
+
+    scaled_pid, scaled_smc = built("ctrl=pid", "task=regulation_scaled"), built("ctrl=smc", "task=regulation_scaled")
+    first = experiment.feasibility_record(scaled_pid)
+    assert experiment.feasibility_record(scaled_smc) == first and len(calls) == 1
+    assert first["feasible"] is True
+    paper = built("ctrl=pid", "task=regulation")
+    leaves = experiment.feasibility_record(paper)
+    assert len(calls) == 2 and leaves["feasible"] is False and leaves["infeasible_check"]
+    expected = check_feasibility(paper.robot, paper.reference)
+    assert leaves["infeasible_time"] == expected.first_time and leaves["infeasible_check"] == expected.first_check
+    # The same reference on a robot with narrower Euler limits (the task's psi reaches
+    # 0.25 rad): computed again, and infeasible.
+    narrow = dataclasses.replace(scaled_pid, robot=scaled_pid.robot.replace(euler_upper=(0.2, 0.2, 0.2)))
+    strict = experiment.feasibility_record(narrow)
+    assert len(calls) == 3 and strict["feasible"] is False and strict["infeasible_check"] == "euler_limits"
+    # One reference sample moved: computed again.
+    ref_x = scaled_pid.reference.x_d.copy()
+    ref_x[-1, 0] += 1.0
+    shifted = dataclasses.replace(scaled_pid, reference=dataclasses.replace(scaled_pid.reference, x_d=ref_x))
+    experiment.feasibility_record(shifted)
+    assert len(calls) == 4
+    assert experiment.feasibility_record(scaled_smc) == first and len(calls) == 4

@@ -9,10 +9,12 @@ failed forward kinematics, a singular pose) is recorded in the result.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import logging
 import time
 import weakref
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -193,14 +195,47 @@ def miss_distance(exp: Experiment, result: SimResult) -> np.ndarray:
 _BEAM_TARGETS: "weakref.WeakKeyDictionary[Experiment, tuple]" = weakref.WeakKeyDictionary()
 
 
+#: Feasibility records by robot and reference content (``feasibility_record``), the
+#: most recent last.
+_FEASIBILITY: "OrderedDict[tuple, dict]" = OrderedDict()
+_FEASIBILITY_KEPT = 64
+
+
+def _feasibility_key(exp: Experiment) -> tuple:
+    """What the feasibility of ``exp`` depends on: the robot (its type and every
+    parameter, ``repr``) and the reference's samples, names and start setting."""
+    ref = exp.reference
+    digest = hashlib.sha256()
+    for samples in (ref.t, ref.x_d):
+        array = np.ascontiguousarray(samples, dtype=float)
+        digest.update(repr(array.shape).encode())
+        digest.update(array.tobytes())
+    return (repr(exp.robot), tuple(ref.names), bool(getattr(ref, "allow_singular_start", False)), digest.hexdigest())
+
+
 def feasibility_record(exp: Experiment) -> dict:
-    """The reference's feasibility (all workspace checks, over its whole duration)."""
+    """The reference's feasibility (all workspace checks, over its whole duration).
+
+    It depends on the robot and the reference only, so the jobs of a sweep that differ in
+    the controller share one computation: the last ``_FEASIBILITY_KEPT`` records are kept,
+    keyed by their content (``_feasibility_key``). On the paper grid that saves the
+    6-PUS's batched SVD of cond(J) over every reference sample, about 0.1 s a job.
+    """
     try:
         from lt.tasks.feasibility import check_feasibility
     except ImportError:  # the check is optional for the loop itself
         return {"feasible": None, "infeasible_time": np.nan, "infeasible_check": ""}
-    f = check_feasibility(exp.robot, exp.reference)
-    return {"feasible": bool(f.feasible), "infeasible_time": float(f.first_time), "infeasible_check": f.first_check}
+    key = _feasibility_key(exp)
+    record = _FEASIBILITY.get(key)
+    if record is None:
+        f = check_feasibility(exp.robot, exp.reference)
+        record = {"feasible": bool(f.feasible), "infeasible_time": float(f.first_time),
+                  "infeasible_check": f.first_check}
+        _FEASIBILITY[key] = record
+        while len(_FEASIBILITY) > _FEASIBILITY_KEPT:
+            _FEASIBILITY.popitem(last=False)
+    _FEASIBILITY.move_to_end(key)
+    return dict(record)
 
 
 def run_experiment(cfg, *, feasibility: bool = True) -> ExperimentOutcome:
