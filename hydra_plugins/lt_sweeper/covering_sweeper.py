@@ -79,21 +79,20 @@ def covering_jobs(batch: Sequence[Sequence[str]]) -> List[Sequence[str]]:
     has values. Each substituted value still missing is then taken from a job with a
     choice already composed, where one exists.
     """
-    own = _own
     chosen: List[Sequence[str]] = []
     composed: set = set()
-    missing = set().union(*map(set, map(own, batch))) if batch else set()
+    missing = set().union(*map(set, map(_own, batch))) if batch else set()
     while missing:
-        best = max(batch, key=lambda job: len(missing.intersection(own(job))))
+        best = max(batch, key=lambda job: len(missing.intersection(_own(job))))
         chosen.append(best)
-        composed.add(own(best))
+        composed.add(_own(best))
         missing -= set(best)
     seen = set().union(*map(set, chosen)) if chosen else set()
     for cheap_first in (True, False):
         for overrides in batch:
-            if not set(overrides) <= seen and (own(overrides) in composed or not cheap_first):
+            if not set(overrides) <= seen and (_own(overrides) in composed or not cheap_first):
                 chosen.append(overrides)
-                composed.add(own(overrides))
+                composed.add(_own(overrides))
                 seen.update(overrides)
     return chosen
 
