@@ -135,7 +135,8 @@ def main() -> None:
     parser.add_argument("--sweep-only", action="store_true", help="only the paper-grid sweep table")
     parser.add_argument("--sweep-repeats", type=int, default=None, help="sweeps of each size (default --repeats)")
     args = parser.parse_args()
-    print(f"Machine: {machine()}. Medians of {args.repeats} runs after a warm-up.\n")
+    counted = f"{args.sweep_repeats or args.repeats} sweeps of each size" if args.sweep_only else f"{args.repeats} runs"
+    print(f"Machine: {machine()}. Medians of {counted} after a warm-up.\n")
     if args.sensing_only:
         print_sensing(args.repeats)
         return
