@@ -170,7 +170,7 @@ def precompile(groups: list[list[dict]], parallel: dict | None = None, samples: 
     launcher's, so that the launch reuses the pool's workers); None compiles here.
     Returns the compile seconds of each config compiled.
     """
-    from joblib import Parallel, delayed
+    from joblib import Parallel, delayed, effective_n_jobs
 
     # A configuration compiled before, for these kernel sources, is not compiled again.
     groups = [[c for c in g if not _marker(c).is_file()] for g in groups]
@@ -178,7 +178,7 @@ def precompile(groups: list[list[dict]], parallel: dict | None = None, samples: 
     if not groups:
         return []
     log.info("compiling the kernels of %d configurations in %d groups on %s", sum(map(len, groups)), len(groups),
-             f"{parallel['n_jobs']} workers" if parallel else "1 worker")
+             f"{effective_n_jobs(parallel.get('n_jobs'))} workers" if parallel else "1 worker")
     if parallel is None or len(groups) == 1:
         # Compiled here, where a cold loop may use a second core.
         from lt.sim.ahead import spare_core
