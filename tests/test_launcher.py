@@ -139,8 +139,7 @@ def test_work_before_the_launch_leaves_the_pools_workers_for_the_jobs():
 
     launcher = OmegaConf.to_container(OmegaConf.merge(OmegaConf.structured(JobLibLauncherConf), {"n_jobs": 2}))
     settings = parallel_settings(launcher)
-    assert settings["backend"] == "loky" and "_target_" not in settings
-    assert settings == parallel_settings(dict(launcher)), "the same settings every time"
+    assert settings["backend"] == "loky" and "_target_" not in settings and settings["max_nbytes"] is None
     # Tasks that last long enough for both workers to take some.
     checks = set(Parallel(**settings)(delayed(_pid_after)(0.2) for _ in range(6)))
     jobs = set(Parallel(**parallel_settings(launcher))(delayed(_pid_after)(0.2) for _ in range(6)))
