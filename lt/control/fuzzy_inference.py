@@ -93,7 +93,7 @@ def _degree(x, a, b, c, d):
     return (d - x) / (d - c)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _input_degrees(corners, n_sets, x, degrees):
     """degrees[i * max_sets + k] = the degree of x[i] (clipped to the universe) in input
     set k of input i; False if x has a NaN."""
@@ -134,7 +134,7 @@ def _cut_degree(x, a, b, c, d, cut):
     return v if v < cut else cut
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _aggregate(x, corners, w, o_cut, n_out):
     """The aggregated set max_t min(cut_t, mu_t(x)) at x; the cuts are w[o_cut:o_cut + n_out]."""
     y = 0.0
@@ -146,7 +146,7 @@ def _aggregate(x, corners, w, o_cut, n_out):
     return y
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _top_line(w, o_cut, o_start, o_slope, n_out, lam):
     """The set whose line (w[o_start + t] + lam w[o_slope + t]) is on top at lam: the
     largest value, then the largest slope; sets with a zero cut are left out."""
