@@ -135,27 +135,26 @@ def _cut_degree(x, a, b, c, d, cut):
 
 
 @njit(cache=True, inline="always")
-def _aggregate(x, corners, w, o_cut, n_out):
-    """The aggregated set max_t min(cut_t, mu_t(x)) at x; the cuts are w[o_cut:o_cut + n_out]."""
+def _aggregate(x, w, o_set, n_fired):
+    """The aggregated set max_t min(cut_t, mu_t(x)) at x, over the sets that fire: set j's
+    corners and cut are w[o_set + 5 j:o_set + 5 j + 5] (a, b, c, d, cut)."""
     y = 0.0
-    for t in range(n_out):
-        cut = w[o_cut + t]
-        if cut > 0.0:
-            v = _cut_degree(x, corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3], cut)
-            y = y if y > v else v
+    for j in range(n_fired):
+        o = o_set + 5 * j
+        v = _cut_degree(x, w[o], w[o + 1], w[o + 2], w[o + 3], w[o + 4])
+        y = y if y > v else v
     return y
 
 
 @njit(cache=True, inline="always")
-def _top_line(w, o_cut, o_start, o_slope, n_out, lam):
-    """The set whose line (w[o_start + t] + lam w[o_slope + t]) is on top at lam: the
-    largest value, then the largest slope; sets with a zero cut are left out."""
+def _top_line(w, o_start, o_slope, n_fired, lam):
+    """The set whose line (w[o_start + j] + lam w[o_slope + j]) is on top at lam: the
+    largest value, then the largest slope, the first such in the order of the sets."""
     top, value, slope = -1, 0.0, 0.0
-    for t in range(n_out):
-        if w[o_cut + t] > 0.0:
-            v = w[o_start + t] + lam * w[o_slope + t]
-            if top < 0 or v > value or (v == value and w[o_slope + t] > slope):
-                top, value, slope = t, v, w[o_slope + t]
+    for j in range(n_fired):
+        v = w[o_start + j] + lam * w[o_slope + j]
+        if top < 0 or v > value or (v == value and w[o_slope + j] > slope):
+            top, value, slope = j, v, w[o_slope + j]
     return top
 
 
@@ -178,7 +177,7 @@ def evaluate_one(rb, x):
 @njit(cache=True)
 def scratch_size(rb, n_inputs):
     """The length of the scratch array of ``evaluate_into`` for ``n_inputs`` inputs."""
-    return 2 * n_inputs * rb.input_corners.shape[1] + 2 * n_inputs + 7 * rb.output_corners.shape[0]
+    return 2 * n_inputs * rb.input_corners.shape[1] + 2 * n_inputs + 13 * rb.output_corners.shape[0]
 
 
 @njit(cache=True)
@@ -221,7 +220,8 @@ def evaluate_into(rb, x, scratch):
     n_out = corners.shape[0]
     # One scratch array, in parts: the input degrees, each input's sets that hold (their
     # indices, their count, the one visited), the cuts, the events (four per output set
-    # that fires), and each set's line on the current interval (start, slope).
+    # that fires), each such set's line on the current interval (start, slope) and its
+    # value at the interval's end, and the corners and cut of each such set.
     o_fire = x.shape[0] * max_sets
     o_count = o_fire + x.shape[0] * max_sets
     o_at = o_count + x.shape[0]
@@ -229,7 +229,9 @@ def evaluate_into(rb, x, scratch):
     o_event = o_cut + n_out
     o_start = o_event + 4 * n_out
     o_slope = o_start + n_out
-    w = scratch if scratch.shape[0] >= o_slope + n_out else np.empty(o_slope + n_out)
+    o_end = o_slope + n_out
+    o_set = o_end + n_out
+    w = scratch if scratch.shape[0] >= o_set + 5 * n_out else np.empty(o_set + 5 * n_out)
     if not _input_degrees(corners_in, n_sets, x, w):
         return np.nan
     for t in range(n_out):
@@ -267,26 +269,34 @@ def evaluate_into(rb, x, scratch):
             i -= 1
         if i < 0:
             break
-    n_events = 0
+    # The sets that fire, in their order, each as (a, b, c, d, cut): the envelope below
+    # visits only these.
+    n_fired = 0
     for t in range(n_out):
         cut = w[o_cut + t]
         if cut > 0.0:
-            a, b, c, d = corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3]
-            w[o_event + n_events] = a
-            w[o_event + n_events + 1] = d
+            o = o_set + 5 * n_fired
+            w[o], w[o + 1], w[o + 2], w[o + 3], w[o + 4] = corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3], cut
+            n_fired += 1
+    n_events = 0
+    for j in range(n_fired):
+        o = o_set + 5 * j
+        a, b, c, d, cut = w[o], w[o + 1], w[o + 2], w[o + 3], w[o + 4]
+        w[o_event + n_events] = a
+        w[o_event + n_events + 1] = d
+        n_events += 2
+        if cut < 1.0:
+            # Where the set's edges cross its cut: scikit-fuzzy adds these to the grid.
+            if b > a:
+                w[o_event + n_events] = a + cut * (b - a)
+                n_events += 1
+            if d > c:
+                w[o_event + n_events] = d - cut * (d - c)
+                n_events += 1
+        else:
+            w[o_event + n_events] = b
+            w[o_event + n_events + 1] = c
             n_events += 2
-            if cut < 1.0:
-                # Where the set's edges cross its cut: scikit-fuzzy adds these to the grid.
-                if b > a:
-                    w[o_event + n_events] = a + cut * (b - a)
-                    n_events += 1
-                if d > c:
-                    w[o_event + n_events] = d - cut * (d - c)
-                    n_events += 1
-            else:
-                w[o_event + n_events] = b
-                w[o_event + n_events + 1] = c
-                n_events += 2
     # Some rule fires (each input has a set that holds), so some cut is positive and
     # there are at least four events.
     events = w[o_event:o_event + n_events]
@@ -296,6 +306,11 @@ def evaluate_into(rb, x, scratch):
     last = u.shape[0] - 1
     area = 0.0
     moment = 0.0
+    # Each set's value at the start of the first interval; then at the start of each
+    # interval, its value at the end of the last one, the same point.
+    for j in range(n_fired):
+        o = o_set + 5 * j
+        w[o_end + j] = _cut_degree(events[0], w[o], w[o + 1], w[o + 2], w[o + 3], w[o + 4])
     for k in range(n_events - 1):
         e0, e1 = events[k], events[k + 1]
         if not e1 > e0:
@@ -303,30 +318,29 @@ def evaluate_into(rb, x, scratch):
         # Each set's line on [e0, e1] in lam = (x - e0) / (e1 - e0), and the aggregate at both ends.
         y1 = 0.0
         y2 = 0.0
-        for t in range(n_out):
-            cut = w[o_cut + t]
-            if cut > 0.0:
-                a, b, c, d = corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3]
-                v0 = _cut_degree(e0, a, b, c, d, cut)
-                v1 = _cut_degree(e1, a, b, c, d, cut)
-                w[o_start + t] = v0
-                w[o_slope + t] = v1 - v0
-                y1 = y1 if y1 > v0 else v0
-                y2 = y2 if y2 > v1 else v1
+        for j in range(n_fired):
+            o = o_set + 5 * j
+            v0 = w[o_end + j]
+            v1 = _cut_degree(e1, w[o], w[o + 1], w[o + 2], w[o + 3], w[o + 4])
+            w[o_start + j] = v0
+            w[o_slope + j] = v1 - v0
+            w[o_end + j] = v1
+            y1 = y1 if y1 > v0 else v0
+            y2 = y2 if y2 > v1 else v1
         lam = 0.0
         x1 = e0
-        top = _top_line(w, o_cut, o_start, o_slope, n_out, lam)
+        top = _top_line(w, o_start, o_slope, n_fired, lam)
         while True:
             # The first point after lam where a steeper line overtakes the top one. One
             # that rounding puts at or before lam is on top already. Each pass switches to
             # a steeper line or moves x1 one grid cell on: the walk ends.
             slope = w[o_slope + top]
             cross, over = 1.0, -1
-            for t in range(n_out):
-                if w[o_cut + t] > 0.0 and w[o_slope + t] > slope:
-                    at = (w[o_start + top] - w[o_start + t]) / (w[o_slope + t] - slope)
+            for j in range(n_fired):
+                if w[o_slope + j] > slope:
+                    at = (w[o_start + top] - w[o_start + j]) / (w[o_slope + j] - slope)
                     if at < cross:
-                        cross, over = at, t
+                        cross, over = at, j
             if over < 0:
                 break
             if not cross > lam:
@@ -343,16 +357,16 @@ def evaluate_into(rb, x, scratch):
             left = u[j] if u[j] > e0 else e0
             right = u[j + 1] if u[j + 1] < e1 else e1
             if left > x1:
-                y = _aggregate(left, corners, w, o_cut, n_out)
+                y = _aggregate(left, w, o_set, n_fired)
                 area, moment = _segment(x1, y1, left, y, area, moment)
                 x1, y1 = left, y
             if not right < e1:
                 break
-            y = _aggregate(right, corners, w, o_cut, n_out)
+            y = _aggregate(right, w, o_set, n_fired)
             area, moment = _segment(x1, y1, right, y, area, moment)
             x1, y1 = right, y
             lam = (right - e0) / (e1 - e0)
-            top = _top_line(w, o_cut, o_start, o_slope, n_out, lam)
+            top = _top_line(w, o_start, o_slope, n_fired, lam)
         area, moment = _segment(x1, y1, e1, y2, area, moment)
     if area <= 0.0:
         return 0.0

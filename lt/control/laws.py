@@ -248,7 +248,7 @@ class LawWork(NamedTuple):
 
 
 #: Long enough for the scratch of any rule base with up to 16 sets per variable and two inputs.
-FUZZY_SCRATCH = 2 * 2 * 16 + 2 * 2 + 7 * 16
+FUZZY_SCRATCH = 2 * 2 * 16 + 2 * 2 + 13 * 16
 
 
 def law_work(n: int, m: int) -> LawWork:
