@@ -276,7 +276,9 @@ def evaluate_into(rb, x, scratch):
         cut = w[o_cut + t]
         if cut > 0.0:
             o = o_set + 5 * n_fired
-            w[o], w[o + 1], w[o + 2], w[o + 3], w[o + 4] = corners[t, 0], corners[t, 1], corners[t, 2], corners[t, 3], cut
+            for i in range(4):
+                w[o + i] = corners[t, i]
+            w[o + 4] = cut
             n_fired += 1
     n_events = 0
     for j in range(n_fired):
@@ -346,16 +348,16 @@ def evaluate_into(rb, x, scratch):
             if not cross > lam:
                 top = over
                 continue
-            # The grid cell [u_j, u_j+1) holding the crossing, within [e0, e1]: up to it
+            # The grid cell [u_g, u_g+1) holding the crossing, within [e0, e1]: up to it
             # the top line, over it the chord.
             xc = max(e0 + cross * (e1 - e0), x1)
-            j = min(max(int((xc - u0) / step), 0), last - 1)
-            while j < last - 1 and u[j + 1] <= xc:
-                j += 1
-            while j > 0 and u[j] > xc:
-                j -= 1
-            left = u[j] if u[j] > e0 else e0
-            right = u[j + 1] if u[j + 1] < e1 else e1
+            g = min(max(int((xc - u0) / step), 0), last - 1)
+            while g < last - 1 and u[g + 1] <= xc:
+                g += 1
+            while g > 0 and u[g] > xc:
+                g -= 1
+            left = u[g] if u[g] > e0 else e0
+            right = u[g + 1] if u[g + 1] < e1 else e1
             if left > x1:
                 y = _aggregate(left, w, o_set, n_fired)
                 area, moment = _segment(x1, y1, left, y, area, moment)
