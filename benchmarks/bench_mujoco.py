@@ -8,13 +8,17 @@ Three tables:
    6-PUS-like closed chain from a Python loop at 1 kHz with RK4 (``mj_step``, a PD law on
    the actuator lengths in numpy each step), and of ``lt.sim.simulate`` on the same
    mechanism for every controller, each with the scaled tracking task and the floor
-   vibration; interleaved, median of ``--repeats``. The ratio is ours over MuJoCo's.
+   vibration; interleaved, median of ``--repeats``. The ratio is ours over MuJoCo's;
+   "us/step" is ours per controller step, and "10x needs" the us per step of a loop ten
+   times as fast as MuJoCo.
 2. One controller step of the compiled loop, by part, in microseconds per step, each
    part timed in a compiled loop of many calls: forward kinematics (IK, Newton-Raphson,
    the measured rate), the controller (``controller_step``: the model for the model-based
    laws, the law, the actuator stage), the plant's four RK4 stages (no disturbance), the
    disturbance at the four stages, the physical-limit checks of the reference and the
-   pose, and storing the sample. "loop" is the whole compiled loop's wall time per step.
+   pose, and storing the sample. "loop" is the whole compiled loop's wall time per step,
+   "no law" the sum without the controller: what a step costs before any law runs, to
+   set beside table 1's "10x needs".
 3. Throughput of the robustness study (``experiment=robustness``: 10 s of the lock task,
    the tuned gains, realistic encoders): draws per second on one core, mixed over both
    robots and the five controllers, and what that makes 10,000 draws.
@@ -156,7 +160,7 @@ def mujoco_rtf(model_xml: str, q_ref: np.ndarray, kp: float, kd: float, dist_amp
 def rtf_table(repeats: int, duration: float) -> None:
     print(f"\n1. Real-time factor at 1 kHz with RK4, {duration:g} s of tracking_scaled + floor_5hz, "
           f"median of {repeats}, interleaved")
-    print(f"{'robot':6} {'ctrl':5} {'ours':>8} {'MuJoCo':>8} {'ratio':>7}")
+    print(f"{'robot':6} {'ctrl':5} {'ours':>8} {'MuJoCo':>8} {'ratio':>7} {'us/step':>8} {'10x needs':>10}")
     for robot_name, xml_of, kp, kd in (("3sps", wrist_xml, 4000.0, 200.0), ("6pus", pus_xml, 20000.0, 800.0)):
         exps = {c: build(compose([f"robot={robot_name}", f"ctrl={c}", "task=tracking_scaled", "disturbance=floor_5hz",
                                   f"task.duration={duration}"])) for c in CONTROLLERS}
@@ -179,7 +183,8 @@ def rtf_table(repeats: int, duration: float) -> None:
         mj = statistics.median(theirs)
         for c in CONTROLLERS:
             r = statistics.median(ours[c])
-            print(f"{robot_name:6} {c:5} {r:8.0f} {mj:8.0f} {r / mj:7.2f}")
+            # At 1 kHz a real-time factor r is 1000 / r us per step; 10x MuJoCo's rate is 100 / mj.
+            print(f"{robot_name:6} {c:5} {r:8.0f} {mj:8.0f} {r / mj:7.2f} {1000 / r:8.2f} {100 / mj:10.2f}")
 
 
 # -- one step, by part -------------------------------------------------------------------
@@ -282,7 +287,7 @@ def _per_call_us(fn, n: int, repeats: int) -> float:
 def breakdown_table(repeats: int, duration: float) -> None:
     print(f"\n2. One controller step by part, us per step (median of {repeats}; parts timed in compiled loops)")
     print(f"{'robot':6} {'ctrl':5} {'FK':>6} {'ctrl':>6} {'dyn x4':>7} {'dist':>6} {'limits':>6} {'store':>6} "
-          f"{'sum':>7} {'loop':>7}")
+          f"{'sum':>7} {'loop':>7} {'no law':>7}")
     n = 20000
     from lt.sim.simulate import simulate
 
@@ -319,7 +324,7 @@ def breakdown_table(repeats: int, duration: float) -> None:
                                             for run in runs)
             total = fk + law + plant + disturb + limits + store
             print(f"{robot_name:6} {c:5} {fk:6.2f} {law:6.2f} {plant:7.2f} {disturb:6.2f} {limits:6.2f} {store:6.2f} "
-                  f"{total:7.2f} {whole:7.2f}")
+                  f"{total:7.2f} {whole:7.2f} {total - law:7.2f}")
 
 
 def throughput_table(draws_per_cell: int) -> None:
